@@ -1,0 +1,123 @@
+//! Error types. Every variant carries the offending index or name so that a
+//! message can point at the body, element, node, pair or increment concerned.
+
+use std::fmt;
+
+use crate::lcp::LcpFailure;
+use crate::rigid::RigidMode;
+
+/// Everything that can go wrong in the core.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Error {
+    /// A material constant is out of its admissible range.
+    Material { body: String, field: &'static str, value: f64, expected: &'static str },
+    /// A NaN or infinite value in an input array or parameter.
+    NonFinite { what: String, index: usize },
+    /// Inconsistent mesh input (shapes, node indices, duplicate nodes, ...).
+    Mesh { reason: String },
+    /// An element whose Jacobian is not positive at a Gauss point, after the
+    /// element was oriented counter-clockwise.
+    BadElement { body: String, element: usize, det_j: f64 },
+    /// A boundary name that the mesh does not define.
+    UnknownBoundary { body: String, boundary: String, known: Vec<String> },
+    /// Any other invalid argument.
+    Input { what: String },
+    /// The supports leave rigid-body motions free that the body does not declare.
+    FreeRigidModes { body: String, modes: String },
+    /// A declared rigid-body motion is blocked by the supports.
+    ConstrainedRigidMode { body: String, mode: RigidMode },
+    /// The temperature field of a body is not determined by its boundary conditions.
+    FreeTemperature { body: String },
+    /// The sparse Cholesky factorisation failed (matrix not positive definite).
+    Factorization { body: String, matrix: &'static str, detail: String },
+    /// A contact pair is invalid.
+    Pair { pair: usize, reason: String },
+    /// The dense condensed matrices would exceed the memory limit.
+    MemoryLimit { needed_mb: f64, limit_mb: f64 },
+    /// The LCP of an increment failed.
+    Lcp { increment: usize, failure: LcpFailure, pairs: Vec<usize> },
+    /// No equilibrium exists for a body whose rigid-body motion is free
+    /// (e.g. a tangential load above the friction capacity).
+    NoEquilibrium { increment: usize, body: String, pairs: Vec<usize>, detail: String },
+    /// A solution failed its a-posteriori verification.
+    Verification { increment: usize, detail: String },
+}
+
+pub type Result<T> = std::result::Result<T, Error>;
+
+fn list(v: &[usize]) -> String {
+    const MAX: usize = 12;
+    let mut s: Vec<String> = v.iter().take(MAX).map(|i| i.to_string()).collect();
+    if v.len() > MAX {
+        s.push(format!("... ({} in all)", v.len()));
+    }
+    s.join(", ")
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Material { body, field, value, expected } => {
+                write!(f, "body '{body}': material {field} = {value} is invalid (expected {expected})")
+            }
+            Error::NonFinite { what, index } => write!(f, "{what}: non-finite value at index {index}"),
+            Error::Mesh { reason } => write!(f, "mesh: {reason}"),
+            Error::BadElement { body, element, det_j } => write!(
+                f,
+                "body '{body}': element {element} is degenerate or inverted (Jacobian {det_j:.3e} at a Gauss point)"
+            ),
+            Error::UnknownBoundary { body, boundary, known } => write!(
+                f,
+                "body '{body}': unknown boundary '{boundary}' (known: {})",
+                known.join(", ")
+            ),
+            Error::Input { what } => write!(f, "{what}"),
+            Error::FreeRigidModes { body, modes } => write!(
+                f,
+                "body '{body}': the supports leave rigid-body motion free ({modes}); constrain it or declare it with free_modes"
+            ),
+            Error::ConstrainedRigidMode { body, mode } => write!(
+                f,
+                "body '{body}': rigid-body motion '{}' is declared free but the supports constrain it",
+                mode.name()
+            ),
+            Error::FreeTemperature { body } => write!(
+                f,
+                "body '{body}': the temperature is not determined (no prescribed temperature or convection on any boundary)"
+            ),
+            Error::Factorization { body, matrix, detail } => {
+                write!(f, "body '{body}': Cholesky factorisation of {matrix} failed: {detail}")
+            }
+            Error::Pair { pair, reason } => write!(f, "contact pair {pair}: {reason}"),
+            Error::MemoryLimit { needed_mb, limit_mb } => write!(
+                f,
+                "the dense condensed matrices need {needed_mb:.1} MB, above the memory limit of {limit_mb:.1} MB"
+            ),
+            Error::Lcp { increment, failure, pairs } => {
+                write!(f, "increment {increment}: {failure}")?;
+                if !pairs.is_empty() {
+                    write!(f, " (pairs involved: {})", list(pairs))?;
+                }
+                Ok(())
+            }
+            Error::NoEquilibrium { increment, body, pairs, detail } => write!(
+                f,
+                "increment {increment}: no equilibrium exists for body '{body}': {detail} (pairs: {})",
+                list(pairs)
+            ),
+            Error::Verification { increment, detail } => {
+                write!(f, "increment {increment}: solution failed verification: {detail}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// Checks that every value is finite; names the first offender.
+pub fn check_finite(what: &str, v: &[f64]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(Error::NonFinite { what: what.to_string(), index }),
+        None => Ok(()),
+    }
+}

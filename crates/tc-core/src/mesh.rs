@@ -1,0 +1,472 @@
+//! Meshes of 8-node serendipity (Q8) or 4-node bilinear (Q4) quadrilaterals,
+//! with named boundaries made of element edges, and a structured rectangle mesher.
+
+use std::collections::{BTreeMap, HashMap};
+
+use crate::error::{check_finite, Error, Result};
+
+/// Element family of a mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ElementKind {
+    /// 4-node bilinear quadrilateral, 2×2 Gauss.
+    Q4,
+    /// 8-node serendipity quadrilateral, 3×3 Gauss.
+    Q8,
+}
+
+impl ElementKind {
+    /// Nodes per element.
+    pub fn nodes(self) -> usize {
+        match self {
+            ElementKind::Q4 => 4,
+            ElementKind::Q8 => 8,
+        }
+    }
+    /// Nodes per boundary edge (`[start, end]` or `[start, mid, end]`).
+    pub fn edge_nodes(self) -> usize {
+        match self {
+            ElementKind::Q4 => 2,
+            ElementKind::Q8 => 3,
+        }
+    }
+    /// Default Gauss order per direction (full integration).
+    pub fn default_gauss(self) -> usize {
+        match self {
+            ElementKind::Q4 => 2,
+            ElementKind::Q8 => 3,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            ElementKind::Q4 => "Q4",
+            ElementKind::Q8 => "Q8",
+        }
+    }
+    pub fn parse(s: &str) -> Result<Self> {
+        match s.to_ascii_uppercase().as_str() {
+            "Q4" => Ok(ElementKind::Q4),
+            "Q8" => Ok(ElementKind::Q8),
+            _ => Err(Error::Mesh { reason: format!("unknown element kind '{s}' (expected Q8 or Q4)") }),
+        }
+    }
+    /// Local node indices of edge `e` (0..4) in `[start, (mid,) end]` order, counter-clockwise.
+    pub fn local_edge(self, e: usize) -> &'static [usize] {
+        const Q4: [[usize; 2]; 4] = [[0, 1], [1, 2], [2, 3], [3, 0]];
+        const Q8: [[usize; 3]; 4] = [[0, 4, 1], [1, 5, 2], [2, 6, 3], [3, 7, 0]];
+        match self {
+            ElementKind::Q4 => &Q4[e],
+            ElementKind::Q8 => &Q8[e],
+        }
+    }
+}
+
+/// A mesh: node coordinates, elements (flat, `kind.nodes()` per element,
+/// corners counter-clockwise then mid-side nodes of edges 1-2, 2-3, 3-4, 4-1),
+/// and named boundaries (flat edge lists, `kind.edge_nodes()` per edge).
+#[derive(Debug, Clone)]
+pub struct Mesh {
+    coords: Vec<[f64; 2]>,
+    kind: ElementKind,
+    elements: Vec<usize>,
+    boundaries: BTreeMap<String, Vec<usize>>,
+}
+
+impl Mesh {
+    /// Builds and validates a mesh. Clockwise elements are re-oriented;
+    /// out-of-range or repeated node indices, zero-area elements, unused nodes,
+    /// coincident nodes and boundary edges that are no element edge are errors.
+    pub fn new(
+        coords: Vec<[f64; 2]>,
+        kind: ElementKind,
+        mut elements: Vec<usize>,
+        boundaries: BTreeMap<String, Vec<usize>>,
+    ) -> Result<Self> {
+        let nn = coords.len();
+        let npe = kind.nodes();
+        for (i, c) in coords.iter().enumerate() {
+            check_finite(&format!("mesh: coordinates of node {i}"), c)?;
+        }
+        if nn == 0 || elements.is_empty() {
+            return Err(Error::Mesh { reason: "the mesh has no nodes or no elements".into() });
+        }
+        if elements.len() % npe != 0 {
+            return Err(Error::Mesh {
+                reason: format!("element array length {} is not a multiple of {npe} ({})", elements.len(), kind.name()),
+            });
+        }
+        let ne = elements.len() / npe;
+        let mut used = vec![false; nn];
+        for e in 0..ne {
+            let el = &mut elements[e * npe..(e + 1) * npe];
+            for (a, &n) in el.iter().enumerate() {
+                if n >= nn {
+                    return Err(Error::Mesh { reason: format!("element {e}: node index {n} out of range (mesh has {nn} nodes)") });
+                }
+                if el[..a].contains(&n) {
+                    return Err(Error::Mesh { reason: format!("element {e}: node {n} appears twice") });
+                }
+                used[n] = true;
+            }
+            let area = polygon_area(&coords, &el[..4]);
+            let scale = bbox_diag(&coords, &el[..4]).powi(2);
+            if area.abs() <= 1e-12 * scale {
+                return Err(Error::Mesh { reason: format!("element {e}: zero area") });
+            }
+            if area < 0.0 {
+                reorient(kind, el);
+            }
+        }
+        if let Some(n) = used.iter().position(|u| !u) {
+            return Err(Error::Mesh { reason: format!("node {n} belongs to no element") });
+        }
+        check_coincident(&coords)?;
+        let mesh = Mesh { coords, kind, elements, boundaries: BTreeMap::new() };
+        let edge_map = mesh.edge_map();
+        let mut checked = BTreeMap::new();
+        for (name, edges) in boundaries {
+            let k = kind.edge_nodes();
+            if edges.len() % k != 0 || edges.is_empty() {
+                return Err(Error::Mesh {
+                    reason: format!("boundary '{name}': edge array length {} is not a positive multiple of {k}", edges.len()),
+                });
+            }
+            for (j, ed) in edges.chunks(k).enumerate() {
+                let key = edge_key(ed[0], ed[k - 1]);
+                let ok = edge_map.get(&key).is_some_and(|&(el, le)| {
+                    let loc = kind.local_edge(le);
+                    let nodes = &mesh.elements[el * npe..(el + 1) * npe];
+                    k == 2 || nodes[loc[1]] == ed[1]
+                });
+                if !ok {
+                    return Err(Error::Mesh { reason: format!("boundary '{name}': edge {j} {ed:?} is not an element edge") });
+                }
+            }
+            checked.insert(name, edges);
+        }
+        Ok(Mesh { boundaries: checked, ..mesh })
+    }
+
+    /// Structured mesh of the rectangle `[x0,x1]×[y0,y1]` with `nx × ny`
+    /// elements. `gx`, `gy`: ratio of consecutive element sizes (geometric
+    /// grading, 1 = uniform, > 1 grows along +x / +y). Boundaries: `bottom`,
+    /// `right`, `top`, `left`, each ordered along +x or +y.
+    #[allow(clippy::too_many_arguments)]
+    pub fn rectangle(x0: f64, x1: f64, y0: f64, y1: f64, nx: usize, ny: usize, gx: f64, gy: f64, kind: ElementKind) -> Result<Self> {
+        check_finite("rectangle", &[x0, x1, y0, y1, gx, gy])?;
+        if nx == 0 || ny == 0 || x1 <= x0 || y1 <= y0 || gx <= 0.0 || gy <= 0.0 {
+            return Err(Error::Mesh {
+                reason: format!("rectangle: need x1 > x0, y1 > y0, nx, ny >= 1, grading > 0 (got x=[{x0},{x1}], y=[{y0},{y1}], nx={nx}, ny={ny}, grading=({gx},{gy}))"),
+            });
+        }
+        let xs = graded(x0, x1, nx, gx);
+        let ys = graded(y0, y1, ny, gy);
+        let q8 = kind == ElementKind::Q8;
+        let s = if q8 { 2 } else { 1 };
+        let (gxn, gyn) = (s * nx + 1, s * ny + 1);
+        // grid position -> coordinate; mid positions sit at element mid-points
+        let pos = |v: &[f64], i: usize| if i % s == 0 { v[i / s] } else { 0.5 * (v[i / s] + v[i / s + 1]) };
+        let mut id = vec![usize::MAX; gxn * gyn];
+        let mut coords = Vec::new();
+        for j in 0..gyn {
+            for i in 0..gxn {
+                if q8 && i % 2 == 1 && j % 2 == 1 {
+                    continue; // serendipity: no centre node
+                }
+                id[j * gxn + i] = coords.len();
+                coords.push([pos(&xs, i), pos(&ys, j)]);
+            }
+        }
+        let g = |i: usize, j: usize| id[j * gxn + i];
+        let mut elements = Vec::with_capacity(nx * ny * kind.nodes());
+        for ej in 0..ny {
+            for ei in 0..nx {
+                let (i, j) = (s * ei, s * ej);
+                elements.extend_from_slice(&[g(i, j), g(i + s, j), g(i + s, j + s), g(i, j + s)]);
+                if q8 {
+                    elements.extend_from_slice(&[g(i + 1, j), g(i + 2, j + 1), g(i + 1, j + 2), g(i, j + 1)]);
+                }
+            }
+        }
+        let line = |pts: Vec<usize>| -> Vec<usize> {
+            // consecutive grid points -> edges [start, (mid,) end]
+            let mut out = Vec::new();
+            for w in pts.windows(s + 1).step_by(s) {
+                out.extend_from_slice(w);
+            }
+            out
+        };
+        let mut b = BTreeMap::new();
+        b.insert("bottom".to_string(), line((0..gxn).map(|i| g(i, 0)).collect()));
+        b.insert("top".to_string(), line((0..gxn).map(|i| g(i, gyn - 1)).collect()));
+        b.insert("left".to_string(), line((0..gyn).map(|j| g(0, j)).collect()));
+        b.insert("right".to_string(), line((0..gyn).map(|j| g(gxn - 1, j)).collect()));
+        Mesh::new(coords, kind, elements, b)
+    }
+
+    pub fn kind(&self) -> ElementKind {
+        self.kind
+    }
+    pub fn n_nodes(&self) -> usize {
+        self.coords.len()
+    }
+    pub fn n_elements(&self) -> usize {
+        self.elements.len() / self.kind.nodes()
+    }
+    pub fn coords(&self) -> &[[f64; 2]] {
+        &self.coords
+    }
+    /// Flat element connectivity, `kind.nodes()` per element.
+    pub fn elements(&self) -> &[usize] {
+        &self.elements
+    }
+    pub fn element(&self, e: usize) -> &[usize] {
+        let n = self.kind.nodes();
+        &self.elements[e * n..(e + 1) * n]
+    }
+    /// Named boundaries: flat edge lists.
+    pub fn boundaries(&self) -> &BTreeMap<String, Vec<usize>> {
+        &self.boundaries
+    }
+    pub fn boundary_names(&self) -> Vec<String> {
+        self.boundaries.keys().cloned().collect()
+    }
+    /// Flat edge list of a boundary.
+    pub fn boundary(&self, body: &str, name: &str) -> Result<&[usize]> {
+        self.boundaries.get(name).map(|v| v.as_slice()).ok_or_else(|| Error::UnknownBoundary {
+            body: body.to_string(),
+            boundary: name.to_string(),
+            known: self.boundary_names(),
+        })
+    }
+    /// Unique nodes of a boundary, ordered along it when its edges form a chain.
+    pub fn boundary_nodes(&self, body: &str, name: &str) -> Result<Vec<usize>> {
+        let edges = self.boundary(body, name)?;
+        Ok(chain_nodes(edges, self.kind.edge_nodes()))
+    }
+    /// Averaged outward unit normals at the nodes of `boundary_nodes`.
+    pub fn boundary_normals(&self, body: &str, name: &str) -> Result<Vec<[f64; 2]>> {
+        let edges = self.boundary(body, name)?;
+        let nodes = chain_nodes(edges, self.kind.edge_nodes());
+        let map = self.edge_map();
+        let k = self.kind.edge_nodes();
+        let mut acc: HashMap<usize, [f64; 2]> = HashMap::new();
+        for ed in edges.chunks(k) {
+            let (a, b) = (self.coords[ed[0]], self.coords[ed[k - 1]]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let len = (dx * dx + dy * dy).sqrt();
+            let mut n = [dy / len, -dx / len];
+            if let Some(&(el, _)) = map.get(&edge_key(ed[0], ed[k - 1])) {
+                let c = centroid(&self.coords, &self.element(el)[..4]);
+                if (c[0] - a[0]) * n[0] + (c[1] - a[1]) * n[1] > 0.0 {
+                    n = [-n[0], -n[1]];
+                }
+            }
+            for &v in ed {
+                let e = acc.entry(v).or_insert([0.0, 0.0]);
+                e[0] += n[0];
+                e[1] += n[1];
+            }
+        }
+        Ok(nodes
+            .iter()
+            .map(|v| {
+                let n = acc[v];
+                let l = (n[0] * n[0] + n[1] * n[1]).sqrt();
+                [n[0] / l, n[1] / l]
+            })
+            .collect())
+    }
+
+    /// Map from an edge's corner pair to (element, local edge).
+    fn edge_map(&self) -> HashMap<(usize, usize), (usize, usize)> {
+        let mut m = HashMap::with_capacity(4 * self.n_elements());
+        for e in 0..self.n_elements() {
+            let el = self.element(e);
+            for le in 0..4 {
+                let loc = self.kind.local_edge(le);
+                m.insert(edge_key(el[loc[0]], el[*loc.last().unwrap()]), (e, le));
+            }
+        }
+        m
+    }
+
+    /// Characteristic size: diagonal of the bounding box.
+    pub fn size(&self) -> f64 {
+        let all: Vec<usize> = (0..self.n_nodes()).collect();
+        bbox_diag(&self.coords, &all)
+    }
+}
+
+fn edge_key(a: usize, b: usize) -> (usize, usize) {
+    (a.min(b), a.max(b))
+}
+
+fn graded(a: f64, b: f64, n: usize, r: f64) -> Vec<f64> {
+    let w: Vec<f64> = (0..n).map(|i| r.powi(i as i32)).collect();
+    let tot: f64 = w.iter().sum();
+    let mut v = vec![a];
+    let mut acc = 0.0;
+    for wi in &w {
+        acc += wi;
+        v.push(a + (b - a) * acc / tot);
+    }
+    v[n] = b;
+    v
+}
+
+fn polygon_area(c: &[[f64; 2]], n: &[usize]) -> f64 {
+    let mut a = 0.0;
+    for i in 0..n.len() {
+        let (p, q) = (c[n[i]], c[n[(i + 1) % n.len()]]);
+        a += p[0] * q[1] - q[0] * p[1];
+    }
+    0.5 * a
+}
+
+fn centroid(c: &[[f64; 2]], n: &[usize]) -> [f64; 2] {
+    let k = n.len() as f64;
+    let s = n.iter().fold([0.0, 0.0], |s, &i| [s[0] + c[i][0], s[1] + c[i][1]]);
+    [s[0] / k, s[1] / k]
+}
+
+fn bbox_diag(c: &[[f64; 2]], n: &[usize]) -> f64 {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for &i in n {
+        for d in 0..2 {
+            lo[d] = lo[d].min(c[i][d]);
+            hi[d] = hi[d].max(c[i][d]);
+        }
+    }
+    ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2)).sqrt()
+}
+
+/// Reverses a clockwise element in place, keeping mid-side nodes on their edges.
+fn reorient(kind: ElementKind, el: &mut [usize]) {
+    let o = el.to_vec();
+    match kind {
+        ElementKind::Q4 => el.copy_from_slice(&[o[0], o[3], o[2], o[1]]),
+        ElementKind::Q8 => el.copy_from_slice(&[o[0], o[3], o[2], o[1], o[7], o[6], o[5], o[4]]),
+    }
+}
+
+fn check_coincident(c: &[[f64; 2]]) -> Result<()> {
+    let all: Vec<usize> = (0..c.len()).collect();
+    let tol = 1e-10 * bbox_diag(c, &all).max(f64::MIN_POSITIVE);
+    let mut idx = all;
+    idx.sort_by(|&a, &b| c[a][0].total_cmp(&c[b][0]));
+    for (k, &i) in idx.iter().enumerate() {
+        for &j in &idx[k + 1..] {
+            if c[j][0] - c[i][0] > tol {
+                break;
+            }
+            if (c[j][1] - c[i][1]).abs() <= tol {
+                return Err(Error::Mesh { reason: format!("nodes {} and {} coincide at ({}, {})", i.min(j), i.max(j), c[i][0], c[i][1]) });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Unique nodes of an edge list, walked as a chain from an end when possible.
+fn chain_nodes(edges: &[usize], k: usize) -> Vec<usize> {
+    let ne = edges.len() / k;
+    let mut deg: HashMap<usize, usize> = HashMap::new();
+    let mut adj: HashMap<usize, Vec<usize>> = HashMap::new();
+    for (j, ed) in edges.chunks(k).enumerate() {
+        for end in [ed[0], ed[k - 1]] {
+            *deg.entry(end).or_default() += 1;
+            adj.entry(end).or_default().push(j);
+        }
+    }
+    let appearance = || {
+        let mut seen = std::collections::HashSet::new();
+        edges.iter().copied().filter(|n| seen.insert(*n)).collect::<Vec<_>>()
+    };
+    let ends: Vec<usize> = edges.chunks(k).flat_map(|ed| [ed[0], ed[k - 1]]).filter(|n| deg[n] == 1).collect();
+    if ends.len() != 2 || deg.values().any(|&d| d > 2) {
+        return appearance();
+    }
+    let mut start = ends[0];
+    if edges[0] == ends[1] || edges[k - 1] == ends[1] {
+        // keep the user's direction when the first edge touches an end
+        if edges[0] == ends[1] {
+            start = ends[1];
+        }
+    } else if edges[0] == ends[0] || edges[k - 1] == ends[0] {
+        start = ends[0];
+    }
+    let mut out = vec![start];
+    let mut used = vec![false; ne];
+    let mut cur = start;
+    for _ in 0..ne {
+        let Some(&j) = adj[&cur].iter().find(|&&j| !used[j]) else { break };
+        used[j] = true;
+        let ed = &edges[j * k..(j + 1) * k];
+        let forward = ed[0] == cur;
+        let seq: Vec<usize> = if forward { ed[1..].to_vec() } else { ed[..k - 1].iter().rev().copied().collect() };
+        out.extend(seq.iter().copied());
+        cur = *out.last().unwrap();
+    }
+    if out.len() != ne * (k - 1) + 1 {
+        return appearance();
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn example1_mesh_has_56_elements_199_nodes_17_top_nodes() {
+        let m = Mesh::rectangle(0.0, 10.0, 0.0, 10.0, 8, 7, 1.0, 1.0, ElementKind::Q8).unwrap();
+        assert_eq!(m.n_elements(), 56);
+        assert_eq!(m.n_nodes(), 199);
+        let top = m.boundary_nodes("b", "top").unwrap();
+        assert_eq!(top.len(), 17);
+        let xs: Vec<f64> = top.iter().map(|&n| m.coords()[n][0]).collect();
+        assert!(xs.windows(2).all(|w| w[1] > w[0]));
+        let n = m.boundary_normals("b", "top").unwrap();
+        assert!(n.iter().all(|v| (v[1] - 1.0).abs() < 1e-14));
+    }
+
+    #[test]
+    fn example2_meshes() {
+        let b1 = Mesh::rectangle(0.0, 10.0, 0.05, 15.05, 10, 5, 1.0, 1.0, ElementKind::Q8).unwrap();
+        let b2 = Mesh::rectangle(0.0, 15.0, -25.0, 0.0, 15, 5, 1.0, 1.0, ElementKind::Q8).unwrap();
+        assert_eq!((b1.n_elements(), b1.n_nodes()), (50, 181));
+        assert_eq!((b2.n_elements(), b2.n_nodes()), (75, 266));
+        assert_eq!(b1.boundary_nodes("1", "bottom").unwrap().len(), 21);
+        assert_eq!(b2.boundary_nodes("2", "top").unwrap().len(), 31);
+    }
+
+    #[test]
+    fn grading_and_q4() {
+        let m = Mesh::rectangle(0.0, 1.0, 0.0, 1.0, 4, 2, 2.0, 1.0, ElementKind::Q4).unwrap();
+        assert_eq!(m.n_nodes(), 15);
+        let b = m.boundary_nodes("b", "bottom").unwrap();
+        let xs: Vec<f64> = b.iter().map(|&n| m.coords()[n][0]).collect();
+        assert!((xs[1] - 1.0 / 15.0).abs() < 1e-14 && (xs[4] - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn bad_meshes_are_rejected() {
+        let c = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        let ok = Mesh::new(c.clone(), ElementKind::Q4, vec![0, 3, 2, 1], BTreeMap::new()).unwrap();
+        assert_eq!(ok.element(0), &[0, 1, 2, 3]); // re-oriented counter-clockwise
+        assert!(Mesh::new(c.clone(), ElementKind::Q4, vec![0, 1, 2, 7], BTreeMap::new()).is_err());
+        assert!(Mesh::new(c.clone(), ElementKind::Q4, vec![0, 1, 1, 3], BTreeMap::new()).is_err());
+        let flat = vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0]];
+        assert!(Mesh::new(flat, ElementKind::Q4, vec![0, 1, 2, 3], BTreeMap::new()).is_err());
+        let mut c5 = c.clone();
+        c5.push([5.0, 5.0]);
+        assert!(Mesh::new(c5, ElementKind::Q4, vec![0, 1, 2, 3], BTreeMap::new()).is_err());
+        let mut dup = c.clone();
+        dup.push([1.0, 1.0]);
+        let e = Mesh::new(dup, ElementKind::Q4, vec![0, 1, 2, 3, 1, 4, 2, 0], BTreeMap::new());
+        assert!(e.is_err());
+        let mut b = BTreeMap::new();
+        b.insert("diag".to_string(), vec![0, 2]);
+        assert!(Mesh::new(c, ElementKind::Q4, vec![0, 1, 2, 3], b).is_err());
+    }
+}

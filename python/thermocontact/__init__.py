@@ -1,0 +1,43 @@
+"""thermocontact: 2-D thermo-mechanical frictional contact as a linear
+complementarity problem (Lemke), after the paper in docs/.
+
+The numerical core is the compiled extension ``thermocontact._core``; this
+package adds scene files (:func:`load_scene`), problem building, a driver
+(:func:`run_scene`), results (:class:`Results`), output files and figures.
+Units: mm, N, MPa, degC, W.
+"""
+
+from ._core import (
+    Body,
+    BoundaryError,
+    ContactError,
+    CyclingError,
+    FactorizationError,
+    InputError,
+    LcpRayTermination,
+    MaterialError,
+    MemoryLimitError,
+    Mesh,
+    MeshError,
+    Material,
+    NoEquilibrium,
+    PivotLimit,
+    Problem,
+    RigidBodyError,
+    SolverError,
+    ThermocontactError,
+    VerificationError,
+    __version__,
+)
+from .errors import SceneError
+from .scene import Scene, load_scene
+from .results import Results
+from .driver import run_scene
+
+__all__ = [
+    "Body", "Material", "Mesh", "Problem",
+    "ThermocontactError", "InputError", "MaterialError", "MeshError", "BoundaryError",
+    "ContactError", "RigidBodyError", "MemoryLimitError", "SolverError", "FactorizationError",
+    "LcpRayTermination", "PivotLimit", "CyclingError", "NoEquilibrium", "VerificationError",
+    "SceneError", "Scene", "load_scene", "run_scene", "Results", "__version__",
+]

@@ -1,0 +1,135 @@
+"""Type stub for the compiled extension ``thermocontact._core`` (crates/tc-py).
+
+Units: mm, N, MPa, degC, W. Arrays are numpy float64 / int64 unless noted.
+Every error raised by the core is a subclass of :class:`ThermocontactError`.
+"""
+
+from typing import Any, Literal, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+__version__: str
+
+# --- exception hierarchy ---------------------------------------------------
+class ThermocontactError(Exception): ...
+class InputError(ThermocontactError, ValueError): ...
+class MaterialError(InputError): ...
+class MeshError(InputError): ...
+class BoundaryError(InputError): ...
+class ContactError(InputError): ...
+class RigidBodyError(InputError): ...
+class MemoryLimitError(InputError): ...
+class SolverError(ThermocontactError): ...
+class FactorizationError(SolverError): ...
+class LcpRayTermination(SolverError): ...
+class PivotLimit(SolverError): ...
+class CyclingError(SolverError): ...
+class NoEquilibrium(SolverError): ...
+class VerificationError(SolverError): ...
+
+class Mesh:
+    """2-D mesh of Q8 (8-node serendipity) or Q4 quadrilaterals.
+
+    ``elements`` is (n_elements, 8) for Q8 (corners counter-clockwise, then the
+    mid-side nodes of edges 1-2, 2-3, 3-4, 4-1) or (n_elements, 4) for Q4.
+    ``boundaries`` maps a name to its edges, (n_edges, 3) ``[start, mid, end]``
+    for Q8 or (n_edges, 2) for Q4. Elements given clockwise are re-oriented.
+    """
+
+    def __init__(
+        self,
+        coords: NDArray[np.float64],
+        elements: NDArray[np.int64],
+        boundaries: dict[str, NDArray[np.int64]] | None = None,
+    ) -> None: ...
+    @staticmethod
+    def rectangle(
+        x0: float, x1: float, y0: float, y1: float, nx: int, ny: int,
+        grading_x: float = 1.0, grading_y: float = 1.0,
+        kind: Literal["Q8", "Q4"] = "Q8",
+    ) -> Mesh:
+        """Structured mesh; boundaries 'bottom', 'right', 'top', 'left'.
+        ``grading_*`` is the ratio of consecutive element sizes (>1 grows along +axis)."""
+    @property
+    def coords(self) -> NDArray[np.float64]: ...
+    @property
+    def elements(self) -> NDArray[np.int64]: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def n_nodes(self) -> int: ...
+    @property
+    def n_elements(self) -> int: ...
+    @property
+    def boundary_names(self) -> list[str]: ...
+    def boundary_edges(self, name: str) -> NDArray[np.int64]: ...
+    def boundary_nodes(self, name: str) -> NDArray[np.int64]:
+        """Unique nodes of a boundary, sorted by arc position along it."""
+
+class Material:
+    def __init__(self, E: float, nu: float, k: float, alpha: float) -> None: ...
+    E: float
+    nu: float
+    k: float
+    alpha: float
+
+class Body:
+    """A deformable body: mesh, material, boundary conditions.
+
+    Every load value is ``constant + ramped * lambda`` where lambda is the
+    load factor k/N of increment k; ``ramp=True`` puts ``value`` in the ramped
+    part, ``ramp=False`` in the constant part.
+    """
+
+    def __init__(self, name: str, mesh: Mesh, material: Material, gauss: int | None = None) -> None: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def mesh(self) -> Mesh: ...
+    def fix(self, boundary: str, dof: Literal["x", "y"], value: float = 0.0, ramp: bool = False) -> None: ...
+    def fix_nodes(self, nodes: NDArray[np.int64], dof: Literal["x", "y"], value: float = 0.0, ramp: bool = False) -> None: ...
+    def temperature(self, boundary: str, value: float, ramp: bool = True) -> None: ...
+    def traction(self, boundary: str, tx: float, ty: float, ramp: bool = True) -> None: ...
+    def pressure(self, boundary: str, p: float, ramp: bool = True) -> None:
+        """Normal pressure p (positive pushes into the body)."""
+    def heat_flux(self, boundary: str, q: float, ramp: bool = True) -> None:
+        """Prescribed heat flux into the body, W/mm^2."""
+    def convection(self, boundary: str, h: float, t_inf: float, ramp: bool = False) -> None: ...
+    def free_modes(self, modes: Sequence[Literal["tx", "ty", "rz"]]) -> None:
+        """Declare the rigid-body motions the supports leave free (eq 1, 45-49)."""
+    def solve(self, load_factor: float = 1.0) -> dict[str, Any]:
+        """Plain thermo-elastic solve without contact.
+        Returns u (n,2), T (n,), stress (n,4) [sxx, syy, sxy, szz], flux (n,2),
+        reaction (2,), timings (dict)."""
+    def stiffness_csc(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], int]:
+        """Constrained K_uu (free DOFs) as CSC (indptr, indices, data, n), full symmetric."""
+
+class Problem:
+    """Bodies plus node-to-node contact pairs; setup factorises and condenses once."""
+
+    def __init__(self, bodies: Sequence[Body]) -> None: ...
+    def add_pairs(
+        self,
+        body1: int,
+        nodes1: NDArray[np.int64],
+        body2: int | None,
+        nodes2: NDArray[np.int64] | None,
+        normals: NDArray[np.float64],
+        gaps: NDArray[np.float64],
+        rigid_temperature: float | None = None,
+        rigid_temperature_ramp: bool = False,
+    ) -> None:
+        """Pairs between body1's nodes and body2's (or a rigid fixed body when
+        body2 is None). normals (p,2): outward unit normal of body1 at each pair.
+        Body 1 is the hot side: Q is the heat flowing from body 1 into body 2."""
+    @property
+    def n_pairs(self) -> int: ...
+    def setup(self) -> dict[str, float]:
+        """Factorise, condense; returns stage timings in seconds."""
+    def solve(self, mu: float, increments: int, options: dict[str, Any] | None = None) -> dict[str, Any]:
+        """Solve the load increments k = 1..increments (load factor k/increments).
+
+        options: max_pivots (int), max_restarts (int), warm_start (bool, True),
+        pairing (bool, True), memory_limit_mb (float, 2048).
+        Returns a dict: see python/thermocontact/results.py for the keys."""

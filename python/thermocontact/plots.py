@@ -1,0 +1,245 @@
+"""Figures (PNG, Agg, no pyplot state) of contact results, after the paper's Figs 5-13.
+
+Scene level (one curve / row per friction case), written to the scene folder:
+``pressure.png`` p(x), ``stick_slip.png`` status per pair, ``shear.png`` tau(x),
+``profile_<body>_<boundary>.png`` u_y(x) of each listed profile; all at the final
+increment. Per case, in its ``mu_<label>`` folder: ``temperature.png`` (filled
+map of every body) and ``deformed.png`` (mesh, magnification in the title).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import PolyCollection
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.ticker import MaxNLocator
+from matplotlib.tri import Triangulation
+
+from .output import profile_filename
+from .results import MeshInfo, Results
+
+__all__ = ["scene_figures", "case_figures", "plot_dir", "triangles", "outline", "magnification"]
+
+_STATUS_STYLE = {0: ("open", "white", "0.4"), 1: ("stick", "tab:blue", "tab:blue"),
+                 2: ("slip", "tab:red", "tab:red")}
+# Q8 split into 6 triangles through its mid-side nodes (4 corners + inner 2)
+_Q8_TRI = np.array([[0, 4, 7], [1, 5, 4], [2, 6, 5], [3, 7, 6], [4, 5, 6], [4, 6, 7]])
+_Q4_TRI = np.array([[0, 1, 2], [0, 2, 3]])
+_Q8_RING = [0, 4, 1, 5, 2, 6, 3, 7]  # boundary of a Q8 through its mid-side nodes
+
+
+def _figure(**kw) -> Figure:
+    fig = Figure(**kw)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    """Save atomically (temporary name, then rename) so a reader never sees half a PNG."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}.png")
+    try:
+        fig.savefig(tmp, dpi=130)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def _mu(r: Results) -> str:
+    return f"\u03bc = {r.mu_label}"
+
+
+def _title(rs: Sequence[Results], what: str) -> str:
+    return f"{rs[0].scene}: {what} at increment {rs[0].increments}"
+
+
+# ------------------------------------------------------------------ scene level
+def scene_figures(results: Sequence[Results], out: str | Path) -> list[Path]:
+    """Multi-mu figures of one scene into ``out``; returns the files written."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rs = sorted(results, key=lambda r: r.mu)
+    files = []
+    if rs and rs[0].n_pairs:
+        files.append(_line_plot(rs, "pressure", "contact pressure p (MPa)", "contact pressure",
+                                out / "pressure.png"))
+        files.append(_line_plot(rs, "shear", "frictional shear stress \u03c4 (MPa)",
+                                "frictional shear stress", out / "shear.png"))
+        files.append(stick_slip(rs, out / "stick_slip.png"))
+    for body, bnd in rs[0].profiles if rs else ():
+        files.append(profile_plot(rs, body, bnd, out / profile_filename(body, bnd, "png")))
+    return files
+
+
+def _line_plot(rs: Sequence[Results], key: str, ylabel: str, what: str, path: Path) -> Path:
+    fig = _figure(figsize=(6.4, 4.2), layout="constrained")
+    ax = fig.add_subplot()
+    for r in rs:
+        o = np.argsort(r.pair_x, kind="stable")
+        ax.plot(r.pair_x[o], getattr(r, key)[-1][o], "o-", ms=3.5, label=_mu(r))
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(_title(rs, what))
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return _save(fig, path)
+
+
+def stick_slip(rs: Sequence[Results], path: Path) -> Path:
+    """Status of every pair at the final increment, one row per friction case."""
+    fig = _figure(figsize=(6.4, 0.9 + 0.75 * len(rs)), layout="constrained")
+    axes = fig.subplots(len(rs), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, r in zip(axes, rs):
+        st = r.status[-1]
+        for s, (_, face, edge) in _STATUS_STYLE.items():
+            m = st == s
+            ax.scatter(r.pair_x[m], np.zeros(m.sum()), s=36, c=face, edgecolors=edge, zorder=3)
+        ax.axhline(0.0, color="0.8", lw=1, zorder=1)
+        ax.set_yticks([])
+        ax.set_ylabel(_mu(r), rotation=0, ha="right", va="center")
+    axes[-1].set_xlabel("x (mm)")
+    axes[0].set_title(_title(rs, "stick / slip zones"))
+    handles = [Line2D([], [], ls="", marker="o", mfc=f, mec=e, label=n)
+               for n, f, e in _STATUS_STYLE.values()]
+    fig.legend(handles=handles, loc="outside lower center", ncols=3)
+    return _save(fig, path)
+
+
+def profile_plot(rs: Sequence[Results], body: str, boundary: str, path: Path) -> Path:
+    """u_y(x) of a boundary at the final increment (paper Fig 13)."""
+    fig = _figure(figsize=(6.4, 4.2), layout="constrained")
+    ax = fig.add_subplot()
+    for r in rs:
+        pr = r.profile(body, boundary)
+        ax.plot(pr["x"], pr["u_y"], "-", marker=".", label=_mu(r))
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("vertical displacement u_y (mm)")
+    ax.set_title(_title(rs, f"profile of {body}.{boundary}"))
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------- per case
+def triangles(m: MeshInfo) -> np.ndarray:
+    """Node triples (6m,3) for Q8 or (2m,3) for Q4 covering the mesh."""
+    return m.elements[:, _Q8_TRI if m.kind == "Q8" else _Q4_TRI].reshape(-1, 3)
+
+
+def outline(m: MeshInfo) -> np.ndarray:
+    """Element outlines as node rings (m,8) for Q8 (through mid-sides) or (m,4)."""
+    return m.elements[:, _Q8_RING] if m.kind == "Q8" else m.elements
+
+
+def magnification(size: float, umax: float, frac: float = 0.1) -> float:
+    """A 1-2-5 number making the largest displacement about ``frac`` of ``size``."""
+    if not umax > 0.0 or not size > 0.0:
+        return 1.0
+    raw = frac * size / umax
+    e = math.floor(math.log10(raw))
+    for f in (5.0, 2.0, 1.0):
+        if f * 10.0 ** e <= raw:
+            return f * 10.0 ** e
+    return 10.0 ** e
+
+
+def _map_figure(r: Results, extra_w: float) -> Figure:
+    """A figure whose axes roughly fit the models' bounding box (equal aspect)."""
+    X = np.vstack([r.meshes[b.name].coords for b in r.bodies])
+    w, h = np.ptp(X, axis=0)
+    a = float(h / w) if w > 0 else 1.0
+    W = 5.2  # inches for the axes of a wide model
+    H = float(np.clip(W * a, 2.0, 7.0))
+    W = float(np.clip(H / a, 2.5, 5.2)) if a > 0 else W
+    return _figure(figsize=(W + extra_w, H + 1.3), layout="constrained")
+
+
+def case_figures(r: Results, out: str | Path) -> list[Path]:
+    out = Path(out)
+    return [temperature_map(r, out / "temperature.png"), deformed(r, out / "deformed.png")]
+
+
+def temperature_map(r: Results, path: Path, k: int = -1) -> Path:
+    """Filled temperature map of every body at increment index k (default the last)."""
+    X, tri, T, off = [], [], [], 0
+    for b in r.bodies:
+        m = r.meshes[b.name]
+        X.append(m.coords)
+        tri.append(triangles(m) + off)
+        T.append(b.T[k])
+        off += len(m.coords)
+    X, tri, T = np.vstack(X), np.vstack(tri), np.concatenate(T)
+    fig = _map_figure(r, 1.6)
+    ax = fig.add_subplot()
+    tr = Triangulation(X[:, 0], X[:, 1], tri)
+    lo, hi = float(T.min()), float(T.max())
+    if hi - lo > 1e-12 * max(1.0, abs(hi)):
+        cs = ax.tricontourf(tr, T, levels=MaxNLocator(20).tick_values(lo, hi), cmap="inferno")
+    else:  # uniform field: contouring needs a range
+        cs = ax.tripcolor(tr, T, cmap="inferno", vmin=lo - 0.5, vmax=hi + 0.5)
+    fig.colorbar(cs, ax=ax, label="temperature T (\u00b0C)")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    inc = k + 1 if k >= 0 else r.increments + 1 + k
+    ax.set_title(f"{r.scene}, {_mu(r)}\ntemperature at increment {inc}", fontsize=10)
+    return _save(fig, path)
+
+
+def deformed(r: Results, path: Path, k: int = -1) -> Path:
+    """Undeformed (grey) and magnified deformed meshes at increment index k."""
+    size = max(float(np.hypot(*np.ptp(r.meshes[b.name].coords, axis=0))) for b in r.bodies)
+    umax = max(float(np.hypot(b.u[k, :, 0], b.u[k, :, 1]).max()) for b in r.bodies)
+    mag = magnification(size, umax)
+    fig = _map_figure(r, 0.4)
+    ax = fig.add_subplot()
+    colors = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]
+    for i, b in enumerate(r.bodies):
+        m = r.meshes[b.name]
+        ring = outline(m)
+        Xd = m.coords + mag * b.u[k]
+        c = colors[i % len(colors)]
+        ax.add_collection(PolyCollection(Xd[ring], facecolors=c, alpha=0.3, edgecolors=c,
+                                         linewidths=0.6, label=b.name, zorder=2))
+        # undeformed mesh on top, thin and dashed, so both stay visible
+        ax.add_collection(PolyCollection(m.coords[ring], facecolors="none", edgecolors="0.35",
+                                         linewidths=0.4, linestyles="--", zorder=3))
+    ax.autoscale_view()
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    inc = k + 1 if k >= 0 else r.increments + 1 + k
+    ax.set_title(f"{r.scene}, {_mu(r)}: deformed shape at increment {inc}\n"
+                 f"(displacements \u00d7{mag:g})", fontsize=10)
+    if len(r.bodies) > 1:
+        ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------- redraw
+def plot_dir(folder: str | Path) -> list[Path]:
+    """Redraw every figure from saved results: ``folder`` is a scene folder
+    (holding ``mu_*/results.json``) or a folder of scene folders (``paper``)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"no such folder: {folder}")
+    cases = sorted(folder.glob("mu_*/results.json"))
+    if cases:
+        rs = [Results.load(c.with_suffix("")) for c in cases]
+        files = scene_figures(rs, folder)
+        for r, c in zip(rs, cases):
+            files += case_figures(r, c.parent)
+        return files
+    subs = sorted(p for p in folder.iterdir() if p.is_dir() and any(p.glob("mu_*/results.json")))
+    if not subs:
+        raise FileNotFoundError(f"no results (mu_*/results.json) under {folder}")
+    return [f for s in subs for f in plot_dir(s)]

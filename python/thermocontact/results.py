@@ -1,0 +1,303 @@
+"""Results of one friction case: a typed wrapper of the dict ``Problem.solve`` returns.
+
+Keys of that dict (K increments, p contact pairs, n nodes of a body):
+
+=====================  ==========  ============================================
+mu                     float       friction coefficient
+increments             int         K
+load_factor            (K,)        k/K
+pair_x, pair_y         (p,)        mm, position of body 1's node of each pair
+P, S_T, Q              (K,p)       normal force (N/mm, compressive > 0),
+                                   tangential force (N/mm), heat flow into body 2 (W/mm)
+gap, slip              (K,p)       mm
+pressure, shear        (K,p)       MPa (nodal force / tributary length)
+T1, T2                 (K,p)       degC at body 1's and body 2's node
+status                 (K,p) int8  0 open, 1 stick, 2 slip
+pivots, restarts       (K,) int    Lemke pivots and restarts per increment
+warm                   (K,) bool   increment started from the previous basis
+residual               (K,)        complementarity residual of the solution
+thermal_violations     (K,) int    pairs where body 1 is not the hot side
+bodies                 list        {name, u (K,n,2) mm, T (K,n) degC,
+                                   stress (K,n,4) MPa [sxx, syy, sxy, szz],
+                                   flux (K,n,2) W/mm^2, reaction (K,2) N/mm}
+timings                dict        seconds per stage
+=====================  ==========  ============================================
+
+Any other key is kept in :attr:`Results.extra` and survives save/load.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+__all__ = ["Results", "BodyResult", "MeshInfo", "STATUS"]
+
+STATUS = ("open", "stick", "slip")
+PAIR_KEYS = ("P", "S_T", "Q", "gap", "slip", "pressure", "shear", "T1", "T2")
+INC_KEYS = {"pivots": np.int64, "restarts": np.int64, "warm": bool, "residual": float,
+            "thermal_violations": np.int64}
+BODY_KEYS = {"u": (2,), "T": (), "stress": (4,), "flux": (2,)}
+_KNOWN = {"mu", "increments", "load_factor", "pair_x", "pair_y", "status", "bodies", "timings",
+          *PAIR_KEYS, *INC_KEYS}
+_FORMAT = "thermocontact-results"
+
+
+@dataclass(frozen=True, eq=False)
+class MeshInfo:
+    """What output needs of a mesh: kind 'Q8'/'Q4', coords (n,2) mm, elements (m,8|4),
+    and each boundary's nodes sorted along it."""
+
+    kind: str
+    coords: np.ndarray
+    elements: np.ndarray
+    boundary_nodes: dict[str, np.ndarray]
+
+    @classmethod
+    def from_core(cls, mesh: Any) -> "MeshInfo":
+        return cls(mesh.kind, np.asarray(mesh.coords, float), np.asarray(mesh.elements, np.int64),
+                   {b: np.asarray(mesh.boundary_nodes(b), np.int64) for b in mesh.boundary_names})
+
+
+@dataclass(frozen=True, eq=False)
+class BodyResult:
+    """Fields of one body at every increment (shapes in the module docstring)."""
+
+    name: str
+    u: np.ndarray
+    T: np.ndarray
+    stress: np.ndarray
+    flux: np.ndarray
+    reaction: np.ndarray
+
+
+class Results:
+    """One ``Problem.solve`` result plus the scene name, the meshes and output settings.
+
+    ``mu_label`` is the folder label (``mu_<label>``); ``profiles`` lists the
+    (body, boundary) profiles to write and plot; ``setup_timings`` are the
+    stage times of ``Problem.setup`` (shared by all friction cases)."""
+
+    def __init__(self, data: Mapping[str, Any], scene: str, meshes: Mapping[str, MeshInfo], *,
+                 mu_label: str | None = None, setup_timings: Mapping[str, float] | None = None,
+                 profiles: Sequence[tuple[str, str]] = ()) -> None:
+        miss = [k for k in sorted(_KNOWN) if k not in data]
+        if miss:
+            raise ValueError(f"solve result lacks keys: {', '.join(miss)}")
+        self.scene = str(scene)
+        self.mu = float(data["mu"])
+        self.mu_label = mu_label if mu_label is not None else repr(self.mu)
+        self.increments = int(data["increments"])
+        self.load_factor = _arr(data, "load_factor", float)
+        self.pair_x = _arr(data, "pair_x", float)
+        self.pair_y = _arr(data, "pair_y", float)
+        K, p = len(self.load_factor), len(self.pair_x)
+        _shape("load_factor", self.load_factor, (self.increments,))
+        _shape("pair_y", self.pair_y, (p,))
+        for k in PAIR_KEYS:
+            a = _arr(data, k, float)
+            _shape(k, a, (K, p))
+            setattr(self, k, a)
+        self.status = _arr(data, "status", np.int8)
+        _shape("status", self.status, (K, p))
+        for k, dt in INC_KEYS.items():
+            a = _arr(data, k, dt)
+            _shape(k, a, (K,))
+            setattr(self, k, a)
+        self.bodies: list[BodyResult] = []
+        for i, b in enumerate(data["bodies"]):
+            name = str(b["name"])
+            f = {k: np.asarray(b[k], dtype=float) for k in (*BODY_KEYS, "reaction")}
+            n = f["T"].shape[1] if f["T"].ndim == 2 else -1
+            for k, tail in BODY_KEYS.items():
+                _shape(f"bodies[{i}].{k}", f[k], (K, n, *tail))
+            _shape(f"bodies[{i}].reaction", f["reaction"], (K, 2))
+            self.bodies.append(BodyResult(name, **f))
+        self.timings = {str(k): float(v) for k, v in dict(data["timings"]).items()}
+        self.setup_timings = {str(k): float(v) for k, v in dict(setup_timings or {}).items()}
+        self.meshes = dict(meshes)
+        for b in self.bodies:
+            m = self.meshes.get(b.name)
+            if m is not None and len(m.coords) != b.T.shape[1]:
+                raise ValueError(f"mesh of body '{b.name}' has {len(m.coords)} nodes, "
+                                 f"results have {b.T.shape[1]}")
+        self.profiles = tuple((str(a), str(c)) for a, c in profiles)
+        self.extra = {k: v for k, v in data.items() if k not in _KNOWN}
+
+    # ------------------------------------------------------------------ access
+    @property
+    def n_pairs(self) -> int:
+        return len(self.pair_x)
+
+    def body(self, name: str) -> BodyResult:
+        for b in self.bodies:
+            if b.name == name:
+                return b
+        raise KeyError(f"no body '{name}' (bodies: {', '.join(b.name for b in self.bodies)})")
+
+    def stage_timings(self) -> dict[str, float]:
+        """Seconds per stage: setup stages from ``Problem.setup``, the rest from ``solve``."""
+        return {**self.timings, **self.setup_timings}
+
+    def profile(self, body: str, boundary: str, k: int = -1) -> dict[str, np.ndarray]:
+        """x, y, u_x, u_y (mm), T (degC) of a boundary's nodes at increment index k
+        (default the last), sorted along the boundary starting from its lower-left end."""
+        m = self.meshes[body]
+        nodes = m.boundary_nodes[boundary]
+        X = m.coords[nodes]
+        if len(nodes) > 1 and tuple(X[-1]) < tuple(X[0]):
+            nodes, X = nodes[::-1], X[::-1]
+        b = self.body(body)
+        return {"x": X[:, 0], "y": X[:, 1], "u_x": b.u[k, nodes, 0], "u_y": b.u[k, nodes, 1],
+                "T": b.T[k, nodes]}
+
+    # ------------------------------------------------------------- derived
+    @property
+    def total_normal_force(self) -> np.ndarray:
+        """Sum of the pair normal forces P per increment, (K,) N/mm."""
+        return self.P.sum(axis=1)
+
+    @property
+    def peak_pressure(self) -> float | None:
+        """Largest contact pressure at the final increment, MPa (None without pairs)."""
+        return float(self.pressure[-1].max()) if self.n_pairs else None
+
+    @property
+    def peak_pressure_x(self) -> float | None:
+        """x (mm) of the pair carrying :attr:`peak_pressure`."""
+        return float(self.pair_x[np.argmax(self.pressure[-1])]) if self.n_pairs else None
+
+    def stick_extent(self, k: int = -1) -> float | None:
+        """Largest x (mm) of the contiguous stick zone that contains the pair at x = 0,
+        at increment index k (default the last); None if that pair is not sticking
+        or there is no pair at x = 0. Contiguity is along x."""
+        if not self.n_pairs:
+            return None
+        x = self.pair_x
+        tol = 1e-9 * max(float(np.ptp(x)), 1.0)
+        order = np.argsort(x, kind="stable")
+        xs, st = x[order], self.status[k][order]
+        at0 = np.flatnonzero(np.abs(xs) <= tol)
+        if len(at0) == 0 or not np.all(st[at0] == 1):
+            return None
+        # first non-stick pair beyond x = 0; the zone ends just before it
+        beyond = np.flatnonzero((st != 1) & (np.arange(len(xs)) > at0[-1]))
+        end = beyond[0] - 1 if len(beyond) else len(xs) - 1
+        return float(xs[end])
+
+    @property
+    def first_contact_increment(self) -> int | None:
+        """1-based increment at which some pair first closes (status stick or slip)."""
+        closed = np.flatnonzero((self.status != 0).any(axis=1))
+        return int(closed[0]) + 1 if len(closed) else None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The solve dict this object wraps (arrays shared, not copied)."""
+        d: dict[str, Any] = {"mu": self.mu, "increments": self.increments,
+                             "load_factor": self.load_factor, "pair_x": self.pair_x,
+                             "pair_y": self.pair_y, "status": self.status,
+                             "timings": dict(self.timings)}
+        for k in (*PAIR_KEYS, *INC_KEYS):
+            d[k] = getattr(self, k)
+        d["bodies"] = [{"name": b.name, "u": b.u, "T": b.T, "stress": b.stress, "flux": b.flux,
+                        "reaction": b.reaction} for b in self.bodies]
+        d.update(self.extra)
+        return d
+
+    # --------------------------------------------------------------- storage
+    def save(self, path: str | Path) -> tuple[Path, Path]:
+        """Write ``<path>.npz`` (arrays) and ``<path>.json`` (everything else); lossless."""
+        base = _base(path)
+        arrays: dict[str, np.ndarray] = {}
+        d = self.to_dict()
+        for k in ("load_factor", "pair_x", "pair_y", "status", *PAIR_KEYS, *INC_KEYS):
+            arrays[k] = np.asarray(d[k])
+        for i, b in enumerate(self.bodies):
+            for k in (*BODY_KEYS, "reaction"):
+                arrays[f"body{i}.{k}"] = getattr(b, k)
+        meshes = []
+        for i, (name, m) in enumerate(self.meshes.items()):
+            arrays[f"mesh{i}.coords"] = m.coords
+            arrays[f"mesh{i}.elements"] = m.elements
+            for j, nodes in enumerate(m.boundary_nodes.values()):
+                arrays[f"mesh{i}.boundary{j}"] = nodes
+            meshes.append({"name": name, "kind": m.kind, "boundaries": list(m.boundary_nodes)})
+        extra_json, extra_arrays = {}, []
+        for k, v in self.extra.items():
+            if isinstance(v, np.ndarray):
+                arrays[f"extra.{k}"] = v
+                extra_arrays.append(k)
+            else:
+                extra_json[k] = v
+        meta = {"format": _FORMAT, "version": 1, "scene": self.scene, "mu": self.mu,
+                "mu_label": self.mu_label, "increments": self.increments,
+                "timings": self.timings, "setup_timings": self.setup_timings,
+                "bodies": [b.name for b in self.bodies], "meshes": meshes,
+                "profiles": [list(p) for p in self.profiles],
+                "extra": extra_json, "extra_arrays": extra_arrays}
+        npz, js = base.with_name(base.name + ".npz"), base.with_name(base.name + ".json")
+        with open(npz, "wb") as f:
+            np.savez_compressed(f, **arrays)
+        js.write_text(json.dumps(meta, indent=1, default=_json_default) + "\n")
+        return npz, js
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Results":
+        """Read what :meth:`save` wrote (``path`` with or without ``.npz``/``.json``)."""
+        base = _base(path)
+        meta = json.loads(base.with_name(base.name + ".json").read_text())
+        if meta.get("format") != _FORMAT:
+            raise ValueError(f"{base}.json is not a thermocontact results file")
+        with np.load(base.with_name(base.name + ".npz"), allow_pickle=False) as z:
+            a = {k: z[k] for k in z.files}
+        data: dict[str, Any] = {k: a[k] for k in ("load_factor", "pair_x", "pair_y", "status",
+                                                  *PAIR_KEYS, *INC_KEYS)}
+        data.update(mu=meta["mu"], increments=meta["increments"], timings=meta["timings"])
+        data["bodies"] = [{"name": n, **{k: a[f"body{i}.{k}"] for k in (*BODY_KEYS, "reaction")}}
+                          for i, n in enumerate(meta["bodies"])]
+        data.update(meta["extra"])
+        for k in meta["extra_arrays"]:
+            data[k] = a[f"extra.{k}"]
+        meshes = {m["name"]: MeshInfo(m["kind"], a[f"mesh{i}.coords"], a[f"mesh{i}.elements"],
+                                      {b: a[f"mesh{i}.boundary{j}"]
+                                       for j, b in enumerate(m["boundaries"])})
+                  for i, m in enumerate(meta["meshes"])}
+        return cls(data, meta["scene"], meshes, mu_label=meta["mu_label"],
+                   setup_timings=meta["setup_timings"],
+                   profiles=[tuple(p) for p in meta["profiles"]])
+
+    def __repr__(self) -> str:
+        return (f"Results(scene={self.scene!r}, mu={self.mu!r}, increments={self.increments}, "
+                f"pairs={self.n_pairs}, bodies={[b.name for b in self.bodies]})")
+
+
+def _arr(d: Mapping[str, Any], k: str, dtype) -> np.ndarray:
+    return np.asarray(d[k]).astype(dtype, copy=False)
+
+
+def _shape(name: str, a: np.ndarray, want: tuple[int, ...]) -> None:
+    if a.shape != want:
+        raise ValueError(f"solve result '{name}' has shape {a.shape}, expected {want}")
+
+
+def _base(path: str | Path) -> Path:
+    p = Path(path)
+    return p.with_suffix("") if p.suffix in (".npz", ".json") else p
+
+
+def _json_default(x: Any) -> Any:
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    raise TypeError(f"cannot store {type(x).__name__} in results json")
+
+
+def finite_or_none(x: float | None) -> float | None:
+    """JSON has no NaN/inf: map them to null."""
+    return None if x is None or not math.isfinite(x) else float(x)
