@@ -56,7 +56,11 @@ def run_scene(scene_or_path: Scene | str | Path,
                 folder = write_case(r, out, fields=fields, figures=figures)
             results.append(r)
             if on_case is not None:
-                on_case(r, folder)
+                if hasattr(bar, "external_write_mode"):
+                    with bar.external_write_mode():  # keep printed lines off the bar
+                        on_case(r, folder)
+                else:
+                    on_case(r, folder)
     finally:
         if hasattr(bar, "close"):
             bar.close()

@@ -341,7 +341,10 @@ impl Problem {
         let mut slip: Vec<f64> = (0..p).map(|i| delta[2 * i + 1] - dt_prev[i]).collect();
         let mut fric_slip = vec![None; p];
         for (j, &i) in lay.fric.iter().enumerate() {
-            let v = sol.z[p + j] - w[lay.sminus(j)];
+            let mut v = sol.z[p + j] - w[lay.sminus(j)];
+            if v.abs() <= 1e-12 * delta.iter().fold(1e-300f64, |a, d| a.max(d.abs())) {
+                v = 0.0; // round-off of a degenerate basic D_T: the pair sticks
+            }
             slip[i] = v;
             fric_slip[i] = Some(v);
         }
@@ -351,7 +354,7 @@ impl Problem {
                 if !sol.basis[i] {
                     Status::Open
                 } else if let Some(v) = fric_slip[i] {
-                    if v != 0.0 { Status::Slip } else { Status::Stick }
+                    if v.abs() > 1e-12 * dscale { Status::Slip } else { Status::Stick }
                 } else if mu > 0.0 || slip[i].abs() <= 1e-12 * dscale {
                     Status::Stick
                 } else {
