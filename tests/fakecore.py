@@ -18,7 +18,7 @@ FAKE = True
 
 
 class ThermocontactError(Exception): ...
-class InputError(ThermocontactError, ValueError): ...
+class InputError(ThermocontactError): ...
 class MaterialError(InputError): ...
 class MeshError(InputError): ...
 class BoundaryError(InputError): ...
@@ -182,8 +182,11 @@ class Body:
 
 
 class Problem:
-    def __init__(self, bodies):
+    def __init__(self, bodies, memory_limit_mb=2048.0):
+        if not memory_limit_mb > 0:
+            raise InputError("memory_limit_mb must be > 0")
         self.bodies = list(bodies)
+        self.memory_limit_mb = memory_limit_mb
         self.pairs: list[dict] = []
 
     def add_pairs(self, body1, nodes1, body2, nodes2, normals, gaps,
@@ -204,9 +207,13 @@ class Problem:
         return sum(len(p["nodes1"]) for p in self.pairs)
 
     def setup(self):
-        return {"assembly": 0.001, "factorization": 0.002, "condensation": 0.003}
+        return {"assembly": 0.001, "factorization": 0.002, "condensation": 0.003, "thermal": True}
 
     def solve(self, mu, increments, options=None):
+        known = {"max_pivots", "max_restarts", "warm_start", "pairing", "verify_tol"}
+        bad = set(options or {}) - known
+        if bad:
+            raise InputError(f"unknown solver option '{bad.pop()}'")
         K, p = increments, self.n_pairs
         lf = np.arange(1, K + 1) / K
         X = np.concatenate([self.bodies[g["body1"]].mesh.coords[g["nodes1"]] for g in self.pairs]) \
@@ -236,6 +243,7 @@ class Problem:
             pivots=np.full(K, 3, dtype=np.int64), restarts=np.zeros(K, dtype=np.int64),
             warm=np.ones(K, dtype=bool), residual=np.full(K, 1e-12),
             thermal_violations=np.zeros(K, dtype=np.int64), bodies=bodies,
+            support_residual=np.zeros(K), lcp_size=3 * p, friction_rows=p, thermal_rows=p,
             timings=dict(assembly=0.0, factorization=0.0, condensation=0.0,
                          lcp_build=0.001, lcp=0.002, recovery=0.001),
         )

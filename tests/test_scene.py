@@ -50,7 +50,7 @@ GOOD = {
     },
     "load": {"increments": 3},
     "solver": {"method": "lemke", "max_pivots": 1000, "max_restarts": 5, "warm_start": True,
-               "pairing": True, "memory_limit_mb": 512.0},
+               "pairing": True, "memory_limit_mb": 512.0, "verify_tol": 1e-8},
     "output": {"profiles": ["base.top"], "fields": False, "figures": True},
 }
 
@@ -99,7 +99,8 @@ def test_good_scene_loads():
     assert s.body("plate").displacement[0].ramp is False
     assert s.body("plate").convection[0].ramp is False
     assert s.solver.options() == {"warm_start": True, "pairing": True, "max_pivots": 1000,
-                                  "max_restarts": 5, "memory_limit_mb": 512.0}
+                                  "max_restarts": 5, "verify_tol": 1e-8}
+    assert s.solver.memory_limit_mb == 512.0  # a Problem constructor argument
     assert s.output.profiles == (("base", "top"),)
 
 
@@ -245,6 +246,7 @@ CASES = [
     (lambda d: set_(d, ["solver", "max_pivots"], 0), "solver.max_pivots", ">= 1"),
     (lambda d: set_(d, ["solver", "max_restarts"], -1), "solver.max_restarts", ">= 0"),
     (lambda d: set_(d, ["solver", "memory_limit_mb"], 0), "solver.memory_limit_mb", "> 0"),
+    (lambda d: set_(d, ["solver", "verify_tol"], -1e-9), "solver.verify_tol", "> 0"),
     (lambda d: set_(d, ["solver", "warm_start"], "true"), "solver.warm_start", "true or false"),
     (lambda d: set_(d, ["output", "profiles"], ["base"]), "output.profiles[0]", "body.boundary"),
     (lambda d: set_(d, ["output", "profiles"], ["bass.top"]), "output.profiles[0]", "unknown body"),

@@ -13,7 +13,7 @@ __version__: str
 
 # --- exception hierarchy ---------------------------------------------------
 class ThermocontactError(Exception): ...
-class InputError(ThermocontactError, ValueError): ...
+class InputError(ThermocontactError): ...
 class MaterialError(InputError): ...
 class MeshError(InputError): ...
 class BoundaryError(InputError): ...
@@ -66,6 +66,8 @@ class Mesh:
     def boundary_edges(self, name: str) -> NDArray[np.int64]: ...
     def boundary_nodes(self, name: str) -> NDArray[np.int64]:
         """Unique nodes of a boundary, sorted by arc position along it."""
+    def boundary_normals(self, name: str) -> NDArray[np.float64]:
+        """Averaged outward unit normals at the nodes of ``boundary_nodes(name)``, (n, 2)."""
 
 class Material:
     def __init__(self, E: float, nu: float, k: float, alpha: float) -> None: ...
@@ -108,7 +110,7 @@ class Body:
 class Problem:
     """Bodies plus node-to-node contact pairs; setup factorises and condenses once."""
 
-    def __init__(self, bodies: Sequence[Body]) -> None: ...
+    def __init__(self, bodies: Sequence[Body], memory_limit_mb: float = 2048.0) -> None: ...
     def add_pairs(
         self,
         body1: int,
@@ -131,5 +133,5 @@ class Problem:
         """Solve the load increments k = 1..increments (load factor k/increments).
 
         options: max_pivots (int), max_restarts (int), warm_start (bool, True),
-        pairing (bool, True), memory_limit_mb (float, 2048).
+        pairing (bool, True), verify_tol (float, 1e-9). Unknown keys raise InputError.
         Returns a dict: see python/thermocontact/results.py for the keys."""

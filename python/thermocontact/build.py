@@ -206,7 +206,8 @@ def _list(idx: np.ndarray, X: np.ndarray, ids: np.ndarray, limit: int = 10) -> s
 def build(scene: Scene) -> Built:
     """Create the core bodies and the Problem with every contact pair set added."""
     bodies = [make_body(b, scene.materials) for b in scene.bodies]
-    problem = _core.Problem(bodies)
+    lim = scene.solver.memory_limit_mb
+    problem = _core.Problem(bodies) if lim is None else _core.Problem(bodies, lim)
     pairs = []
     for i, ps in enumerate(scene.contact.pairs):
         pair = _pair_set(scene, bodies, ps, f"contact.pairs[{i}]")

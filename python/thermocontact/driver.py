@@ -35,7 +35,8 @@ def run_scene(scene_or_path: Scene | str | Path,
     fields = scene.output.fields if fields is None else fields
 
     built: Built = build(scene)
-    setup_t = built.problem.setup()
+    # setup() also reports non-timing facts (e.g. 'thermal': bool): keep the seconds
+    setup_t = {k: v for k, v in built.problem.setup().items() if isinstance(v, float)}
     meshes = {b.name: MeshInfo.from_core(b.mesh) for b in built.bodies}
     fr = scene.contact.friction
     cases = list(zip(fr.mu, fr.labels))

@@ -225,11 +225,13 @@ class SolverSpec:
     warm_start: bool = True
     pairing: bool = True
     memory_limit_mb: float | None = None
+    verify_tol: float | None = None
 
     def options(self) -> dict[str, Any]:
-        """The ``options`` dict for ``Problem.solve`` (unset limits left to the core)."""
+        """The ``options`` dict for ``Problem.solve`` (unset limits left to the core).
+        ``memory_limit_mb`` is not among them: it goes to the ``Problem`` constructor."""
         o: dict[str, Any] = {"warm_start": self.warm_start, "pairing": self.pairing}
-        for k in ("max_pivots", "max_restarts", "memory_limit_mb"):
+        for k in ("max_pivots", "max_restarts", "verify_tol"):
             if getattr(self, k) is not None:
                 o[k] = getattr(self, k)
         return o
@@ -507,7 +509,8 @@ def _build(d: Any, source: str, base: Path, mu_literals: list[str] | None) -> Sc
     load = LoadSpec(v.int_(ld["increments"], "load.increments", ge=1) if "increments" in ld else 1)
 
     so = v.table(d.get("solver", {}), "solver",
-                 ("method", "max_pivots", "max_restarts", "warm_start", "pairing", "memory_limit_mb"))
+                 ("method", "max_pivots", "max_restarts", "warm_start", "pairing", "memory_limit_mb",
+                  "verify_tol"))
     solver = SolverSpec(
         method=v.str_(so["method"], "solver.method", ("lemke",)) if "method" in so else "lemke",
         max_pivots=v.int_(so["max_pivots"], "solver.max_pivots", ge=1) if "max_pivots" in so else None,
@@ -516,6 +519,7 @@ def _build(d: Any, source: str, base: Path, mu_literals: list[str] | None) -> Sc
         warm_start=v.bool_(so, "warm_start", "solver", True),
         pairing=v.bool_(so, "pairing", "solver", True),
         memory_limit_mb=v.opt_num(so, "memory_limit_mb", "solver", gt=0.0),
+        verify_tol=v.opt_num(so, "verify_tol", "solver", gt=0.0),
     )
 
     ou = v.table(d.get("output", {}), "output", ("profiles", "fields", "figures"))

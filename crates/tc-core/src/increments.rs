@@ -87,6 +87,8 @@ pub struct Increment {
     pub pivots: usize,
     pub restarts: usize,
     pub start: StartKind,
+    /// Wall time of this increment's LCP solve (s).
+    pub lcp_seconds: f64,
     pub residual: f64,
     /// Pairs where a thermal variable came out negative (body 1 not hotter, ERRATA item 9).
     pub thermal_violations: Vec<usize>,
@@ -232,9 +234,11 @@ impl Problem {
             let t2 = Instant::now();
             let start = if opt.warm_start { basis.as_deref() } else { None };
             let sol = lcp::solve(&Lcp { m: &m, r: &r, groups: &groups }, start, &opt.lcp).map_err(|failure| self.lcp_error(k, &lay, failure, mu, &lt.h))?;
-            timings.lcp += t2.elapsed().as_secs_f64();
+            let lcp_seconds = t2.elapsed().as_secs_f64();
+            timings.lcp += lcp_seconds;
             let t3 = Instant::now();
-            let inc = self.recover(k, lam, mu, &lay, &sol, &lt, &mut dt_prev)?;
+            let mut inc = self.recover(k, lam, mu, &lay, &sol, &lt, &mut dt_prev)?;
+            inc.lcp_seconds = lcp_seconds;
             timings.recovery += t3.elapsed().as_secs_f64();
             basis = Some(sol.basis);
             out.push(inc);
@@ -431,6 +435,7 @@ impl Problem {
             pivots: sol.pivots,
             restarts: sol.restarts,
             start: sol.start,
+            lcp_seconds: 0.0,
             residual: sol.residual,
             thermal_violations,
         })
