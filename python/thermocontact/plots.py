@@ -160,7 +160,8 @@ def _map_figure(r: Results, extra_w: float) -> Figure:
     W = 5.2  # inches for the axes of a wide model
     H = float(np.clip(W * a, 2.0, 7.0))
     W = float(np.clip(H / a, 2.5, 5.2)) if a > 0 else W
-    return _figure(figsize=(W + extra_w, H + 1.3), layout="constrained")
+    # at least 4.8 in wide so that the two-line titles fit above a tall model
+    return _figure(figsize=(max(W + extra_w, 4.8), H + 1.3), layout="constrained")
 
 
 def case_figures(r: Results, out: str | Path) -> list[Path]:
