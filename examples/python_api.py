@@ -1,8 +1,9 @@
 """Build a scene in Python, solve it for two friction coefficients and plot the result.
 
-A 10 x 5 mm steel block, heated on top and pressed down with 5 MPa, rests on a
-rigid plane held at 0 degC. Its vertical position is fixed only by the contact
-(free rigid-body mode "ty"). Run from the repository root:
+A 10 x 5 mm steel block (half model, x = 0 symmetry), heated on top to 100 degC
+and pushed 2 microns down there, rests on a rigid plane held at 0 degC: heat
+flows where the block touches the plane, and friction holds back the thermal
+expansion. Run from the repository root:
 
     python examples/python_api.py
 """
@@ -21,11 +22,10 @@ scene = Scene.from_dict({
     "bodies": {
         "block": {
             "material": "steel",
-            "free_modes": ["ty"],
             "mesh": {"type": "rectangle", "x": [0.0, 10.0], "y": [0.0, 5.0], "nx": 10, "ny": 5},
-            "displacement": [{"boundary": "left", "x": 0.0}],            # symmetry
-            "traction": [{"boundary": "top", "pressure": 5.0}],          # MPa, ramped
-            "temperature": [{"boundary": "top", "value": 100.0}],        # degC, ramped
+            "displacement": [{"boundary": "left", "x": 0.0},                         # symmetry
+                             {"boundary": "top", "y": -2e-3, "ramp": True}],         # mm
+            "temperature": [{"boundary": "top", "value": 100.0}],                    # degC, ramped
         },
     },
     "rigid": {"floor": {"shape": "plane", "point": [0.0, 0.0], "normal": [0.0, 1.0],

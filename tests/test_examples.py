@@ -61,3 +61,28 @@ def test_check_builds_every_scene():
     for name in ("example1", "example1_long", "example2", "hertz"):
         b = build(load_scene(SCENES / f"{name}.toml"))
         assert b.problem.n_pairs == b.n_pairs > 0
+
+
+@pytest.mark.xfail(reason="core: paired Lemke cycles when a body with a free rigid mode is in "
+                          "thermal contact with a rigid body at fixed temperature", strict=False)
+def test_free_mode_with_thermal_rigid_contact():
+    """A block held only by its contact (free ty), pressed by 5 MPa and heated on top,
+    on a rigid floor held at 0 degC. Solves with pairing=False or an adiabatic floor."""
+    from thermocontact.scene import Scene
+
+    scene = Scene.from_dict({
+        "scene": {"name": "heated_block"},
+        "materials": {"steel": {"E": E, "nu": NU, "k": 0.052, "alpha": ALPHA}},
+        "bodies": {"block": {
+            "material": "steel", "free_modes": ["ty"],
+            "mesh": {"type": "rectangle", "x": [0.0, 10.0], "y": [0.0, 5.0], "nx": 10, "ny": 5},
+            "displacement": [{"boundary": "left", "x": 0.0}],
+            "traction": [{"boundary": "top", "pressure": 5.0}],
+            "temperature": [{"boundary": "top", "value": 100.0}]}},
+        "rigid": {"floor": {"shape": "plane", "point": [0.0, 0.0], "normal": [0.0, 1.0],
+                            "temperature": 0.0}},
+        "contact": {"pairs": [{"body1": "block", "boundary1": "bottom", "rigid": "floor"}]},
+        "load": {"increments": 1},
+    })
+    (r,) = run_scene(scene, progress=False)
+    assert r.total_normal_force[-1] == pytest.approx(50.0, rel=1e-6)  # 5 MPa x 10 mm
