@@ -72,11 +72,17 @@ def rigid_top(b, pb, gap=0.0, temperature=0.0):
     return top
 
 
-def test_pivot_limit_is_a_typed_error_naming_the_increment():
-    b = plate()
+def heated_plate(**kw):
+    """Example 1: the plate heated from below against a rigid body at 0 degC."""
+    b = plate(**kw)
     b.temperature("bottom", 100.0)
     pb = c.Problem([b])
     rigid_top(b, pb)
+    return pb
+
+
+def test_pivot_limit_is_a_typed_error_naming_the_increment():
+    pb = heated_plate()
     with pytest.raises(c.PivotLimit, match="increment 1"):
         pb.solve(0.3, 10, {"max_pivots": 2})
 
@@ -107,10 +113,7 @@ def test_no_equilibrium_when_tangential_load_exceeds_friction():
 
 
 def test_unknown_option_and_bad_increments():
-    b = plate()
-    b.temperature("bottom", 100.0)
-    pb = c.Problem([b])
-    rigid_top(b, pb)
+    pb = heated_plate()
     with pytest.raises(c.InputError, match="unknown solver option 'max_pivot'"):
         pb.solve(0.1, 10, {"max_pivot": 3})
     with pytest.raises(c.InputError, match="increments"):
@@ -121,7 +124,6 @@ def test_unknown_option_and_bad_increments():
 
 def test_memory_limit_rejected_before_allocating():
     b = plate(nx=40)
-    b.temperature("bottom", 100.0)
     pb = c.Problem([b], memory_limit_mb=0.5)
     rigid_top(b, pb)
     with pytest.raises(c.MemoryLimitError, match="memory limit"):
@@ -129,10 +131,7 @@ def test_memory_limit_rejected_before_allocating():
 
 
 def test_example1_contact_invariants_and_equilibrium():
-    b = plate()
-    b.temperature("bottom", 100.0)
-    pb = c.Problem([b])
-    rigid_top(b, pb)
+    pb = heated_plate()
     r = pb.solve(0.3, 10)
     P, S, st = r["P"], r["S_T"], r["status"]
     assert (r["residual"] <= 1e-9).all()

@@ -5,7 +5,7 @@
 use faer::sparse::{SparseColMat, Triplet};
 use nalgebra::SVector;
 
-use crate::element::{element_matrices, stress_flux, Q4, Q8, Shape};
+use crate::element::{element_matrices, stress_flux, Shape, Q4, Q8};
 use crate::error::{Error, Result};
 use crate::material::Material;
 use crate::mesh::{ElementKind, Mesh};
@@ -37,7 +37,8 @@ fn assemble_kind<S: Shape<N>, const N: usize, const M: usize>(body: &str, mesh: 
     let mut tt = Vec::with_capacity(ne * N * N);
     for e in 0..ne {
         let x = gather::<N>(mesh, e);
-        let em = element_matrices::<S, N, M>(&x, mat, order).map_err(|det_j| Error::BadElement { body: body.to_string(), element: e, det_j })?;
+        let em =
+            element_matrices::<S, N, M>(&x, mat, order).map_err(|det_j| Error::BadElement { body: body.to_string(), element: e, det_j })?;
         let el = mesh.element(e);
         let dof = |i: usize| 2 * el[i / 2] + i % 2;
         for j in 0..M {
@@ -65,7 +66,12 @@ pub fn assemble(body: &str, mesh: &Mesh, mat: &Material, order: usize) -> Result
     }
 }
 
-fn recover_kind<S: Shape<N>, const N: usize, const M: usize>(mesh: &Mesh, mat: &Material, u: &[f64], t: &[f64]) -> (Vec<[f64; 4]>, Vec<[f64; 2]>) {
+fn recover_kind<S: Shape<N>, const N: usize, const M: usize>(
+    mesh: &Mesh,
+    mat: &Material,
+    u: &[f64],
+    t: &[f64],
+) -> (Vec<[f64; 4]>, Vec<[f64; 2]>) {
     let n = mesh.n_nodes();
     let mut s = vec![[0.0; 4]; n];
     let mut q = vec![[0.0; 2]; n];

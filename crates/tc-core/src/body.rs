@@ -296,12 +296,16 @@ impl Body {
             match bc {
                 Bc::Displacement { nodes, comp, value } => {
                     for &v in nodes {
-                        set_once(&mut upres[2 * v + comp], *value, || format!("body '{name}': node {v}: displacement {} prescribed twice with different values", ["x", "y"][*comp]))?;
+                        set_once(&mut upres[2 * v + comp], *value, || {
+                            format!("body '{name}': node {v}: displacement {} prescribed twice with different values", ["x", "y"][*comp])
+                        })?;
                     }
                 }
                 Bc::Temperature { nodes, value } => {
                     for &v in nodes {
-                        set_once(&mut tpres[v], *value, || format!("body '{name}': node {v}: temperature prescribed twice with different values"))?;
+                        set_once(&mut tpres[v], *value, || {
+                            format!("body '{name}': node {v}: temperature prescribed twice with different values")
+                        })?;
                     }
                 }
                 Bc::Traction { boundary, tx, ty } => {

@@ -132,9 +132,8 @@ pub fn operators(bodies: &[Body], flex: &[Flexibility], local: &[Vec<usize>], pa
         }
     }
     let wmax = (0..p).fold(0.0f64, |m, i| m.max(w[(2 * i, 2 * i)]).max(w[(2 * i + 1, 2 * i + 1)]));
-    let tangent_blocked = (0..p)
-        .map(|i| w[(2 * i + 1, 2 * i + 1)] <= 1e-10 * wmax && (0..modes.len()).all(|m| a[(2 * i + 1, m)].abs() <= 1e-10))
-        .collect();
+    let tangent_blocked =
+        (0..p).map(|i| w[(2 * i + 1, 2 * i + 1)] <= 1e-10 * wmax && (0..modes.len()).all(|m| a[(2 * i + 1, m)].abs() <= 1e-10)).collect();
     Operators { w, c, a, t, thermal: th, tangent_blocked }
 }
 

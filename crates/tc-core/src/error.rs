@@ -62,37 +62,29 @@ impl fmt::Display for Error {
             }
             Error::NonFinite { what, index } => write!(f, "{what}: non-finite value at index {index}"),
             Error::Mesh { reason } => write!(f, "mesh: {reason}"),
-            Error::BadElement { body, element, det_j } => write!(
-                f,
-                "body '{body}': element {element} is degenerate or inverted (Jacobian {det_j:.3e} at a Gauss point)"
-            ),
-            Error::UnknownBoundary { body, boundary, known } => write!(
-                f,
-                "body '{body}': unknown boundary '{boundary}' (known: {})",
-                known.join(", ")
-            ),
+            Error::BadElement { body, element, det_j } => {
+                write!(f, "body '{body}': element {element} is degenerate or inverted (Jacobian {det_j:.3e} at a Gauss point)")
+            }
+            Error::UnknownBoundary { body, boundary, known } => {
+                write!(f, "body '{body}': unknown boundary '{boundary}' (known: {})", known.join(", "))
+            }
             Error::Input { what } => write!(f, "{what}"),
-            Error::FreeRigidModes { body, modes } => write!(
-                f,
-                "body '{body}': the supports leave rigid-body motion free ({modes}); constrain it or declare it with free_modes"
-            ),
-            Error::ConstrainedRigidMode { body, mode } => write!(
-                f,
-                "body '{body}': rigid-body motion '{}' is declared free but the supports constrain it",
-                mode.name()
-            ),
-            Error::FreeTemperature { body } => write!(
-                f,
-                "body '{body}': the temperature is not determined (no prescribed temperature or convection on any boundary)"
-            ),
+            Error::FreeRigidModes { body, modes } => {
+                write!(f, "body '{body}': the supports leave rigid-body motion free ({modes}); constrain it or declare it with free_modes")
+            }
+            Error::ConstrainedRigidMode { body, mode } => {
+                write!(f, "body '{body}': rigid-body motion '{}' is declared free but the supports constrain it", mode.name())
+            }
+            Error::FreeTemperature { body } => {
+                write!(f, "body '{body}': the temperature is not determined (no prescribed temperature or convection on any boundary)")
+            }
             Error::Factorization { body, matrix, detail } => {
                 write!(f, "body '{body}': Cholesky factorisation of {matrix} failed: {detail}")
             }
             Error::Pair { pair, reason } => write!(f, "contact pair {pair}: {reason}"),
-            Error::MemoryLimit { needed_mb, limit_mb } => write!(
-                f,
-                "the dense condensed matrices need {needed_mb:.1} MB, above the memory limit of {limit_mb:.1} MB"
-            ),
+            Error::MemoryLimit { needed_mb, limit_mb } => {
+                write!(f, "the dense condensed matrices need {needed_mb:.1} MB, above the memory limit of {limit_mb:.1} MB")
+            }
             Error::Lcp { increment, failure, pairs } => {
                 write!(f, "increment {increment}: {failure}")?;
                 if !pairs.is_empty() {
@@ -100,11 +92,9 @@ impl fmt::Display for Error {
                 }
                 Ok(())
             }
-            Error::NoEquilibrium { increment, body, pairs, detail } => write!(
-                f,
-                "increment {increment}: no equilibrium exists for body '{body}': {detail} (pairs: {})",
-                list(pairs)
-            ),
+            Error::NoEquilibrium { increment, body, pairs, detail } => {
+                write!(f, "increment {increment}: no equilibrium exists for body '{body}': {detail} (pairs: {})", list(pairs))
+            }
             Error::Verification { increment, detail } => {
                 write!(f, "increment {increment}: solution failed verification: {detail}")
             }

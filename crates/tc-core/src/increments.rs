@@ -164,7 +164,10 @@ impl Problem {
                     return Err(Error::Pair { pair: i, reason: format!("node {} out of range for body '{}'", s.node, spec.name) });
                 }
                 if local[s.body][s.node] != usize::MAX {
-                    return Err(Error::Pair { pair: i, reason: format!("node {} of body '{}' is already in another pair", s.node, spec.name) });
+                    return Err(Error::Pair {
+                        pair: i,
+                        reason: format!("node {} of body '{}' is already in another pair", s.node, spec.name),
+                    });
                 }
                 local[s.body][s.node] = nodes[s.body].len();
                 nodes[s.body].push(s.node);
@@ -222,7 +225,8 @@ impl Problem {
             let lam = k as f64 / n as f64;
             let t1 = Instant::now();
             let ext: Vec<Fields> = self.bodies.iter().map(|b| b.solve(lam, None, None)).collect();
-            let ubar: Vec<Vec<f64>> = ext.iter().zip(&self.flex).map(|(f, fl)| fl.nodes.iter().flat_map(|&v| [f.u[2 * v], f.u[2 * v + 1]]).collect()).collect();
+            let ubar: Vec<Vec<f64>> =
+                ext.iter().zip(&self.flex).map(|(f, fl)| fl.nodes.iter().flat_map(|&v| [f.u[2 * v], f.u[2 * v + 1]]).collect()).collect();
             let tbar: Vec<Vec<f64>> = ext.iter().zip(&self.flex).map(|(f, fl)| fl.nodes.iter().map(|&v| f.t[v]).collect()).collect();
             let h: Vec<f64> = self.bodies.iter().flat_map(|b| b.mode_loads(lam)).collect();
             let lt = load_terms(&self.pairs, &self.local, &ubar, &tbar, h, lam);
@@ -233,7 +237,8 @@ impl Problem {
             }
             let t2 = Instant::now();
             let start = if opt.warm_start { basis.as_deref() } else { None };
-            let sol = lcp::solve(&Lcp { m: &m, r: &r, groups: &groups }, start, &opt.lcp).map_err(|failure| self.lcp_error(k, &lay, failure, mu, &lt.h))?;
+            let sol = lcp::solve(&Lcp { m: &m, r: &r, groups: &groups }, start, &opt.lcp)
+                .map_err(|failure| self.lcp_error(k, &lay, failure, mu, &lt.h))?;
             let lcp_seconds = t2.elapsed().as_secs_f64();
             timings.lcp += lcp_seconds;
             let t3 = Instant::now();
@@ -289,14 +294,23 @@ impl Problem {
             Error::NoEquilibrium {
                 increment: k,
                 body: bodies.iter().map(|&b| self.bodies[b].name().to_string()).collect::<Vec<_>>().join(", "),
-                pairs: cols.iter().map(|c| c.0).collect::<HashSet<_>>().into_iter().collect::<std::collections::BTreeSet<_>>().into_iter().collect(),
+                pairs: cols
+                    .iter()
+                    .map(|c| c.0)
+                    .collect::<HashSet<_>>()
+                    .into_iter()
+                    .collect::<std::collections::BTreeSet<_>>()
+                    .into_iter()
+                    .collect(),
                 detail,
             }
         };
         if nc == 0 {
             return Err(fail(format!("an external load {hn:.4e} acts on free rigid-body modes that no contact pair can resist")));
         }
-        let gm = Mat::<f64>::from_fn(nc, nc, |a, b| (0..nm).map(|m| cols[a].1[m] * cols[b].1[m]).sum::<f64>() + if a == b { 1e-14 } else { 0.0 });
+        let gm = Mat::<f64>::from_fn(nc, nc, |a, b| {
+            (0..nm).map(|m| cols[a].1[m] * cols[b].1[m]).sum::<f64>() + if a == b { 1e-14 } else { 0.0 }
+        });
         let gr: Vec<f64> = (0..nc).map(|a| (0..nm).map(|m| cols[a].1[m] * h[m] / hn).sum()).collect();
         let Ok(sol) = lcp::solve(&Lcp { m: &gm, r: &gr, groups: &[] }, None, &LcpOptions { verify_tol: 1e-7, ..Default::default() }) else {
             return Ok(()); // inconclusive; the main LCP decides
@@ -311,7 +325,16 @@ impl Problem {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn recover(&self, k: usize, lam: f64, mu: f64, lay: &Layout, sol: &lcp::LcpSolution, lt: &crate::contact::LoadTerms, dt_prev: &mut [f64]) -> Result<Increment> {
+    fn recover(
+        &self,
+        k: usize,
+        lam: f64,
+        mu: f64,
+        lay: &Layout,
+        sol: &lcp::LcpSolution,
+        lt: &crate::contact::LoadTerms,
+        dt_prev: &mut [f64],
+    ) -> Result<Increment> {
         let p = self.pairs.len();
         let nm = lay.n_modes;
         let w = &sol.w;
@@ -358,7 +381,11 @@ impl Problem {
                 if !sol.basis[i] {
                     Status::Open
                 } else if let Some(v) = fric_slip[i] {
-                    if v.abs() > 1e-12 * dscale { Status::Slip } else { Status::Stick }
+                    if v.abs() > 1e-12 * dscale {
+                        Status::Slip
+                    } else {
+                        Status::Stick
+                    }
                 } else if mu > 0.0 || slip[i].abs() <= 1e-12 * dscale {
                     Status::Stick
                 } else {
@@ -521,4 +548,3 @@ fn traction_recovery(bodies: &[Body], pairs: &[Pair]) -> Result<Vec<TractionReco
     }
     Ok(out)
 }
-

@@ -496,7 +496,9 @@ pub fn verify(m: &Mat<f64>, r: &[f64], w: &[f64], followers: &[bool]) -> (f64, V
             }
         }
     }
-    let kappa: Vec<f64> = (0..n).map(|j| (0..n).fold(0.0f64, |a, i| a.max(m[(i, j)].abs())).max(if (0..n).all(|i| m[(i, j)] == 0.0) { 1.0 } else { 0.0 })).collect();
+    let kappa: Vec<f64> = (0..n)
+        .map(|j| (0..n).fold(0.0f64, |a, i| a.max(m[(i, j)].abs())).max(if (0..n).all(|i| m[(i, j)] == 0.0) { 1.0 } else { 0.0 }))
+        .collect();
     let mut res = 0.0f64;
     let mut viol = Vec::new();
     for i in 0..n {
@@ -542,7 +544,9 @@ pub fn solve(lcp: &Lcp<'_>, start: Option<&[bool]>, opt: &LcpOptions) -> Result<
     }
     for i in (0..n).filter(|&i| follower[i]) {
         if let Some(j) = (0..n).find(|&j| !follower[j] && lcp.m[(i, j)] != 0.0) {
-            return Err(LcpFailure::Input { reason: format!("follower row {i} depends on non-follower column {j} (pairing needs block-triangular rows)") });
+            return Err(LcpFailure::Input {
+                reason: format!("follower row {i} depends on non-follower column {j} (pairing needs block-triangular rows)"),
+            });
         }
     }
     if let Some(s) = start {
@@ -584,7 +588,16 @@ pub fn solve(lcp: &Lcp<'_>, start: Option<&[bool]>, opt: &LcpOptions) -> Result<
             let w: Vec<f64> = ws.iter().zip(&dc).map(|(a, b)| a * b).collect();
             let (res, z, viol) = verify(lcp.m, lcp.r, &w, &follower);
             if res <= opt.verify_tol {
-                return Ok(LcpSolution { w, z, basis: st.basis_bits(), pivots: st.pivots, restarts, start, residual: res, follower_violations: viol });
+                return Ok(LcpSolution {
+                    w,
+                    z,
+                    basis: st.basis_bits(),
+                    pivots: st.pivots,
+                    restarts,
+                    start,
+                    residual: res,
+                    follower_violations: viol,
+                });
             }
             best = Some(res);
         }

@@ -59,7 +59,8 @@ impl Modes {
     pub fn new(coords: &[[f64; 2]]) -> Self {
         let n = coords.len() as f64;
         let c = coords.iter().fold([0.0, 0.0], |s, p| [s[0] + p[0] / n, s[1] + p[1] / n]);
-        let scale = coords.iter().map(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+        let scale =
+            coords.iter().map(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
         Modes { center: c, scale }
     }
     /// Displacement component `comp` (0 = x, 1 = y) at point `p` for a unit amplitude of `m`.
@@ -97,11 +98,8 @@ pub fn supports(body: &str, coords: &[[f64; 2]], constrained: &[bool], declared:
     let eig = g.symmetric_eigen();
     let n_free = eig.eigenvalues.iter().filter(|&&l| l <= tol).count();
     if n_free > declared.len() {
-        let undeclared: Vec<&str> = RigidMode::ALL
-            .iter()
-            .filter(|m| !declared.contains(m) && g[(m.index(), m.index())] <= tol)
-            .map(|m| m.name())
-            .collect();
+        let undeclared: Vec<&str> =
+            RigidMode::ALL.iter().filter(|m| !declared.contains(m) && g[(m.index(), m.index())] <= tol).map(|m| m.name()).collect();
         let modes = if undeclared.is_empty() { "a combination of tx, ty and rz".to_string() } else { undeclared.join(", ") };
         return Err(Error::FreeRigidModes { body: body.to_string(), modes });
     }
@@ -163,7 +161,9 @@ mod tests {
         let mut con = vec![false; 8];
         con[0] = true; // node 0 x
         con[6] = true; // node 3 x
-        assert!(supports("b", &c, &con, &[], &[false; 4]).is_err_and(|e| matches!(e, Error::FreeRigidModes { ref modes, .. } if modes == "ty")));
+        assert!(
+            supports("b", &c, &con, &[], &[false; 4]).is_err_and(|e| matches!(e, Error::FreeRigidModes { ref modes, .. } if modes == "ty"))
+        );
         let s = supports("b", &c, &con, &[RigidMode::Ty], &[true, true, false, false]).unwrap();
         assert_eq!(s.len(), 1);
         assert_eq!(s[0] % 2, 1);

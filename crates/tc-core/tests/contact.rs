@@ -32,7 +32,12 @@ fn check_invariants(pb: &Problem, sol: &Solution, what: &str) {
                 }
             }
             if inc.status[i] != Status::Open && pb.thermal {
-                assert!((inc.t1[i] - inc.t2[i]).abs() <= 1e-8 * 200.0, "{what} inc {k} pair {i}: closed, T1={} T2={}", inc.t1[i], inc.t2[i]);
+                assert!(
+                    (inc.t1[i] - inc.t2[i]).abs() <= 1e-8 * 200.0,
+                    "{what} inc {k} pair {i}: closed, T1={} T2={}",
+                    inc.t1[i],
+                    inc.t2[i]
+                );
                 assert!(inc.q[i] >= -1e-12, "{what} inc {k} pair {i}: Q={}", inc.q[i]);
             }
         }
@@ -110,7 +115,8 @@ fn hertz_half_width_and_peak_pressure() {
     // half-width: fit p² = p0²(1 − x²/a²) on the closed nodes away from the edge
     let closed: Vec<usize> = (0..xs.len()).filter(|&i| inc.status[i] != Status::Open).collect();
     let xl = closed.iter().map(|&i| xs[i]).fold(0.0, f64::max);
-    let pts: Vec<(f64, f64)> = closed.iter().filter(|&&i| xs[i] <= 0.8 * xl).map(|&i| (xs[i] * xs[i], inc.pressure[i] * inc.pressure[i])).collect();
+    let pts: Vec<(f64, f64)> =
+        closed.iter().filter(|&&i| xs[i] <= 0.8 * xl).map(|&i| (xs[i] * xs[i], inc.pressure[i] * inc.pressure[i])).collect();
     let n = pts.len() as f64;
     let (sx, sy) = pts.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1));
     let (sxx, sxy) = pts.iter().fold((0.0, 0.0), |s, p| (s.0 + p.0 * p.0, s.1 + p.0 * p.1));
@@ -155,7 +161,12 @@ fn without_pairing_example2_conducts_across_open_gaps_or_insulates_closed_pairs(
     // without it: the thermal complementarity alone is satisfied by Q = 0 everywhere
     // with Θ > 0 (B_θθ is negative definite), so closed pairs stay insulated
     let sol = sol.expect("the unpaired LCP is still solvable");
-    let bad = sol.increments.iter().any(|inc| (0..inc.p.len()).any(|i| inc.status[i] != Status::Open && (inc.t1[i] - inc.t2[i]).abs() > 1.0));
-    let differs = sol.increments.iter().zip(&paired.increments).any(|(a, b)| a.p.iter().zip(&b.p).any(|(x, y)| (x - y).abs() > 1e-3 * y.abs().max(1.0)));
+    let bad =
+        sol.increments.iter().any(|inc| (0..inc.p.len()).any(|i| inc.status[i] != Status::Open && (inc.t1[i] - inc.t2[i]).abs() > 1.0));
+    let differs = sol
+        .increments
+        .iter()
+        .zip(&paired.increments)
+        .any(|(a, b)| a.p.iter().zip(&b.p).any(|(x, y)| (x - y).abs() > 1e-3 * y.abs().max(1.0)));
     assert!(bad && differs, "without pairing a closed pair should be insulated (temperature jump) and the pressures differ");
 }

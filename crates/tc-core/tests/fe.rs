@@ -200,7 +200,9 @@ fn condensation_matches_dense_inverse_and_superposition() {
     let kut = restrict(&dense(&b.kut), &free_u, &free_t);
     let pos = |free: &[usize], d: usize| free.iter().position(|&x| x == d);
     let cu: Vec<usize> = cn.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();
-    let sel = |free: &[usize], dofs: &[usize]| Mat::<f64>::from_fn(free.len(), dofs.len(), |i, j| if pos(free, dofs[j]) == Some(i) { 1.0 } else { 0.0 });
+    let sel = |free: &[usize], dofs: &[usize]| {
+        Mat::<f64>::from_fn(free.len(), dofs.len(), |i, j| if pos(free, dofs[j]) == Some(i) { 1.0 } else { 0.0 })
+    };
     let eu = sel(&free_u, &cu);
     let et = sel(&free_t, &cn);
     let buu = eu.transpose() * &kuu_inv * &eu;
@@ -220,7 +222,9 @@ fn condensation_matches_dense_inverse_and_superposition() {
     cn.iter().zip(&qc).for_each(|(&d, &v)| qx[d] = v);
     let full = b.solve(lam, Some(&fx), Some(&qx));
     for (i, &d) in cu.iter().enumerate() {
-        let pred = base.u[d] + (0..cu.len()).map(|j| fl.uu[(i, j)] * fc[j]).sum::<f64>() + (0..cn.len()).map(|j| fl.ut[(i, j)] * qc[j]).sum::<f64>();
+        let pred = base.u[d]
+            + (0..cu.len()).map(|j| fl.uu[(i, j)] * fc[j]).sum::<f64>()
+            + (0..cn.len()).map(|j| fl.ut[(i, j)] * qc[j]).sum::<f64>();
         assert!((pred - full.u[d]).abs() < 1e-10 * full.u.iter().fold(0.0f64, |a, v| a.max(v.abs())));
     }
     for (i, &v) in cn.iter().enumerate() {
@@ -261,7 +265,12 @@ fn global_matrices_are_symmetric_psd_with_rigid_kernel() {
 #[test]
 fn bad_input_is_named() {
     let mesh = Mesh::rectangle(0.0, 1.0, 0.0, 1.0, 1, 1, 1.0, 1.0, ElementKind::Q8).unwrap();
-    for (mat, field) in [(Material { e: 0.0, ..STEEL }, "E"), (Material { nu: 0.5, ..STEEL }, "nu"), (Material { k: -1.0, ..STEEL }, "k"), (Material { alpha: f64::NAN, ..STEEL }, "alpha")] {
+    for (mat, field) in [
+        (Material { e: 0.0, ..STEEL }, "E"),
+        (Material { nu: 0.5, ..STEEL }, "nu"),
+        (Material { k: -1.0, ..STEEL }, "k"),
+        (Material { alpha: f64::NAN, ..STEEL }, "alpha"),
+    ] {
         let s = BodySpec::new("b1", mesh.clone(), mat);
         match Body::new(s, false, &[false; 8]) {
             Err(Error::Material { body, field: f, .. }) => assert_eq!((body.as_str(), f), ("b1", field)),

@@ -83,7 +83,12 @@ struct Mesh {
 impl Mesh {
     #[new]
     #[pyo3(signature = (coords, elements, boundaries=None))]
-    fn new(py: Python<'_>, coords: PyReadonlyArray2<'_, f64>, elements: PyReadonlyArray2<'_, i64>, boundaries: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        coords: PyReadonlyArray2<'_, f64>,
+        elements: PyReadonlyArray2<'_, i64>,
+        boundaries: Option<Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
         let c = coords.as_array();
         if c.ncols() != 2 {
             return Err(MeshError::new_err(format!("coords must be (n, 2), got {:?}", c.shape())));
@@ -104,7 +109,11 @@ impl Mesh {
                 let arr: PyReadonlyArray2<'_, i64> = v.extract()?;
                 let a = arr.as_array();
                 if a.ncols() != kind.edge_nodes() {
-                    return Err(MeshError::new_err(format!("boundary '{name}': edges must have {} columns for {}", kind.edge_nodes(), kind.name())));
+                    return Err(MeshError::new_err(format!(
+                        "boundary '{name}': edges must have {} columns for {}",
+                        kind.edge_nodes(),
+                        kind.name()
+                    )));
                 }
                 b.insert(name.clone(), a.iter().map(|&x| idx(x, &name)).collect::<PyResult<Vec<_>>>()?);
             }
@@ -163,7 +172,13 @@ impl Mesh {
         Ok(Array2::from_shape_fn((n.len(), 2), |(i, j)| n[i][j]).into_pyarray(py))
     }
     fn __repr__(&self) -> String {
-        format!("Mesh({} {} elements, {} nodes, boundaries {:?})", self.inner.n_elements(), self.inner.kind().name(), self.inner.n_nodes(), self.inner.boundary_names())
+        format!(
+            "Mesh({} {} elements, {} nodes, boundaries {:?})",
+            self.inner.n_elements(),
+            self.inner.kind().name(),
+            self.inner.n_nodes(),
+            self.inner.boundary_names()
+        )
     }
 }
 
@@ -251,7 +266,11 @@ impl Body {
     }
     #[pyo3(signature = (nodes, dof, value=0.0, ramp=false))]
     fn fix_nodes(&mut self, nodes: PyReadonlyArray1<'_, i64>, dof: &str, value: f64, ramp: bool) -> PyResult<()> {
-        let nodes = nodes.as_array().iter().map(|&v| usize::try_from(v).map_err(|_| input(format!("body '{}': negative node index {v}", self.spec.name)))).collect::<PyResult<Vec<_>>>()?;
+        let nodes = nodes
+            .as_array()
+            .iter()
+            .map(|&v| usize::try_from(v).map_err(|_| input(format!("body '{}': negative node index {v}", self.spec.name))))
+            .collect::<PyResult<Vec<_>>>()?;
         self.spec.bcs.push(Bc::Displacement { nodes, comp: comp(dof)?, value: Load::new(value, ramp) });
         self.spec.validate().map_err(|e| {
             self.spec.bcs.pop();
@@ -330,7 +349,10 @@ impl Body {
     }
 
     /// Constrained K_uu (free DOFs) as CSC: (indptr, indices, data, n).
-    fn stiffness_csc<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, numpy::PyArray1<i64>>, Bound<'py, numpy::PyArray1<i64>>, Bound<'py, numpy::PyArray1<f64>>, usize)> {
+    fn stiffness_csc<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, numpy::PyArray1<i64>>, Bound<'py, numpy::PyArray1<i64>>, Bound<'py, numpy::PyArray1<f64>>, usize)> {
         let spec = self.spec.clone();
         let (ip, ix, dv, n) = guarded(py, move || {
             let nn = spec.mesh.n_nodes();
@@ -344,7 +366,12 @@ impl Body {
                     continue;
                 }
                 let range = sym.col_range(c);
-                let mut col: Vec<(i64, f64)> = sym.row_idx()[range.clone()].iter().zip(&k.val()[range]).filter(|(r, _)| free[**r] != usize::MAX).map(|(r, v)| (free[*r] as i64, *v)).collect();
+                let mut col: Vec<(i64, f64)> = sym.row_idx()[range.clone()]
+                    .iter()
+                    .zip(&k.val()[range])
+                    .filter(|(r, _)| free[**r] != usize::MAX)
+                    .map(|(r, v)| (free[*r] as i64, *v))
+                    .collect();
                 col.sort_by_key(|e| e.0);
                 for (r, v) in col {
                     ix.push(r);
@@ -382,7 +409,6 @@ macro_rules! opt_get {
     }};
 }
 
-
 #[pymethods]
 impl Problem {
     #[new]
@@ -412,7 +438,11 @@ impl Problem {
         let g = gaps.as_array();
         let p = n1.len();
         if nr.shape() != [p, 2] || g.len() != p {
-            return Err(ContactError::new_err(format!("add_pairs: nodes1 has {p} entries but normals is {:?} and gaps has {}", nr.shape(), g.len())));
+            return Err(ContactError::new_err(format!(
+                "add_pairs: nodes1 has {p} entries but normals is {:?} and gaps has {}",
+                nr.shape(),
+                g.len()
+            )));
         }
         let n2: Option<Vec<i64>> = nodes2.map(|a| a.as_array().to_vec());
         if body2.is_some() != n2.is_some() || n2.as_ref().is_some_and(|v| v.len() != p) {
@@ -422,7 +452,9 @@ impl Problem {
             return Err(ContactError::new_err("add_pairs: rigid_temperature applies to a rigid body (body2=None) only".to_string()));
         }
         let base = self.pairs.len();
-        let ix = |v: i64, i: usize| usize::try_from(v).map_err(|_| ContactError::new_err(format!("contact pair {}: negative node index {v}", base + i)));
+        let ix = |v: i64, i: usize| {
+            usize::try_from(v).map_err(|_| ContactError::new_err(format!("contact pair {}: negative node index {v}", base + i)))
+        };
         let mut new = Vec::with_capacity(p);
         for i in 0..p {
             new.push(Pair {
@@ -461,7 +493,13 @@ impl Problem {
     }
 
     #[pyo3(signature = (mu, increments, options=None))]
-    fn solve<'py>(&mut self, py: Python<'py>, mu: f64, increments: i64, options: Option<Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyDict>> {
+    fn solve<'py>(
+        &mut self,
+        py: Python<'py>,
+        mu: f64,
+        increments: i64,
+        options: Option<Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         if increments < 1 {
             return Err(input(format!("increments = {increments} must be >= 1")));
         }
@@ -470,7 +508,9 @@ impl Problem {
             for k in d.keys() {
                 let k: String = k.extract()?;
                 if !["max_pivots", "max_restarts", "warm_start", "pairing", "verify_tol"].contains(&k.as_str()) {
-                    return Err(input(format!("unknown solver option '{k}' (known: max_pivots, max_restarts, warm_start, pairing, verify_tol)")));
+                    return Err(input(format!(
+                        "unknown solver option '{k}' (known: max_pivots, max_restarts, warm_start, pairing, verify_tol)"
+                    )));
                 }
             }
         }
@@ -526,7 +566,10 @@ fn solution_dict<'py>(py: Python<'py>, pb: &CoreProblem, sol: &Solution) -> PyRe
     d.set_item("warm", Array1::from_iter(sol.increments.iter().map(|i| i.start != StartKind::Cold)).into_pyarray(py))?;
     d.set_item("residual", Array1::from_iter(sol.increments.iter().map(|i| i.residual)).into_pyarray(py))?;
     d.set_item("thermal_violations", Array1::from_iter(sol.increments.iter().map(|i| i.thermal_violations.len() as i64)).into_pyarray(py))?;
-    d.set_item("support_residual", Array1::from_iter(sol.increments.iter().map(|i| i.support_residual.iter().cloned().fold(0.0, f64::max))).into_pyarray(py))?;
+    d.set_item(
+        "support_residual",
+        Array1::from_iter(sol.increments.iter().map(|i| i.support_residual.iter().cloned().fold(0.0, f64::max))).into_pyarray(py),
+    )?;
     let nm = pb.modes.len();
     d.set_item("rigid", Array2::from_shape_fn((k, nm), |(a, b)| sol.increments[a].phi[b]).into_pyarray(py))?;
     d.set_item("lcp_size", sol.lcp_size)?;
@@ -559,7 +602,14 @@ fn solution_dict<'py>(py: Python<'py>, pb: &CoreProblem, sol: &Solution) -> PyRe
     d.set_item("bodies", bodies)?;
     let t = &sol.timings;
     let td = PyDict::new(py);
-    for (name, v) in [("assembly", t.assembly), ("factorization", t.factorization), ("condensation", t.condensation), ("lcp_build", t.lcp_build), ("lcp", t.lcp), ("recovery", t.recovery)] {
+    for (name, v) in [
+        ("assembly", t.assembly),
+        ("factorization", t.factorization),
+        ("condensation", t.condensation),
+        ("lcp_build", t.lcp_build),
+        ("lcp", t.lcp),
+        ("recovery", t.recovery),
+    ] {
         td.set_item(name, v)?;
     }
     d.set_item("timings", td)?;

@@ -190,7 +190,9 @@ fn closing_swap_that_breaks_feasibility_restarts() {
                 assert_eq!(s.basis[g.0], s.basis[g.1], "pairing holds");
             }
         }
-        Err(e) => assert!(matches!(e, LcpFailure::Cycling { .. } | LcpFailure::RestartLimit { .. } | LcpFailure::RayTermination { .. }), "{e}"),
+        Err(e) => {
+            assert!(matches!(e, LcpFailure::Cycling { .. } | LcpFailure::RestartLimit { .. } | LcpFailure::RayTermination { .. }), "{e}")
+        }
     }
 }
 
@@ -235,4 +237,3 @@ proptest! {
         prop_assert!(sol.residual <= 1e-9);
     }
 }
-

@@ -31,7 +31,13 @@ pub fn example1(lx: f64, nx: usize, ny: usize, kind: ElementKind) -> Problem {
     let top = nodes(&s.mesh, "top");
     let pairs = top
         .iter()
-        .map(|&v| Pair { a: NodeRef { body: 0, node: v }, b: None, normal: [0.0, 1.0], gap0: 0.0, rigid_temperature: Some(Load::new(0.0, false)) })
+        .map(|&v| Pair {
+            a: NodeRef { body: 0, node: v },
+            b: None,
+            normal: [0.0, 1.0],
+            gap0: 0.0,
+            rigid_temperature: Some(Load::new(0.0, false)),
+        })
         .collect();
     Problem::new(vec![s], pairs, 4096.0).unwrap()
 }
@@ -55,7 +61,13 @@ pub fn example2() -> Problem {
         .map(|&v| {
             let x = b1.mesh.coords()[v][0];
             let w = *top.iter().find(|&&w| (b2.mesh.coords()[w][0] - x).abs() < 1e-9).unwrap();
-            Pair { a: NodeRef { body: 0, node: v }, b: Some(NodeRef { body: 1, node: w }), normal: [0.0, -1.0], gap0: 0.05, rigid_temperature: None }
+            Pair {
+                a: NodeRef { body: 0, node: v },
+                b: Some(NodeRef { body: 1, node: w }),
+                normal: [0.0, -1.0],
+                gap0: 0.05,
+                rigid_temperature: None,
+            }
         })
         .collect();
     Problem::new(vec![b1, b2], pairs, 4096.0).unwrap()
