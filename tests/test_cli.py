@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 import subprocess
 import sys
 
 import pytest
+
+import thermocontact
 
 from conftest import ROOT, SCENES, requires_core
 from thermocontact.cli import main
@@ -93,7 +96,8 @@ def test_usage_error_exit_code(capsys):
 
 @requires_core
 def test_python_m_thermocontact(tmp_path):
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "python"))
+    # the package under test is the installed one (a source tree has no compiled core)
+    env = dict(os.environ, PYTHONPATH=str(Path(thermocontact.__file__).resolve().parents[1]))
     p = subprocess.run([sys.executable, "-m", "thermocontact", "check",
                         str(SCENES / "example1.toml")], capture_output=True, text=True, env=env)
     assert p.returncode == 0, p.stderr

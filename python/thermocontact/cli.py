@@ -1,4 +1,4 @@
-"""Command line: ``thermocontact {run,check,plot,paper}``.
+"""Command line: ``thermocontact {run,check,plot,paper,sweep}``.
 
 Errors of the input or the solver (ThermocontactError, SceneError) and of the
 file system (OSError) print a single line ``error: <message>`` to stderr and
@@ -45,7 +45,9 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("scene", type=Path, metavar="SCENE.toml")
     c.set_defaults(func=_check)
 
-    pl = sub.add_parser("plot", parents=[dbg], help="redraw the figures of a results folder")
+    pl = sub.add_parser("plot", parents=[dbg], help="redraw the figures of a results folder",
+                        description="Redraw the figures of a scene folder, of a folder of scene "
+                                    "folders, or of a sweep folder (sweep.json).")
     pl.add_argument("dir", type=Path, metavar="DIR")
     pl.set_defaults(func=_plot)
 
@@ -54,6 +56,23 @@ def _parser() -> argparse.ArgumentParser:
     pa.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
                     help="output folder (default: results/)")
     pa.set_defaults(func=_paper)
+
+    sw = sub.add_parser("sweep", parents=[dbg], help="run a parameter sweep (dask.distributed)",
+                        description="Run every point of a sweep file as a dask task; write "
+                                    "DIR/sweep.csv, DIR/sweep.json and DIR/points/<point>/.")
+    sw.add_argument("sweep", type=Path, metavar="SWEEP.toml")
+    sw.add_argument("--out", type=Path, metavar="DIR",
+                    help="output folder (default: results/<sweep file name>)")
+    where = sw.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="connect to a running dask scheduler (e.g. tcp://host:8786) instead "
+                            "of starting a LocalCluster; its workers must see DIR")
+    where.add_argument("--workers", type=int, metavar="N",
+                       help="LocalCluster worker processes (default: one per core)")
+    sw.add_argument("--resume", action="store_true",
+                    help="skip points whose folder is complete; re-read their results")
+    sw.add_argument("--no-figures", action="store_true", help="write no per-point PNG figures")
+    sw.set_defaults(func=_sweep)
     return p
 
 
@@ -133,6 +152,31 @@ def _paper(args) -> int:
         print(f"{name}:")
         _solve(SCENES / f"{name}.toml", None, out, figures=True)
         print(f"figures in {out}")
+    return 0
+
+
+def _sweep(args) -> int:
+    from .sweep import load_sweep, run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        print(f"error: --workers must be >= 1, got {args.workers}", file=sys.stderr)
+        return 2
+    sweep = load_sweep(args.sweep)
+    try:
+        import dask.distributed  # noqa: F401
+    except ImportError as e:
+        print(f"error: thermocontact sweep needs dask.distributed ({e}); "
+              "install it with: pip install 'thermocontact[sweep]'", file=sys.stderr)
+        return 2
+    out = args.out if args.out is not None else Path("results") / args.sweep.stem
+    run = run_sweep(sweep, out, scheduler=args.scheduler, workers=args.workers,
+                    resume=args.resume, figures=False if args.no_figures else None)
+    for r in run.failed:
+        print(f"warning: point {r['point']}: {r['error_class']}: {r['error']}", file=sys.stderr)
+    where = f"{run.workers} workers" if run.workers else "no tasks"
+    print(f"{sweep.name}: {len(run.rows)} points, {len(run.solved)} solved, {len(run.failed)} "
+          f"failed ({len(run.resumed)} resumed, {len(run.submitted)} run on {where}) in "
+          f"{run.wall_s:.1f} s -> {out / 'sweep.csv'}")
     return 0
 
 

@@ -219,7 +219,7 @@ impl Problem {
         timings.lcp_build += t0.elapsed().as_secs_f64();
         let p = self.pairs.len();
         let mut dt_prev = vec![0.0; p];
-        let mut basis: Option<Vec<bool>> = None;
+        let mut basis: Option<lcp::BasisFactor> = None;
         let mut out = Vec::with_capacity(n);
         for k in 1..=n {
             let lam = k as f64 / n as f64;
@@ -236,16 +236,19 @@ impl Problem {
                 self.check_equilibrium(k, mu, &lt.h)?;
             }
             let t2 = Instant::now();
-            let start = if opt.warm_start { basis.as_deref() } else { None };
-            let sol = lcp::solve(&Lcp { m: &m, r: &r, groups: &groups }, start, &opt.lcp)
-                .map_err(|failure| self.lcp_error(k, &lay, failure, mu, &lt.h))?;
+            let problem = Lcp { m: &m, r: &r, groups: &groups };
+            let sol = match (&basis, opt.warm_start) {
+                (Some(f), true) => lcp::solve_warm(&problem, f, &opt.lcp),
+                _ => lcp::solve(&problem, None, &opt.lcp),
+            }
+            .map_err(|failure| self.lcp_error(k, &lay, failure, mu, &lt.h))?;
             let lcp_seconds = t2.elapsed().as_secs_f64();
             timings.lcp += lcp_seconds;
             let t3 = Instant::now();
             let mut inc = self.recover(k, lam, mu, &lay, &sol, &lt, &mut dt_prev)?;
             inc.lcp_seconds = lcp_seconds;
             timings.recovery += t3.elapsed().as_secs_f64();
-            basis = Some(sol.basis);
+            basis = Some(sol.factor);
             out.push(inc);
         }
         Ok(Solution { mu, increments: out, lcp_size: lay.n(), friction_rows: lay.fric.len(), thermal_rows: lay.therm.len(), timings })
@@ -337,6 +340,7 @@ impl Problem {
     ) -> Result<Increment> {
         let p = self.pairs.len();
         let nm = lay.n_modes;
+        let f = lay.fric.len();
         let w = &sol.w;
         let pv: Vec<f64> = w[..p].to_vec();
         let mut s = vec![0.0; p];
@@ -367,10 +371,15 @@ impl Problem {
         let gap: Vec<f64> = (0..p).map(|i| self.pairs[i].gap0 - delta[2 * i]).collect();
         let mut slip: Vec<f64> = (0..p).map(|i| delta[2 * i + 1] - dt_prev[i]).collect();
         let mut fric_slip = vec![None; p];
+        let dmax = delta.iter().fold(1e-300f64, |a, d| a.max(d.abs()));
         for (j, &i) in lay.fric.iter().enumerate() {
+            // strictly inside the friction cone (T⁺, T⁻ > 0) complementarity
+            // makes D_T⁺ = D_T⁻ = 0: what remains is round-off of a degenerate basis
+            let (tp, tm) = (w[lay.tplus(j)], sol.z[p + f + j]);
+            let inside = tp > 1e-9 * mu * pv[i] && tm > 1e-9 * mu * pv[i];
             let mut v = sol.z[p + j] - w[lay.sminus(j)];
-            if v.abs() <= 1e-12 * delta.iter().fold(1e-300f64, |a, d| a.max(d.abs())) {
-                v = 0.0; // round-off of a degenerate basic D_T: the pair sticks
+            if inside || v.abs() <= 1e-12 * dmax {
+                v = 0.0;
             }
             slip[i] = v;
             fric_slip[i] = Some(v);

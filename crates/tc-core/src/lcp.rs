@@ -121,6 +121,15 @@ impl Default for LcpOptions {
     }
 }
 
+/// The final basis and its inverse, for warm-starting an LCP with the same M
+/// (the load increments change r only): the warm start then costs O(n²), not a
+/// dense factorisation.
+#[derive(Debug, Clone)]
+pub struct BasisFactor {
+    basic: Vec<Var>,
+    binv: Mat<f64>,
+}
+
 /// A verified solution.
 #[derive(Debug, Clone)]
 pub struct LcpSolution {
@@ -135,6 +144,8 @@ pub struct LcpSolution {
     pub residual: f64,
     /// Followers whose value is negative (sign assumption violated, e.g. ERRATA item 9).
     pub follower_violations: Vec<usize>,
+    /// Basis inverse of the scaled problem, reusable by [`solve_warm`] for the same M.
+    pub factor: BasisFactor,
 }
 
 /// The problem data. `groups` holds (leader, follower) indices.
@@ -158,6 +169,7 @@ struct State {
     groups: Vec<(usize, usize)>,
     pivots: usize,
     since_refactor: usize,
+    refactor_every: usize,
 }
 
 enum Step {
@@ -227,6 +239,37 @@ impl State {
         self.x = self.ftran(&self.r.clone());
         self.since_refactor = 0;
         true
+    }
+
+    /// Re-factorises only when the basic solution has drifted: ‖B x − r‖ is
+    /// O(n·|non-slack columns|), a dense re-factorisation O(n³).
+    fn check_drift(&mut self) {
+        self.since_refactor = 0;
+        let mut res = self.r.clone();
+        for (k, &v) in self.basic.iter().enumerate() {
+            let xk = self.x[k];
+            if xk == 0.0 {
+                continue;
+            }
+            match v {
+                Var::Z(i) => res[i] -= xk,
+                Var::W(i) => {
+                    let col = self.m.col(i);
+                    for (rr, mv) in res.iter_mut().zip(col.iter()) {
+                        *rr += mv * xk;
+                    }
+                }
+                Var::Z0 => {
+                    for (rr, dv) in res.iter_mut().zip(&self.d) {
+                        *rr += dv * xk;
+                    }
+                }
+            }
+        }
+        let scale = self.r.iter().fold(self.scale_x(), |a, v| a.max(v.abs()));
+        if res.iter().any(|v| v.abs() > 1e-11 * scale) {
+            self.refactor();
+        }
     }
 
     fn pivot(&mut self, row: usize, alpha: &[f64], entering: Var) {
@@ -388,8 +431,8 @@ impl State {
                 }
             }
             let entering = Self::complement(leaving);
-            if self.since_refactor >= 64 {
-                self.refactor();
+            if self.since_refactor >= self.refactor_every {
+                self.check_drift();
             }
             let alpha = self.ftran(&self.col(entering));
             let Some(row) = self.ratio_test(&alpha) else {
@@ -516,6 +559,21 @@ pub fn verify(m: &Mat<f64>, r: &[f64], w: &[f64], followers: &[bool]) -> (f64, V
 
 /// Solves the LCP, warm-started from `start` (`start[i]` true: w_i basic) when given.
 pub fn solve(lcp: &Lcp<'_>, start: Option<&[bool]>, opt: &LcpOptions) -> Result<LcpSolution, LcpFailure> {
+    solve_impl(lcp, start.map(Warm::Basis), opt)
+}
+
+/// Solves the LCP warm-started from a previous solution's basis and inverse;
+/// the caller guarantees `lcp.m` and the groups are those of that solution.
+pub fn solve_warm(lcp: &Lcp<'_>, prev: &BasisFactor, opt: &LcpOptions) -> Result<LcpSolution, LcpFailure> {
+    solve_impl(lcp, Some(Warm::Factor(prev)), opt)
+}
+
+enum Warm<'a> {
+    Basis(&'a [bool]),
+    Factor(&'a BasisFactor),
+}
+
+fn solve_impl(lcp: &Lcp<'_>, start: Option<Warm<'_>>, opt: &LcpOptions) -> Result<LcpSolution, LcpFailure> {
     let n = lcp.r.len();
     if lcp.m.nrows() != n || lcp.m.ncols() != n {
         return Err(LcpFailure::Input { reason: format!("M is {}×{} but r has {n} entries", lcp.m.nrows(), lcp.m.ncols()) });
@@ -549,10 +607,14 @@ pub fn solve(lcp: &Lcp<'_>, start: Option<&[bool]>, opt: &LcpOptions) -> Result<
             });
         }
     }
-    if let Some(s) = start {
-        if s.len() != n {
+    match &start {
+        Some(Warm::Basis(s)) if s.len() != n => {
             return Err(LcpFailure::Input { reason: format!("warm-start basis has {} entries, expected {n}", s.len()) });
         }
+        Some(Warm::Factor(f)) if f.basic.len() != n || f.binv.nrows() != n => {
+            return Err(LcpFailure::Input { reason: format!("warm-start factor has size {}, expected {n}", f.basic.len()) });
+        }
+        _ => {}
     }
     let (dr, dc) = equilibrate(lcp.m);
     let mut ms = Mat::<f64>::zeros(n, n);
@@ -577,6 +639,7 @@ pub fn solve(lcp: &Lcp<'_>, start: Option<&[bool]>, opt: &LcpOptions) -> Result<
         groups: lcp.groups.to_vec(),
         pivots: 0,
         since_refactor: 0,
+        refactor_every: opt.refactor_every.max(1),
     };
     let finish = |st: &mut State, restarts: usize, start: StartKind| -> Result<LcpSolution, LcpFailure> {
         let mut best = None;
@@ -589,6 +652,7 @@ pub fn solve(lcp: &Lcp<'_>, start: Option<&[bool]>, opt: &LcpOptions) -> Result<
             let (res, z, viol) = verify(lcp.m, lcp.r, &w, &follower);
             if res <= opt.verify_tol {
                 return Ok(LcpSolution {
+                    factor: BasisFactor { basic: st.basic.clone(), binv: st.binv.clone() },
                     w,
                     z,
                     basis: st.basis_bits(),
@@ -623,7 +687,7 @@ pub fn solve(lcp: &Lcp<'_>, start: Option<&[bool]>, opt: &LcpOptions) -> Result<
                         return Err(LcpFailure::RestartLimit { restarts, pivots: st.pivots });
                     }
                     if !st.make_complementary() {
-                        // fall back: all-z mechanical basis, followers per their leaders
+                        // fall back: restart from the all-z basis
                         let mut b = vec![false; n];
                         for &(a, f) in &st.groups {
                             b[a] = false;
@@ -632,8 +696,6 @@ pub fn solve(lcp: &Lcp<'_>, start: Option<&[bool]>, opt: &LcpOptions) -> Result<
                         if !st.set_basis(&b) {
                             return Err(LcpFailure::SingularSwap { group: 0, pivots: st.pivots });
                         }
-                    } else if !st.refactor() {
-                        return Err(LcpFailure::SingularSwap { group: 0, pivots: st.pivots });
                     }
                     if !seen.insert(st.basis_bits()) {
                         return Err(LcpFailure::Cycling { restarts, pivots: st.pivots });
@@ -642,8 +704,17 @@ pub fn solve(lcp: &Lcp<'_>, start: Option<&[bool]>, opt: &LcpOptions) -> Result<
             }
         }
     };
-    if let Some(s) = start {
-        if st.set_basis(s) {
+    if let Some(w) = start {
+        let ok = match w {
+            Warm::Basis(s) => st.set_basis(s),
+            Warm::Factor(f) => {
+                st.basic = f.basic.clone();
+                st.binv = f.binv.clone();
+                st.x = st.ftran(&st.r.clone());
+                st.basic.iter().all(|v| *v != Var::Z0)
+            }
+        };
+        if ok {
             let kind = if st.feasible() { StartKind::Warm } else { StartKind::WarmLemke };
             match run(&mut st, kind) {
                 Ok(sol) => return Ok(sol),

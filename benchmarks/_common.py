@@ -1,0 +1,155 @@
+"""Helpers shared by the benchmark scripts: machine header, build guard, result files."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def mem_total_gb() -> float | None:
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemTotal:"):
+                return int(line.split()[1]) / 1024**2
+    except OSError:
+        pass
+    return None
+
+
+def mem_available_bytes() -> int | None:
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return None
+
+
+def git_state() -> str:
+    try:
+        head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        return f"{head}{' + uncommitted changes' if dirty else ''}" if head else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def machine() -> dict:
+    try:
+        affinity = len(os.sched_getaffinity(0))
+    except AttributeError:
+        affinity = os.cpu_count()
+    import thermocontact
+
+    mt = mem_total_gb()
+    return {
+        "cpu": cpu_model(),
+        "cores": os.cpu_count(),
+        "cores_usable": affinity,
+        "memory_gb": round(mt, 1) if mt else None,
+        "date": _dt.datetime.now().astimezone().isoformat(timespec="seconds"),
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "thermocontact": thermocontact.__version__,
+        "git": git_state(),
+    }
+
+
+def header_lines(title: str, info: dict) -> list[str]:
+    return [
+        f"# {title}",
+        "",
+        f"- machine: {info['cpu']}, {info['cores']} cores ({info['cores_usable']} usable), "
+        f"{info['memory_gb']} GB RAM",
+        f"- date: {info['date']}",
+        f"- python {info['python']} on {info['platform']}; thermocontact {info['thermocontact']} "
+        f"(git {info['git']})",
+    ]
+
+
+def wait_for_builds(poll: float = 5.0, log=print) -> float:
+    """Block while cargo/rustc/maturin processes run (they distort timings); seconds waited."""
+    t0 = time.perf_counter()
+    said = False
+    while True:
+        r = subprocess.run(["pgrep", "-f", "cargo|rustc|maturin"], capture_output=True, text=True)
+        pids = [p for p in r.stdout.split() if p.strip() and int(p) != os.getpid()]
+        if not pids:
+            break
+        if not said:
+            log(f"  (waiting for build processes {', '.join(pids)} to finish before timing)")
+            said = True
+        time.sleep(poll)
+    return time.perf_counter() - t0
+
+
+def write_results(stem: str, markdown: str, data: dict) -> tuple[Path, Path]:
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    md, js = RESULTS / f"{stem}.md", RESULTS / f"{stem}.json"
+    md.write_text(markdown if markdown.endswith("\n") else markdown + "\n")
+    js.write_text(json.dumps(data, indent=2, default=_jsonable) + "\n")
+    return md, js
+
+
+def _jsonable(o):
+    import numpy as np
+
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON serialisable: {type(o)}")
+
+
+def peak_rss_mb() -> float:
+    """Peak resident set size of this process, MB (ru_maxrss is KiB on Linux)."""
+    import resource
+
+    kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return kb / 1024.0 if sys.platform != "darwin" else kb / 1024.0**2
+
+
+def fmt(v, digits: int = 3) -> str:
+    """Compact number for tables; None -> '-'."""
+    if v is None:
+        return "-"
+    if isinstance(v, str):
+        return v
+    if isinstance(v, (int,)) and not isinstance(v, bool):
+        return f"{v:,}"
+    a = abs(v)
+    if a == 0:
+        return "0"
+    if a >= 100:
+        return f"{v:.0f}"
+    if a >= 10:
+        return f"{v:.1f}"
+    if a >= 1e-3:
+        return f"{v:.{digits}g}" if a < 1 else f"{v:.2f}"
+    return f"{v:.2e}"

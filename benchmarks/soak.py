@@ -1,0 +1,618 @@
+"""Soak test: random scenes end to end (issue 6, item 4).
+
+    python benchmarks/soak.py [--n 1000] [--seed S]     # the full soak, writes the reports
+    python benchmarks/soak.py --case SEED                # re-run one case, print everything
+
+Case ``i`` of a run uses the seed ``S + i``; every scene is a pure function of
+its seed (:func:`make_scene`). Each scene goes through ``Scene.from_dict`` and
+``run_scene`` and then either
+
+* solves, and every result is checked here from the returned arrays
+  (:func:`check`): LCP residual <= 1e-9; Coulomb |S_T| <= mu P (1 + 1e-9);
+  slip pairs at |S_T| = mu P; stick pairs without slip; open pairs with
+  P = S_T = Q = 0 and gap >= 0, closed pairs with gap = 0; T1 = T2 at closed
+  thermal pairs; every body in equilibrium (support reactions + external
+  loads + contact forces = 0, both components); every field finite; or
+* raises a typed error: a *subclass* of ThermocontactError (SceneError, one
+  of the core's InputError/SolverError subclasses).
+
+Anything else is a defect: a residual or invariant violation, an untyped
+exception, the base ThermocontactError (the bindings' "internal error" of a
+caught Rust panic) or a crash of the process. Scenes run in a worker process
+that is replaced when it dies, so a crash is counted (with its seed) instead of
+ending the soak.
+
+Writes docs/robustness.md and benchmarks/results/soak.json (the full run only;
+``--no-write`` skips them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import math
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import traceback
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "benchmarks" / "results"
+DOC = ROOT / "docs" / "robustness.md"
+
+#: tolerances of the checks (relative unless stated)
+TOL_RESIDUAL = 1e-9
+TOL_COULOMB = 1e-9
+TOL_FORCE = 1e-8     # equilibrium, relative to the forces involved
+TOL_TEMP = 1e-8      # T1 = T2, relative to the largest temperature
+TOL_LEN = 1e-10      # slip / gap, relative to the problem size
+
+SIDES = {"bottom": (0.0, -1.0), "top": (0.0, 1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}
+
+
+# --------------------------------------------------------------------------
+# random scenes
+# --------------------------------------------------------------------------
+def _logu(rng, lo: float, hi: float) -> float:
+    return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+
+
+def _material(rng) -> dict:
+    return {"E": round(_logu(rng, 1e3, 4e5), 1), "nu": round(float(rng.uniform(0.0, 0.45)), 3),
+            "k": round(_logu(rng, 0.01, 0.4), 4), "alpha": float(f"{rng.uniform(1e-6, 3e-5):.3g}")}
+
+
+def make_scene(seed: int) -> tuple[dict, dict]:
+    """A random scene dict and what the checks need to know about it.
+
+    Body ``upper`` ([x0, x0 + W] x [gap, gap + H], W, H in 1-50 mm, nx, ny in 1-12,
+    Q8 or Q4) rests above y = 0 on a rigid plane, a rigid cylinder, or a second
+    body ``lower`` (same element size, possibly wider). It is pushed down by a
+    prescribed displacement of its top, or by a pressure with ``ty`` (or all
+    three rigid motions) declared free. Thermal scenes heat its top (body 1 is
+    the hot side); a few add convection or a tangential traction."""
+    rng = np.random.default_rng(seed)
+    kind = str(rng.choice(["Q8", "Q4"]))
+    W, H = _logu(rng, 1.0, 50.0), _logu(rng, 1.0, 50.0)
+    nx, ny = int(rng.integers(1, 13)), int(rng.integers(1, 13))
+    gap = 0.0 if rng.random() < 0.2 else float(rng.uniform(0.0, 0.05))
+    mode = str(rng.choice(["disp", "pressure", "free"], p=[0.5, 0.35, 0.15]))
+    thermal = bool(rng.random() < 0.5)
+    counter = str(rng.choice(["plane", "body", "cylinder"], p=[0.45, 0.45, 0.10]))
+    n_mu = 1 if rng.random() < 0.8 else 2
+    mus = sorted({0.0 if rng.random() < 0.15 else round(float(rng.uniform(0.0, 1.0)), 3)
+                  for _ in range(n_mu)})
+    increments = int(rng.integers(1, 21))
+    x0 = round(float(rng.uniform(-5.0, 5.0)), 3)
+    override_gap = bool(rng.random() < 0.15)
+    y0 = 0.0 if override_gap else gap
+
+    materials = {"m1": _material(rng)}
+    upper: dict[str, Any] = {
+        "material": "m1",
+        "mesh": {"type": "rectangle", "x": [x0, x0 + W], "y": [y0, y0 + H], "nx": nx, "ny": ny,
+                 "element": kind},
+    }
+    ext: dict[str, list] = {"upper": [], "lower": []}  # (boundary, (fx, fy) per unit length, ramp)
+    if mode == "disp":
+        d = float(rng.uniform(0.0, 0.1))
+        disp = [{"boundary": "top", "y": -d, "ramp": True}]
+        if rng.random() < 0.5:
+            disp[0]["x"] = 0.0
+        else:
+            disp.append({"boundary": "left", "x": 0.0})
+        upper["displacement"] = disp
+    else:
+        p = _logu(rng, 0.1, 50.0)
+        upper["traction"] = [{"boundary": "top", "pressure": p}]
+        ext["upper"].append(("top", (0.0, -p), True))
+        if mode == "pressure":
+            upper["free_modes"] = ["ty"]
+            upper["displacement"] = [{"boundary": "left", "x": 0.0}]
+        else:
+            upper["free_modes"] = ["tx", "ty", "rz"]
+            if rng.random() < 0.3:  # a tangential load, sometimes above the friction capacity
+                tx = float(rng.uniform(0.0, 1.5)) * max(mus) * p
+                upper["traction"] = [{"boundary": "top", "tx": tx, "ty": -p}]
+                ext["upper"] = [("top", (tx, -p), True)]
+    t_hot = round(float(rng.uniform(20.0, 200.0)), 2)
+    heat = None
+    if thermal:
+        heat = str(rng.choice(["temperature", "flux"], p=[0.85, 0.15]))
+        if heat == "temperature":
+            upper["temperature"] = [{"boundary": "top", "value": t_hot}]
+        else:  # heat flux alone: the temperature is fixed only through the contact
+            upper["heat_flux"] = [{"boundary": "top", "q": round(float(rng.uniform(1e-3, 0.1)), 4)}]
+        if rng.random() < 0.2:
+            upper["convection"] = [{"boundary": "right", "h": float(f"{_logu(rng, 1e-6, 1e-3):.3g}"),
+                                    "t_inf": round(float(rng.uniform(0.0, 20.0)), 1)}]
+
+    d: dict[str, Any] = {"scene": {"name": f"soak-{seed}"}, "materials": materials,
+                         "bodies": {"upper": upper}}
+    pair: dict[str, Any] = {"body1": "upper", "boundary1": "bottom"}
+    if counter == "body":
+        materials["m2"] = _material(rng)
+        h = W / nx
+        extra = int(rng.integers(0, 7))
+        kl = int(rng.integers(0, extra + 1))
+        nx2 = nx + extra
+        H2 = _logu(rng, 1.0, 50.0)
+        kind2 = kind if rng.random() < 0.95 else ("Q4" if kind == "Q8" else "Q8")
+        lower: dict[str, Any] = {
+            "material": "m2",
+            "mesh": {"type": "rectangle", "x": [x0 - kl * h, x0 + W + (extra - kl) * h],
+                     "y": [-H2, 0.0], "nx": nx2, "ny": int(rng.integers(1, 13)), "element": kind2},
+            "displacement": [{"boundary": "bottom", "x": 0.0, "y": 0.0}],
+        }
+        if thermal:
+            lower["temperature"] = [{"boundary": "bottom", "value": 0.0, "ramp": False}]
+        d["bodies"]["lower"] = lower
+        pair.update(body2="lower", boundary2="top")
+    else:
+        rigid: dict[str, Any]
+        if counter == "plane":
+            rigid = {"shape": "plane", "point": [0.0, 0.0], "normal": [0.0, 1.0]}
+        else:
+            R = _logu(rng, 5.0, 1000.0)
+            rigid = {"shape": "cylinder", "center": [x0 + W * float(rng.uniform(0, 1)), -R],
+                     "radius": R}
+        if thermal and rng.random() < 0.85:
+            rigid["temperature"] = 0.0
+        d["rigid"] = {"floor": rigid}
+        pair["rigid"] = "floor"
+    if override_gap:
+        pair["gap"] = gap
+    d["contact"] = {"pairs": [pair], "friction": {"mu": mus if len(mus) > 1 else mus[0]}}
+    d["load"] = {"increments": increments}
+    meta = {"seed": seed, "kind": kind, "W": W, "H": H, "nx": nx, "ny": ny, "gap": gap,
+            "mode": mode, "thermal": thermal, "heat": heat, "counter": counter, "mu": mus,
+            "increments": increments, "ext": ext,
+            "size": max(W, H, d["bodies"].get("lower", {}).get("mesh", {}).get("y", [0, 0])[1]
+                        - d["bodies"].get("lower", {}).get("mesh", {}).get("y", [0, 0])[0])}
+    return d, meta
+
+
+# --------------------------------------------------------------------------
+# checks
+# --------------------------------------------------------------------------
+def _tangent(n: np.ndarray) -> np.ndarray:
+    """The core's pair tangent: (-n_y, n_x), flipped so that t_x > 0 (or t_y > 0)."""
+    t = np.column_stack([-n[:, 1], n[:, 0]])
+    flip = ~((t[:, 0] > 1e-14) | ((np.abs(t[:, 0]) <= 1e-14) & (t[:, 1] > 0.0)))
+    t[flip] *= -1.0
+    return t
+
+
+def _boundary_length(spec, boundary: str) -> float:
+    m = spec.mesh
+    return (m.x[1] - m.x[0]) if boundary in ("top", "bottom") else (m.y[1] - m.y[0])
+
+
+def external_force(scene, body: str, lam: float) -> np.ndarray:
+    """Resultant (x, y) of the tractions and pressures of a rectangle body at load factor lam."""
+    spec = scene.body(body)
+    f = np.zeros(2)
+    for t in spec.traction:
+        L = _boundary_length(spec, t.boundary)
+        s = lam if t.ramp else 1.0
+        if t.pressure is not None:
+            f -= t.pressure * np.asarray(SIDES[t.boundary]) * L * s
+        else:
+            f += np.array([t.tx, t.ty]) * L * s
+    return f
+
+
+def check(scene, built, results: list, size: float) -> list[str]:
+    """Every violated invariant of the solved friction cases, as text (empty: all good)."""
+    bad: list[str] = []
+    normals = np.concatenate([ps.normals for ps in built.pairs]) if built.pairs else np.zeros((0, 2))
+    tangents = _tangent(normals)
+    side1 = np.concatenate([np.full(len(ps.nodes1), ps.body1) for ps in built.pairs]) \
+        if built.pairs else np.zeros(0, int)
+    side2 = np.concatenate([np.full(len(ps.nodes1), -1 if ps.body2 is None else ps.body2)
+                            for ps in built.pairs]) if built.pairs else np.zeros(0, int)
+    thermal_row = np.concatenate([
+        np.full(len(ps.nodes1), ps.body2 is not None or scene.rigid[ps.rigid].temperature is not None)
+        for ps in built.pairs]) if built.pairs else np.zeros(0, bool)
+    names = [b.name for b in scene.bodies]
+    thermal_problem = any(b.temperature or b.heat_flux or b.convection for b in scene.bodies) or \
+        any(r.temperature not in (None, 0.0) for r in scene.rigid.values())
+
+    for r in results:
+        tag = f"mu={r.mu_label}"
+        mu = r.mu
+        for k in range(r.increments):
+            inc = f"{tag} increment {k + 1}"
+            P, S, Q = r.P[k], r.S_T[k], r.Q[k]
+            gap, slip, st = r.gap[k], r.slip[k], r.status[k]
+            arrays = {"P": P, "S_T": S, "Q": Q, "gap": gap, "slip": slip}
+            for b in r.bodies:
+                arrays.update({f"{b.name}.u": b.u[k], f"{b.name}.T": b.T[k],
+                               f"{b.name}.stress": b.stress[k], f"{b.name}.reaction": b.reaction[k]})
+            for key, a in arrays.items():
+                if not np.all(np.isfinite(a)):
+                    bad.append(f"{inc}: {key} has non-finite values")
+            if not r.residual[k] <= TOL_RESIDUAL:
+                bad.append(f"{inc}: LCP residual {r.residual[k]:.3e} > {TOL_RESIDUAL:g}")
+            if len(P) == 0:
+                continue
+            fscale = max(float(np.abs(P).max()), float(np.abs(S).max()), 1e-300)
+            lscale = TOL_LEN * size
+            closed, stick, slipping, open_ = st > 0, st == 1, st == 2, st == 0
+            if np.any(P < -TOL_COULOMB * fscale):
+                bad.append(f"{inc}: negative P at pairs {np.flatnonzero(P < -TOL_COULOMB * fscale)[:8].tolist()}")
+            cap = mu * np.maximum(P, 0.0) * (1 + TOL_COULOMB) + TOL_COULOMB * fscale
+            over = np.abs(S) > cap
+            if np.any(over):
+                i = int(np.flatnonzero(over)[0])
+                bad.append(f"{inc}: Coulomb violated at pairs {np.flatnonzero(over)[:8].tolist()} "
+                           f"(pair {i}: |S_T| = {abs(S[i]):.6e} > mu P = {mu * P[i]:.6e})")
+            sl = slipping & (np.abs(np.abs(S) - mu * P) > TOL_COULOMB * (mu * P) + TOL_COULOMB * fscale)
+            if np.any(sl):
+                i = int(np.flatnonzero(sl)[0])
+                bad.append(f"{inc}: slipping pairs {np.flatnonzero(sl)[:8].tolist()} below the friction "
+                           f"limit (pair {i}: |S_T| = {abs(S[i]):.6e}, mu P = {mu * P[i]:.6e})")
+            sk = stick & (np.abs(slip) > lscale)
+            if np.any(sk):
+                bad.append(f"{inc}: sticking pairs {np.flatnonzero(sk)[:8].tolist()} slip "
+                           f"(max {np.abs(slip[sk]).max():.3e} mm)")
+            op = open_ & ((np.abs(P) > 0.0) | (np.abs(Q) > 0.0) | (np.abs(S) > TOL_COULOMB * fscale))
+            if np.any(op):
+                bad.append(f"{inc}: open pairs {np.flatnonzero(op)[:8].tolist()} carry load or heat")
+            if np.any(gap < -lscale):
+                bad.append(f"{inc}: penetration at pairs {np.flatnonzero(gap < -lscale)[:8].tolist()} "
+                           f"(min gap {gap.min():.3e} mm)")
+            cg = closed & (np.abs(gap) > lscale)
+            if np.any(cg):
+                bad.append(f"{inc}: closed pairs {np.flatnonzero(cg)[:8].tolist()} with a gap "
+                           f"(max {np.abs(gap[cg]).max():.3e} mm)")
+            if thermal_problem:
+                T1, T2 = r.T1[k], r.T2[k]
+                tscale = max(1.0, max(float(np.nanmax(np.abs(b.T[k]))) for b in r.bodies))
+                th = closed & thermal_row & (np.abs(T1 - T2) > TOL_TEMP * tscale)
+                if np.any(th):
+                    i = int(np.flatnonzero(th)[0])
+                    bad.append(f"{inc}: closed pairs {np.flatnonzero(th)[:8].tolist()} with T1 != T2 "
+                               f"(pair {i}: {T1[i]:.9g} vs {T2[i]:.9g})")
+            # equilibrium of every body: reactions + external loads + contact forces = 0
+            fc = -P[:, None] * normals + S[:, None] * tangents
+            lam = float(r.load_factor[k])
+            for bi, b in enumerate(r.bodies):
+                contact = fc[side1 == bi].sum(axis=0) - fc[side2 == bi].sum(axis=0)
+                fext = external_force(scene, names[bi], lam)
+                tot = b.reaction[k] + fext + contact
+                scale = (np.abs(b.reaction[k]).sum() + np.abs(fext).sum()
+                         + np.abs(P[(side1 == bi) | (side2 == bi)]).sum()
+                         + np.abs(S[(side1 == bi) | (side2 == bi)]).sum() + 1e-300)
+                if np.abs(tot).max() > TOL_FORCE * scale:
+                    bad.append(f"{inc}: body '{b.name}' out of equilibrium: reaction "
+                               f"{b.reaction[k].tolist()} + loads {fext.tolist()} + contact "
+                               f"{contact.tolist()} = {tot.tolist()}")
+            sr = r.extra.get("support_residual")
+            if sr is not None and sr[k] > TOL_FORCE * (fscale * len(P)):
+                bad.append(f"{inc}: artificial supports carry {sr[k]:.3e} N/mm")
+    return bad
+
+
+# --------------------------------------------------------------------------
+# one case
+# --------------------------------------------------------------------------
+def run_case(seed: int, write_every: int = 29) -> dict:
+    """Build and solve the scene of ``seed``; classify the outcome."""
+    import thermocontact as tc
+    from thermocontact import SceneError, ThermocontactError
+    from thermocontact.build import build
+
+    d, meta = make_scene(seed)
+    info: dict[str, Any] = {"seed": seed, "scene": _brief(meta)}
+    t0 = time.perf_counter()
+    tmp = None
+    try:
+        try:
+            scene = tc.Scene.from_dict(d, f"soak-{seed}")
+            built = build(scene)  # for the pair normals and body sides the checks need
+            out = None
+            if write_every and seed % write_every == 0:
+                tmp = Path(tempfile.mkdtemp(prefix="tc-soak-"))
+                out = tmp / "out"
+            results = tc.run_scene(scene, out=out, progress=False, figures=False, fields=False)
+        except ThermocontactError as e:
+            info["seconds"] = time.perf_counter() - t0
+            cls = type(e).__name__
+            info["error_class"] = cls
+            info["message"] = " ".join(str(e).split())[:400]
+            if type(e) is ThermocontactError:
+                info["outcome"] = "defect"
+                info["defect"] = "base ThermocontactError (a caught panic)"
+            else:
+                info["outcome"] = "typed error"
+                info["scene_error"] = isinstance(e, SceneError)
+            return info
+        info["seconds"] = time.perf_counter() - t0
+        info["pairs"] = int(built.n_pairs)
+        info["pivots"] = int(sum(int(r.pivots.sum()) for r in results))
+        info["restarts"] = int(sum(int(r.restarts.sum()) for r in results))
+        info["lcp_size"] = int(results[0].extra.get("lcp_size", 0)) if results else 0
+        info["closed"] = int(sum(int((r.status[-1] > 0).sum()) for r in results))
+        info["thermal_violations"] = int(sum(int(r.thermal_violations.sum()) for r in results))
+        bad = check(scene, built, results, meta["size"])
+        if out is not None:
+            bad += _check_folders(out, [r.mu_label for r in results])
+        if bad:
+            info["outcome"] = "defect"
+            info["defect"] = "invariant violated"
+            info["violations"] = bad[:20]
+        else:
+            info["outcome"] = "solved"
+        return info
+    except Exception as e:  # noqa: BLE001 - an untyped exception is what we are looking for
+        info["seconds"] = time.perf_counter() - t0
+        info["outcome"] = "defect"
+        info["defect"] = f"untyped exception {type(e).__name__}"
+        info["error_class"] = type(e).__name__
+        info["message"] = " ".join(str(e).split())[:400]
+        info["traceback"] = traceback.format_exc()[-2000:]
+        return info
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _check_folders(out: Path, labels: list[str]) -> list[str]:
+    bad = []
+    names = sorted(p.name for p in out.iterdir())
+    want = sorted(f"mu_{lab}" for lab in labels)
+    if names != want:
+        bad.append(f"output folder holds {names}, expected {want}")
+    for lab in labels:
+        if not (out / f"mu_{lab}" / "contact.csv").exists():
+            bad.append(f"mu_{lab}/contact.csv missing")
+    return bad
+
+
+def _brief(m: dict) -> str:
+    ext = ""
+    if m["counter"] == "body":
+        ext = " on a second body"
+    elif m["counter"] == "plane":
+        ext = " on a rigid plane"
+    else:
+        ext = " on a rigid cylinder"
+    return (f"{m['kind']} {m['nx']}x{m['ny']} {m['W']:.3g}x{m['H']:.3g} mm{ext}, {m['mode']}, "
+            f"gap {m['gap']:.3g}, mu {m['mu']}, {m['increments']} increments"
+            + (f", thermal ({m['heat']})" if m["thermal"] else ""))
+
+
+# --------------------------------------------------------------------------
+# the soak: a worker process that is replaced when it dies
+# --------------------------------------------------------------------------
+def _worker(conn) -> None:
+    while True:
+        seed = conn.recv()
+        if seed is None:
+            return
+        conn.send(run_case(seed))
+
+
+def soak(seeds: list[int], progress=None, timeout: float = 600.0) -> list[dict]:
+    """Run every seed in a child process; a child that dies is a 'crash' defect."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")  # the parent never loads the core: no fork after threads
+    out: list[dict] = []
+    proc = conn = None
+
+    def start():
+        a, b = ctx.Pipe()
+        p = ctx.Process(target=_worker, args=(b,), daemon=True)
+        p.start()
+        return p, a
+
+    try:
+        for i, seed in enumerate(seeds):
+            if proc is None or not proc.is_alive():
+                proc, conn = start()
+            t0 = time.perf_counter()
+            conn.send(seed)
+            if conn.poll(timeout):
+                try:
+                    res = conn.recv()
+                except (EOFError, OSError):
+                    res = None
+            else:
+                res = {"outcome": "defect", "defect": f"timeout after {timeout:g} s"}
+                proc.kill()
+                proc = None
+            if res is None:
+                proc.join(5)
+                code = proc.exitcode if proc is not None else None
+                res = {"outcome": "defect", "defect": f"crash (worker exit code {code})"}
+                proc = None
+            res.setdefault("seed", seed)
+            res.setdefault("seconds", time.perf_counter() - t0)
+            if "scene" not in res:
+                res["scene"] = _brief(make_scene(seed)[1])
+            out.append(res)
+            if progress:
+                progress(i, res)
+    finally:
+        if proc is not None and proc.is_alive():
+            try:
+                conn.send(None)
+                proc.join(10)
+            except OSError:
+                proc.kill()
+    return out
+
+
+def summarize(cases: list[dict]) -> dict:
+    outcomes = Counter(c["outcome"] for c in cases)
+    errors = Counter(c["error_class"] for c in cases if c["outcome"] == "typed error")
+    defects = [c for c in cases if c["outcome"] == "defect"]
+    slow = sorted(cases, key=lambda c: -c.get("seconds", 0.0))[:10]
+    return {"n": len(cases), "outcomes": dict(outcomes), "typed_errors": dict(errors),
+            "defects": defects, "slowest": slow,
+            "total_seconds": sum(c.get("seconds", 0.0) for c in cases)}
+
+
+# --------------------------------------------------------------------------
+def _machine() -> dict:
+    cpu = platform.processor() or "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem = None
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemTotal:"):
+                mem = round(int(line.split()[1]) / 1024**2, 1)
+    except OSError:
+        pass
+    try:
+        git = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+                             capture_output=True, text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain",
+                                "--untracked-files=no"], capture_output=True, text=True,
+                               timeout=10).stdout.strip()
+        git = git + (" + uncommitted changes" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        git = "unknown"
+    return {"cpu": cpu, "cores": os.cpu_count(), "memory_gb": mem,
+            "date": _dt.datetime.now().astimezone().isoformat(timespec="seconds"),
+            "python": platform.python_version(), "platform": platform.platform(), "git": git}
+
+
+def markdown(summary: dict, args, machine: dict) -> str:
+    n = summary["n"]
+    oc = summary["outcomes"]
+    lines = [
+        "# Robustness: the soak of random scenes",
+        "",
+        "Generated by",
+        "",
+        "```",
+        f"python benchmarks/soak.py --n {args.n} --seed {args.seed}",
+        "```",
+        "",
+        f"- machine: {machine['cpu']}, {machine['cores']} cores, {machine['memory_gb']} GB RAM; "
+        f"python {machine['python']} on {machine['platform']}",
+        f"- date: {machine['date']}; git {machine['git']}",
+        f"- {n} scenes in {summary['total_seconds']:.1f} s of solver wall time "
+        f"(case i uses the seed {args.seed} + i; `python benchmarks/soak.py --case SEED` re-runs one)",
+        "",
+        "Each scene is random within bounds (see `make_scene` in `benchmarks/soak.py`): a rectangle "
+        "of 1-50 mm by 1-50 mm, 1-12 by 1-12 Q8 or Q4 elements, 0-0.05 mm above a rigid plane, a "
+        "rigid cylinder or a second body; pushed by a prescribed displacement or by a pressure with "
+        "free rigid-body motions; mu in [0, 1] (one or two values); 1-20 increments; thermal loads "
+        "on or off. It goes through `Scene.from_dict` and `run_scene` and must either solve with "
+        "every check below satisfied or raise a typed error (a subclass of `ThermocontactError`).",
+        "",
+        f"Checks on every increment of every solved case: LCP residual <= {TOL_RESIDUAL:g}; "
+        f"|S_T| <= mu P (1 + {TOL_COULOMB:g}); slipping pairs at |S_T| = mu P; sticking pairs "
+        f"without slip and closed pairs without gap (<= {TOL_LEN:g} x size); open pairs with "
+        "P = Q = 0 (exactly) and no penetration; T1 = T2 at closed thermal pairs "
+        f"(<= {TOL_TEMP:g} x max |T|); each body's support reactions + external loads + contact "
+        f"forces = 0 in x and y (<= {TOL_FORCE:g} x the forces involved); all fields finite.",
+        "",
+        "## Outcomes",
+        "",
+        "| outcome | scenes |",
+        "|---|---:|",
+    ]
+    for k in ("solved", "typed error", "defect"):
+        lines.append(f"| {k} | {oc.get(k, 0)} |")
+    lines += ["", "Typed errors by class:", "", "| class | scenes |", "|---|---:|"]
+    for k, v in sorted(summary["typed_errors"].items(), key=lambda kv: -kv[1]):
+        lines.append(f"| `{k}` | {v} |")
+    if not summary["typed_errors"]:
+        lines.append("| - | 0 |")
+    lines += ["", "## Defects", ""]
+    if not summary["defects"]:
+        lines.append("None.")
+    for c in summary["defects"]:
+        lines.append(f"- seed {c['seed']} ({c.get('scene', '')}): {c.get('defect')}"
+                     + (f": `{c['error_class']}: {c.get('message', '')}`" if "error_class" in c else ""))
+        for v in c.get("violations", [])[:5]:
+            lines.append(f"  - {v}")
+    lines += ["", "## Typed errors, one example per class", ""]
+    seen = set()
+    for c in [c for c in summary.get("all", []) if c["outcome"] == "typed error"]:
+        if c["error_class"] in seen:
+            continue
+        seen.add(c["error_class"])
+        lines.append(f"- `{c['error_class']}` (seed {c['seed']}, {c['scene']}): {c['message']}")
+    lines += ["", "## The 10 slowest scenes", "",
+              "| seed | scene | outcome | seconds | pairs | LCP size | pivots |",
+              "|---:|---|---|---:|---:|---:|---:|"]
+    for c in summary["slowest"]:
+        lines.append(f"| {c['seed']} | {c.get('scene', '')} | {c['outcome']} | "
+                     f"{c.get('seconds', 0.0):.3f} | {c.get('pairs', '-')} | {c.get('lcp_size', '-')} | "
+                     f"{c.get('pivots', '-')} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--n", type=int, default=1000, help="number of scenes (default 1000)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the first scene (default 0)")
+    ap.add_argument("--case", type=int, help="run only the scene of this seed and print it")
+    ap.add_argument("--no-write", action="store_true", help="do not write the reports")
+    args = ap.parse_args(argv)
+
+    if args.case is not None:
+        d, meta = make_scene(args.case)
+        print(json.dumps(d, indent=2))
+        res = run_case(args.case)
+        print(json.dumps(res, indent=2, default=str))
+        return 0 if res["outcome"] != "defect" else 1
+
+    seeds = list(range(args.seed, args.seed + args.n))
+    t0 = time.perf_counter()
+
+    def progress(i, res):
+        if res["outcome"] == "defect":
+            print(f"DEFECT seed {res['seed']}: {res.get('defect')} "
+                  f"{res.get('error_class', '')} {res.get('message', '')}", flush=True)
+            for v in res.get("violations", [])[:3]:
+                print(f"    {v}", flush=True)
+        if (i + 1) % 100 == 0:
+            print(f"  {i + 1}/{len(seeds)} scenes, {time.perf_counter() - t0:.0f} s", flush=True)
+
+    cases = soak(seeds, progress)
+    s = summarize(cases)
+    s["all"] = cases
+    oc = s["outcomes"]
+    print(f"{s['n']} scenes: {oc.get('solved', 0)} solved, {oc.get('typed error', 0)} typed errors "
+          f"({', '.join(f'{k} {v}' for k, v in sorted(s['typed_errors'].items()))}), "
+          f"{oc.get('defect', 0)} defects; {time.perf_counter() - t0:.0f} s")
+    for c in s["defects"]:
+        print(f"  defect: seed {c['seed']}: {c.get('defect')} {c.get('message', '')}")
+    if not args.no_write:
+        mach = _machine()
+        DOC.write_text(markdown(s, args, mach))
+        RESULTS.mkdir(parents=True, exist_ok=True)
+        data = {"command": f"python benchmarks/soak.py --n {args.n} --seed {args.seed}",
+                "machine": mach, "n": s["n"], "outcomes": s["outcomes"],
+                "typed_errors": s["typed_errors"], "defects": s["defects"],
+                "slowest": s["slowest"], "total_seconds": s["total_seconds"], "cases": cases}
+        (RESULTS / "soak.json").write_text(json.dumps(data, indent=1, default=str) + "\n")
+        print(f"wrote {DOC.relative_to(ROOT)} and {(RESULTS / 'soak.json').relative_to(ROOT)}")
+    return 1 if oc.get("defect", 0) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
