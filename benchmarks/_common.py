@@ -89,13 +89,38 @@ def header_lines(title: str, info: dict) -> list[str]:
     ]
 
 
+BUILD_TOOLS = ("cargo", "rustc", "maturin")
+
+
+def build_processes() -> list[str]:
+    """PIDs of running cargo/rustc/maturin processes.
+
+    ``pgrep -f "cargo|rustc|maturin"`` also matches unrelated processes whose
+    command line merely mentions such a path (e.g. a PATH containing
+    ~/.cargo/bin), so a match counts only if the program itself (argv[0], or
+    argv[1] for an interpreter running a script) is one of those tools."""
+    r = subprocess.run(["pgrep", "-f", "|".join(BUILD_TOOLS)], capture_output=True, text=True)
+    out = []
+    for p in r.stdout.split():
+        if not p.strip() or int(p) == os.getpid():
+            continue
+        try:
+            argv = Path(f"/proc/{p}/cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        progs = [os.path.basename(a.decode(errors="replace")) for a in argv[:2] if a]
+        if any(prog.startswith(BUILD_TOOLS) or prog in ("cargo-clippy", "clippy-driver")
+               for prog in progs):
+            out.append(p)
+    return out
+
+
 def wait_for_builds(poll: float = 5.0, log=print) -> float:
     """Block while cargo/rustc/maturin processes run (they distort timings); seconds waited."""
     t0 = time.perf_counter()
     said = False
     while True:
-        r = subprocess.run(["pgrep", "-f", "cargo|rustc|maturin"], capture_output=True, text=True)
-        pids = [p for p in r.stdout.split() if p.strip() and int(p) != os.getpid()]
+        pids = build_processes()
         if not pids:
             break
         if not said:
@@ -103,6 +128,51 @@ def wait_for_builds(poll: float = 5.0, log=print) -> float:
             said = True
         time.sleep(poll)
     return time.perf_counter() - t0
+
+
+def run_child(cmd: list[str], timeout: float, poll: float = 0.5,
+              check_every: float = 2.0) -> dict:
+    """Run cmd; watch for build processes while it runs.
+
+    Returns {stdout, stderr, returncode, timed_out, disturbed, wall_s}; ``disturbed``
+    lists build PIDs seen during the run (its timings are then suspect)."""
+    import tempfile
+
+    with tempfile.TemporaryFile("w+") as fo, tempfile.TemporaryFile("w+") as fe:
+        t0 = time.perf_counter()
+        p = subprocess.Popen(cmd, stdout=fo, stderr=fe, text=True)
+        seen: set[str] = set()
+        last_check = t0
+        timed_out = False
+        while p.poll() is None:
+            time.sleep(poll)
+            now = time.perf_counter()
+            if now - t0 > timeout:
+                p.kill()
+                p.wait()
+                timed_out = True
+                break
+            if now - last_check >= check_every:
+                seen.update(build_processes())
+                last_check = now
+        wall = time.perf_counter() - t0
+        fo.seek(0)
+        fe.seek(0)
+        return {"stdout": fo.read(), "stderr": fe.read(), "returncode": p.returncode,
+                "timed_out": timed_out, "disturbed": sorted(seen), "wall_s": wall}
+
+
+def run_guarded(cmd: list[str], timeout: float, attempts: int = 3, log=print) -> dict:
+    """run_child, waiting for build processes first and re-running a run that one disturbed."""
+    for k in range(attempts):
+        waited = wait_for_builds(log=log)
+        r = run_child(cmd, timeout)
+        r["waited_for_builds_s"] = waited
+        r["attempt"] = k + 1
+        if not r["disturbed"]:
+            return r
+        log(f"  (build processes {', '.join(r['disturbed'])} ran during this stage: re-running it)")
+    return r
 
 
 def write_results(stem: str, markdown: str, data: dict) -> tuple[Path, Path]:

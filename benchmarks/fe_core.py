@@ -17,7 +17,7 @@ T ramped on 'bottom', and for the condensation stage a rigid, fixed, 0 degC body
 touching 'top' through node-to-node pairs at the n+1 corner nodes of that edge
 (as in Example 1).
 
-Every size runs in fresh child processes (one per stage) so that each stage's peak
+A stage that takes under 1 s is repeated (best of 3). Every size runs in fresh child processes (one per stage) so that each stage's peak
 resident memory (``getrusage`` ru_maxrss of that child) is its own:
 
 * ``faer``: ``Body.solve`` of the plate *without* the temperature condition, so the
@@ -40,9 +40,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -50,7 +48,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import (fmt, header_lines, machine, mem_available_bytes, peak_rss_mb,  # noqa: E402
-                     wait_for_builds, write_results)
+                     run_guarded, write_results)
 
 L = 10.0  # mm
 LADDER = [12, 25, 51, 102, 205, 410]  # ~1e3, 4e3, 1.6e4, 6.3e4, 2.5e5, 1.0e6 DOFs
@@ -111,19 +109,39 @@ def _residual(A, solve) -> float:
     return float(np.linalg.norm(A @ x - b) / np.linalg.norm(b))
 
 
+REPEAT_BELOW_S = 1.0  # a stage faster than this is repeated (best of REPEATS)
+REPEATS = 3
+
+
+def _best_of(run) -> tuple[dict, list[dict]]:
+    """run() -> dict of seconds; repeated while fast; the run with the smallest 'key' wins."""
+    runs = [run()]
+    while len(runs) < REPEATS and runs[0]["_total"] < REPEAT_BELOW_S:
+        runs.append(run())
+    return min(runs, key=lambda d: d["_key"]), runs
+
+
 def worker_faer(n: int, tmp: Path) -> dict:
     import numpy as np
 
     t0 = time.perf_counter()
     mesh, body = _plate(n, thermal=False)
     t_mesh = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    r = body.solve(1.0)
-    wall = time.perf_counter() - t0
-    t = r["timings"]
+
+    def run():
+        t0 = time.perf_counter()
+        r = body.solve(1.0)
+        wall = time.perf_counter() - t0
+        t = dict(r["timings"])
+        return {**t, "wall": wall, "_total": wall, "_key": t["factorization"]}
+
+    best, runs = _best_of(run)
     out = {"n_nodes": mesh.n_nodes, "n_elements": mesh.n_elements, "mesh_s": t_mesh,
-           "assembly_s": t["assembly"], "factorization_s": t["factorization"],
-           "solve_s": t.get("solve"), "body_solve_wall_s": wall, "peak_mb": peak_rss_mb()}
+           "assembly_s": min(r["assembly"] for r in runs), "factorization_s": best["factorization"],
+           "solve_s": min(r["solve"] for r in runs), "body_solve_wall_s": best["wall"],
+           "repeats": len(runs),
+           "all_factorization_s": [r["factorization"] for r in runs],
+           "all_assembly_s": [r["assembly"] for r in runs], "peak_mb": peak_rss_mb()}
     # export K_uu for the other solvers (not part of the measurement above)
     t0 = time.perf_counter()
     ip, ix, dv, N = body.stiffness_csc()
@@ -143,10 +161,19 @@ def worker_superlu(n: int, tmp: Path) -> dict:
 
     A = _load_k(tmp)
     cap = _limit_address_space()
-    t0 = time.perf_counter()
-    lu = sla.splu(A, permc_spec="COLAMD")
-    dt = time.perf_counter() - t0
-    return {"factor_s": dt, "nnz_LU": int(lu.L.nnz + lu.U.nnz), "residual": _residual(A, lu.solve),
+    box = {}
+
+    def run():
+        box.pop("lu", None)
+        t0 = time.perf_counter()
+        box["lu"] = sla.splu(A, permc_spec="COLAMD")
+        dt = time.perf_counter() - t0
+        return {"_total": dt, "_key": dt}
+
+    best, runs = _best_of(run)
+    lu = box["lu"]
+    return {"factor_s": best["_key"], "repeats": len(runs), "all_factor_s": [r["_key"] for r in runs],
+            "nnz_LU": int(lu.L.nnz + lu.U.nnz), "residual": _residual(A, lu.solve),
             "peak_mb": peak_rss_mb(), "scipy": scipy.__version__,
             "as_limit_gb": cap / 1024**3 if cap else None}
 
@@ -155,7 +182,8 @@ def _blas_of_process() -> str | None:
     try:
         libs = {ln.split()[-1] for ln in Path("/proc/self/maps").read_text().splitlines()
                 if ("blas" in ln or "lapack" in ln) and "/" in ln}
-        return ", ".join(sorted(os.path.realpath(p) for p in libs)) or None
+        # numpy/scipy wheels bundle their own OpenBLAS; CHOLMOD uses the system one
+        return ", ".join(sorted(os.path.realpath(p) for p in libs if "site-packages" not in p)) or None
     except OSError:
         return None
 
@@ -165,13 +193,22 @@ def worker_cholmod(n: int, tmp: Path) -> dict:
 
     A = _load_k(tmp)
     cap = _limit_address_space()
-    t0 = time.perf_counter()
-    F = analyze(A)
-    t1 = time.perf_counter()
-    F.cholesky_inplace(A)
-    t2 = time.perf_counter()
-    return {"factor_s": t2 - t0, "analyze_s": t1 - t0, "numeric_s": t2 - t1,
-            "residual": _residual(A, F), "peak_mb": peak_rss_mb(), "blas": _blas_of_process(),
+    box = {}
+
+    def run():
+        box.pop("F", None)
+        t0 = time.perf_counter()
+        F = analyze(A)
+        t1 = time.perf_counter()
+        F.cholesky_inplace(A)
+        t2 = time.perf_counter()
+        box["F"] = F
+        return {"_total": t2 - t0, "_key": t2 - t0, "analyze": t1 - t0, "numeric": t2 - t1}
+
+    best, runs = _best_of(run)
+    return {"factor_s": best["_key"], "analyze_s": best["analyze"], "numeric_s": best["numeric"],
+            "repeats": len(runs), "all_factor_s": [r["_key"] for r in runs],
+            "residual": _residual(A, box["F"]), "peak_mb": peak_rss_mb(), "blas": _blas_of_process(),
             "as_limit_gb": cap / 1024**3 if cap else None}
 
 
@@ -185,12 +222,19 @@ def worker_setup(n: int, tmp: Path) -> dict:
     p = len(top)
     pb.add_pairs(0, top, None, None, normals=np.tile([0.0, 1.0], (p, 1)), gaps=np.zeros(p),
                  rigid_temperature=0.0)
-    t0 = time.perf_counter()
-    s = pb.setup()
-    wall = time.perf_counter() - t0
-    return {"pairs": int(pb.n_pairs), "assembly_s": s["assembly"],
-            "factorization_s": s["factorization"], "condensation_s": s["condensation"],
-            "thermal": bool(s.get("thermal")), "setup_wall_s": wall, "peak_mb": peak_rss_mb()}
+
+    def run():
+        t0 = time.perf_counter()
+        s = pb.setup()
+        wall = time.perf_counter() - t0
+        return {**s, "wall": wall, "_total": wall, "_key": wall}
+
+    s, runs = _best_of(run)
+    return {"pairs": int(pb.n_pairs), "assembly_s": min(r["assembly"] for r in runs),
+            "factorization_s": min(r["factorization"] for r in runs),
+            "condensation_s": min(r["condensation"] for r in runs),
+            "thermal": bool(s.get("thermal")), "setup_wall_s": s["wall"], "repeats": len(runs),
+            "peak_mb": peak_rss_mb()}
 
 
 WORKERS = {"faer": worker_faer, "superlu": worker_superlu, "cholmod": worker_cholmod,
@@ -198,27 +242,25 @@ WORKERS = {"faer": worker_faer, "superlu": worker_superlu, "cholmod": worker_cho
 
 
 def run_worker(stage: str, n: int, tmp: Path, timeout: float) -> dict:
-    """Run one stage in a child process; {'ok': bool, ...}."""
+    """Run one stage in a child process (re-run if a build disturbed it); {'ok': bool, ...}."""
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", stage, "--n", str(n),
            "--tmp", str(tmp)]
-    t0 = time.perf_counter()
-    try:
-        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired:
-        return {"ok": False, "status": "timeout", "timeout_s": timeout,
-                "wall_s": time.perf_counter() - t0}
-    wall = time.perf_counter() - t0
-    for line in reversed(p.stdout.splitlines()):
+    p = run_guarded(cmd, timeout)
+    meta = {"child_wall_s": p["wall_s"], "attempts": p["attempt"],
+            "disturbed_by_builds": p["disturbed"]}
+    if p["timed_out"]:
+        return {"ok": False, "status": "timeout", "timeout_s": timeout, **meta}
+    for line in reversed(p["stdout"].splitlines()):
         if line.startswith(MARK):
             d = json.loads(line[len(MARK):])
-            d.update(ok=True, status="ok", child_wall_s=wall)
+            d.update(ok=True, status="ok", **meta)
             return d
-    err = (p.stderr or "").strip().splitlines()
+    err = (p["stderr"] or "").strip().splitlines()
     status = "error"
-    if any("MemoryError" in e or "Not enough memory" in e for e in err) or p.returncode in (-9, 137):
+    if any("MemoryError" in e or "Not enough memory" in e for e in err) or p["returncode"] in (-9, 137):
         status = "out of memory"
-    return {"ok": False, "status": status, "returncode": p.returncode,
-            "error": " | ".join(err[-3:])[-600:], "wall_s": wall}
+    return {"ok": False, "status": status, "returncode": p["returncode"],
+            "error": " | ".join(err[-3:])[-600:], **meta}
 
 
 # ------------------------------------------------------------------ driver
@@ -243,6 +285,10 @@ def scipy_available() -> tuple[bool, str]:
     except ImportError as e:
         return False, str(e)
     return True, f"scipy {scipy.__version__}"
+
+
+def mb(d: dict | None) -> str:
+    return f"{d['peak_mb']:.0f}" if d and d.get("ok") else "-"
 
 
 def ratio(a, b):
@@ -306,8 +352,7 @@ def main() -> int:
     superlu_gave_up = None
     blas = None
     for n in sizes:
-        waited = wait_for_builds()
-        row = {"n": n, "dofs": dofs(n), "waited_for_builds_s": waited}
+        row = {"n": n, "dofs": dofs(n)}
         print(f"n = {n} ({dofs(n):,} DOFs):", flush=True)
         with tempfile.TemporaryDirectory(prefix="tc_fe_core_") as td:
             tmp = Path(td)
@@ -368,14 +413,14 @@ def main() -> int:
     md = head + ([f"- CHOLMOD's BLAS/LAPACK: {blas}"] if blas else []) + [
         f"- total benchmark wall time: {total:.0f} s", "",
         "## Factorisation of K_uu: faer (core) vs SuperLU vs CHOLMOD", "",
-        "All times in seconds, one run each. faer = `Body.solve` timings of the plate without its",
+        "All times in seconds: one run each, best of 3 (per column) for a stage under 1 s. faer = `Body.solve` timings of the plate without its",
         "temperature condition (so only K_uu is factorised); its *factorisation* time includes building",
         "the constrained matrix K_ff from the assembled K, the rigid-mode support search and the symbolic",
         "analysis (ordering), not only the numeric LL^T. SuperLU = `splu(K, permc_spec=\"COLAMD\")`;",
         "CHOLMOD = `analyze` + `cholesky_inplace` (default ordering, supernodal). Same K_uu",
         "(from `Body.stiffness_csc()`) for SuperLU and CHOLMOD. Peak = ru_maxrss of the stage's own",
         "child process, MB. Ratios < 1: faer is faster.", "",
-        "| n | DOFs (free) | nnz(K) | assembly | faer factor | SuperLU | CHOLMOD | faer/SuperLU | faer/CHOLMOD "
+        "| n | DOFs (free) | nnz(K_uu) | assembly | faer factor | SuperLU | CHOLMOD | faer/SuperLU | faer/CHOLMOD "
         "| peak faer | peak SuperLU | peak CHOLMOD |",
         "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
@@ -394,7 +439,7 @@ def main() -> int:
             f"| {r['n']} | {r['dofs']:,} ({f['n_free']:,}) | {f['nnz_full']:,} | {fmt(f['assembly_s'])} "
             f"| {fmt(f['factorization_s'])} | {stage_cell(s)} | {stage_cell(c)} | {fs_txt} "
             f"| {fmt(r.get('faer_over_cholmod'))} | {f['peak_mb']:.0f} "
-            f"| {fmt(s['peak_mb']) if s and s.get('ok') else '-'} | {fmt(c['peak_mb']) if c and c.get('ok') else '-'} |")
+            f"| {mb(s)} | {mb(c)} |")
     md += ["", "## Problem.setup of the thermo-mechanical plate with rigid top pairs", "",
            "`Problem.setup()` of the plate with T ramped on 'bottom' and node-to-node pairs against a",
            "rigid 0 degC body at the n+1 corner nodes of 'top'. Its factorisation covers K_uu *and*",

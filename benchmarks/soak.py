@@ -225,6 +225,7 @@ def check(scene, built, results: list, size: float) -> list[str]:
         np.full(len(ps.nodes1), ps.body2 is not None or scene.rigid[ps.rigid].temperature is not None)
         for ps in built.pairs]) if built.pairs else np.zeros(0, bool)
     names = [b.name for b in scene.bodies]
+    mats = [scene.materials[b.material] for b in scene.bodies]
     thermal_problem = any(b.temperature or b.heat_flux or b.convection for b in scene.bodies) or \
         any(r.temperature not in (None, 0.0) for r in scene.rigid.values())
 
@@ -246,18 +247,27 @@ def check(scene, built, results: list, size: float) -> list[str]:
                 bad.append(f"{inc}: LCP residual {r.residual[k]:.3e} > {TOL_RESIDUAL:g}")
             if len(P) == 0:
                 continue
-            fscale = max(float(np.abs(P).max()), float(np.abs(S).max()), 1e-300)
+            # force scale: the contact forces, the loads, and the internal forces E u and
+            # E alpha T L of every body (round-off of a zero force is relative to these)
+            fscale = max(float(np.abs(P).sum()), float(np.abs(S).sum()), 1e-300)
+            for bi, b in enumerate(r.bodies):
+                m = mats[bi]
+                fscale = max(fscale, float(np.abs(b.reaction[k]).max()),
+                             float(np.abs(external_force(scene, names[bi], float(r.load_factor[k]))).max()),
+                             m.E * float(np.abs(b.u[k]).max()),
+                             m.E * abs(m.alpha) * float(np.abs(b.T[k]).max()) * size)
             lscale = TOL_LEN * size
             closed, stick, slipping, open_ = st > 0, st == 1, st == 2, st == 0
-            if np.any(P < -TOL_COULOMB * fscale):
-                bad.append(f"{inc}: negative P at pairs {np.flatnonzero(P < -TOL_COULOMB * fscale)[:8].tolist()}")
-            cap = mu * np.maximum(P, 0.0) * (1 + TOL_COULOMB) + TOL_COULOMB * fscale
+            ftol = TOL_COULOMB * 1e-3 * fscale  # absolute slack: 1e-12 of the force scale
+            if np.any(P < -ftol):
+                bad.append(f"{inc}: negative P at pairs {np.flatnonzero(P < -ftol)[:8].tolist()}")
+            cap = mu * np.maximum(P, 0.0) * (1 + TOL_COULOMB) + ftol
             over = np.abs(S) > cap
             if np.any(over):
                 i = int(np.flatnonzero(over)[0])
                 bad.append(f"{inc}: Coulomb violated at pairs {np.flatnonzero(over)[:8].tolist()} "
                            f"(pair {i}: |S_T| = {abs(S[i]):.6e} > mu P = {mu * P[i]:.6e})")
-            sl = slipping & (np.abs(np.abs(S) - mu * P) > TOL_COULOMB * (mu * P) + TOL_COULOMB * fscale)
+            sl = slipping & (np.abs(np.abs(S) - mu * P) > TOL_COULOMB * (mu * P) + ftol)
             if np.any(sl):
                 i = int(np.flatnonzero(sl)[0])
                 bad.append(f"{inc}: slipping pairs {np.flatnonzero(sl)[:8].tolist()} below the friction "
@@ -266,7 +276,7 @@ def check(scene, built, results: list, size: float) -> list[str]:
             if np.any(sk):
                 bad.append(f"{inc}: sticking pairs {np.flatnonzero(sk)[:8].tolist()} slip "
                            f"(max {np.abs(slip[sk]).max():.3e} mm)")
-            op = open_ & ((np.abs(P) > 0.0) | (np.abs(Q) > 0.0) | (np.abs(S) > TOL_COULOMB * fscale))
+            op = open_ & ((np.abs(P) > 0.0) | (np.abs(Q) > 0.0) | (np.abs(S) > ftol))
             if np.any(op):
                 bad.append(f"{inc}: open pairs {np.flatnonzero(op)[:8].tolist()} carry load or heat")
             if np.any(gap < -lscale):
@@ -291,15 +301,12 @@ def check(scene, built, results: list, size: float) -> list[str]:
                 contact = fc[side1 == bi].sum(axis=0) - fc[side2 == bi].sum(axis=0)
                 fext = external_force(scene, names[bi], lam)
                 tot = b.reaction[k] + fext + contact
-                scale = (np.abs(b.reaction[k]).sum() + np.abs(fext).sum()
-                         + np.abs(P[(side1 == bi) | (side2 == bi)]).sum()
-                         + np.abs(S[(side1 == bi) | (side2 == bi)]).sum() + 1e-300)
-                if np.abs(tot).max() > TOL_FORCE * scale:
+                if np.abs(tot).max() > TOL_FORCE * fscale:
                     bad.append(f"{inc}: body '{b.name}' out of equilibrium: reaction "
                                f"{b.reaction[k].tolist()} + loads {fext.tolist()} + contact "
                                f"{contact.tolist()} = {tot.tolist()}")
             sr = r.extra.get("support_residual")
-            if sr is not None and sr[k] > TOL_FORCE * (fscale * len(P)):
+            if sr is not None and sr[k] > TOL_FORCE * fscale:
                 bad.append(f"{inc}: artificial supports carry {sr[k]:.3e} N/mm")
     return bad
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import SCENES, requires_core
+import thermocontact as tc
 from thermocontact import load_scene, run_scene
 
 pytestmark = requires_core
@@ -63,11 +64,12 @@ def test_check_builds_every_scene():
         assert b.problem.n_pairs == b.n_pairs > 0
 
 
-@pytest.mark.xfail(reason="core: paired Lemke cycles when a body with a free rigid mode is in "
-                          "thermal contact with a rigid body at fixed temperature", strict=False)
 def test_free_mode_with_thermal_rigid_contact():
     """A block held only by its contact (free ty), pressed by 5 MPa and heated on top,
-    on a rigid floor held at 0 degC. Solves with pairing=False or an adiabatic floor."""
+    on a rigid floor held at 0 degC. Heat flows out of the block into the rigid
+    conductor: no contact status is consistent with its own thermal field
+    (tests/test_thermal_existence.py enumerates them), so the solve must stop
+    with a typed error rather than return a state."""
     from thermocontact.scene import Scene
 
     scene = Scene.from_dict({
@@ -84,5 +86,5 @@ def test_free_mode_with_thermal_rigid_contact():
         "contact": {"pairs": [{"body1": "block", "boundary1": "bottom", "rigid": "floor"}]},
         "load": {"increments": 1},
     })
-    (r,) = run_scene(scene, progress=False)
-    assert r.total_normal_force[-1] == pytest.approx(50.0, rel=1e-6)  # 5 MPa x 10 mm
+    with pytest.raises(tc.CyclingError, match="increment 1.*Barber"):
+        run_scene(scene, progress=False)

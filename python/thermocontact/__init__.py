@@ -29,7 +29,7 @@ from ._core import (
     VerificationError,
     __version__,
 )
-from .errors import SceneError
+from .errors import OutputError, SceneError
 from .scene import Scene, load_scene
 from .results import Results
 from .driver import run_scene
@@ -39,5 +39,5 @@ __all__ = [
     "ThermocontactError", "InputError", "MaterialError", "MeshError", "BoundaryError",
     "ContactError", "RigidBodyError", "MemoryLimitError", "SolverError", "FactorizationError",
     "LcpRayTermination", "PivotLimit", "CyclingError", "NoEquilibrium", "VerificationError",
-    "SceneError", "Scene", "load_scene", "run_scene", "Results", "__version__",
+    "SceneError", "OutputError", "Scene", "load_scene", "run_scene", "Results", "__version__",
 ]

@@ -24,10 +24,15 @@ from .errors import SceneError
 from .scene import BodySpec, FileMesh, MaterialSpec, PairSpec, RigidCylinder, RigidPlane, Scene
 
 __all__ = ["Built", "PairSet", "build", "make_mesh", "make_body", "edge_normals",
-           "boundary_normal", "match_nodes"]
+           "boundary_normal", "match_nodes", "assembly_mb", "check_memory"]
 
 #: largest deviation |n_edge - n_mean| for a boundary to count as straight
 STRAIGHT_TOL = 1e-3
+#: the core's default Problem memory limit (MB), used when the scene sets none
+DEFAULT_MEMORY_LIMIT_MB = 2048.0
+#: bytes of the assembly triplets per element: (16x16 + 16x8 + 8x8) for Q8,
+#: (8x8 + 8x4 + 4x4) for Q4, 24 bytes each; all three lists live at once
+ASSEMBLY_BYTES = {"Q8": 24 * (16 * 16 + 16 * 8 + 8 * 8), "Q4": 24 * (8 * 8 + 8 * 4 + 4 * 4)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -203,8 +208,37 @@ def _list(idx: np.ndarray, X: np.ndarray, ids: np.ndarray, limit: int = 10) -> s
 
 
 # --------------------------------------------------------------------------
+def assembly_mb(spec) -> float:
+    """A lower bound of the memory (MB) the core needs to assemble a body's mesh."""
+    if isinstance(spec, FileMesh):
+        n_el = len(spec.data.elements)
+    else:
+        n_el = spec.nx * spec.ny
+    return n_el * ASSEMBLY_BYTES[spec.element] / 1e6
+
+
+def check_memory(scene: Scene) -> None:
+    """Rejects a body whose assembly alone would exceed the memory limit, before
+    anything is allocated (the core's own check covers the dense condensed
+    matrices; an allocation failure in the assembly would abort the process)."""
+    lim = scene.solver.memory_limit_mb
+    limit = DEFAULT_MEMORY_LIMIT_MB if lim is None else lim
+    for b in scene.bodies:
+        mb = assembly_mb(b.mesh)
+        if mb > limit:
+            n_el = len(b.mesh.data.elements) if isinstance(b.mesh, FileMesh) else b.mesh.nx * b.mesh.ny
+            raise _core.MemoryLimitError(
+                f"{scene.source}: bodies.{b.name}.mesh: assembling {n_el} {b.mesh.element} elements "
+                f"needs at least {mb:.1f} MB, above the memory limit of {limit:.1f} MB "
+                "(solver.memory_limit_mb)")
+
+
 def build(scene: Scene) -> Built:
-    """Create the core bodies and the Problem with every contact pair set added."""
+    """Create the core bodies and the Problem with every contact pair set added.
+
+    Raises MemoryLimitError (before allocating) when a body's assembly would
+    exceed the memory limit; the core checks the condensed matrices at setup."""
+    check_memory(scene)
     bodies = [make_body(b, scene.materials) for b in scene.bodies]
     lim = scene.solver.memory_limit_mb
     problem = _core.Problem(bodies) if lim is None else _core.Problem(bodies, lim)

@@ -2,7 +2,13 @@
 
 Errors of the input or the solver (ThermocontactError, SceneError) and of the
 file system (OSError) print a single line ``error: <message>`` to stderr and
-exit with status 2; ``--debug`` re-raises them with the traceback instead.
+exit with status 2; an interrupt (Ctrl-C) prints ``error: interrupted`` and
+exits with 130; any other exception (a bug) prints ``error: internal error:
+<type>: <message>`` and exits with 1. When ``run``/``paper`` fail or are
+interrupted with ``--out``, the line ends with what was written: case folders
+are written atomically, so each ``mu_<label>/`` is complete or absent
+(``nothing was written to DIR``, or ``only mu_0 was written to DIR (complete);
+mu_0.1 was not``). ``--debug`` re-raises instead, with the traceback.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from typing import Sequence
 
 from . import __version__
 from ._core import ThermocontactError
+from .errors import OutputError
 
 SCENES = Path(__file__).resolve().parent / "scenes"
 PAPER_SCENES = ("example1", "example2")
@@ -84,14 +91,46 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ThermocontactError, OSError) as e:
         if debug:
             raise
-        msg = " ".join(str(e).split()) or type(e).__name__
-        print(f"error: {msg}", file=sys.stderr)
+        print(f"error: {_one_line(e)}{_written(e)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
         if debug:
             raise
-        print("error: interrupted", file=sys.stderr)
+        print(f"error: interrupted{_written(e)}", file=sys.stderr)
         return 130
+    except Exception as e:  # a bug: still one line, and what was written
+        if debug:
+            raise
+        print(f"error: internal error: {type(e).__name__}: {_one_line(e)}{_written(e)} "
+              "(please report it; --debug shows the traceback)", file=sys.stderr)
+        return 1
+
+
+def _one_line(e: BaseException) -> str:
+    return " ".join(str(e).split()) or type(e).__name__
+
+
+def _written(e: BaseException) -> str:
+    """'; <what was written>' for an exception that ended a run with --out, else ''."""
+    note = getattr(e, "thermocontact_written", None)
+    return f"; {note}" if note else ""
+
+
+def _written_note(out: Path, labels: Sequence[str], written: Sequence[Path]) -> str:
+    from .output import case_dirname
+
+    names = [case_dirname(lab) for lab in labels]
+    done = [p.name for p in written]
+    if not done:
+        return f"nothing was written to {out}"
+    missing = [n for n in names if n not in done]
+    if not missing:
+        return f"every case folder was written to {out} (complete); the scene figures were not"
+
+    def were(xs):
+        return f"{', '.join(xs)} {'was' if len(xs) == 1 else 'were'}"
+
+    return f"only {were(done)} written to {out} (complete); {were(missing)} not"
 
 
 # ---------------------------------------------------------------------------
@@ -102,8 +141,16 @@ def _run(args) -> int:
 
 def _solve(scene: Path, mu, out: Path | None, figures: bool | None) -> None:
     from .driver import run_scene
+    from .scene import load_scene
+
+    sc = load_scene(scene)
+    if mu is not None:
+        sc = sc.with_mu(mu)
+    written: list[Path] = []
 
     def report(r, folder):
+        if folder is not None:
+            written.append(Path(folder))
         print(_case_line(r) + (f" -> {folder}" if folder else ""))
         bad = r.thermal_violations
         if bad.any():
@@ -112,7 +159,12 @@ def _solve(scene: Path, mu, out: Path | None, figures: bool | None) -> None:
                   f"(increments {ks}); the thermal complementarity assumes it is",
                   file=sys.stderr)
 
-    run_scene(scene, mu=mu, out=out, figures=figures, on_case=report)
+    try:
+        run_scene(sc, out=out, figures=figures, on_case=report)
+    except BaseException as e:
+        if out is not None and not isinstance(e, OutputError):
+            e.thermocontact_written = _written_note(out, sc.contact.friction.labels, written)
+        raise
 
 
 def _case_line(r) -> str:
@@ -173,7 +225,8 @@ def _sweep(args) -> int:
                     resume=args.resume, figures=False if args.no_figures else None)
     for r in run.failed:
         print(f"warning: point {r['point']}: {r['error_class']}: {r['error']}", file=sys.stderr)
-    where = f"{run.workers} workers" if run.workers else "no tasks"
+    where = (f"{run.workers} worker{'s' if run.workers != 1 else ''}" if run.workers
+             else "no tasks")
     print(f"{sweep.name}: {len(run.rows)} points, {len(run.solved)} solved, {len(run.failed)} "
           f"failed ({len(run.resumed)} resumed, {len(run.submitted)} run on {where}) in "
           f"{run.wall_s:.1f} s -> {out / 'sweep.csv'}")

@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 from typing import Callable, Sequence
 
 from .build import Built, build
+from .errors import OutputError
 from .results import MeshInfo, Results
 from .scene import Scene, load_scene
 
-__all__ = ["run_scene"]
+__all__ = ["run_scene", "check_output_dir"]
 
 
 def run_scene(scene_or_path: Scene | str | Path,
@@ -27,7 +29,13 @@ def run_scene(scene_or_path: Scene | str | Path,
     as it is solved) and the multi-mu figures into ``out``. ``progress``: a tqdm
     bar over the cases; None shows it on a TTY once the run lasts over a second.
     ``figures``/``fields`` override the scene's ``[output]`` switches.
-    ``on_case(results, folder)`` is called after each case."""
+    ``on_case(results, folder)`` is called after each case.
+
+    An ``out`` that cannot be written raises :class:`OutputError` before
+    anything is built or solved; nothing is created until the first case is
+    solved, and each case folder appears complete or not at all."""
+    if out is not None:
+        check_output_dir(out)
     scene = scene_or_path if isinstance(scene_or_path, Scene) else load_scene(scene_or_path)
     if mu is not None:
         scene = scene.with_mu(mu)
@@ -80,3 +88,23 @@ def _progress(cases: list, progress: bool | None, name: str):
     # delay: a run that finishes within a second draws no bar at all
     return tqdm(cases, desc=name, unit="case", delay=0.0 if progress else 1.0,
                 file=sys.stderr, leave=False)
+
+
+def check_output_dir(out: str | Path) -> None:
+    """Raises :class:`OutputError` unless ``out`` is, or can be created as, a
+    writable folder; creates nothing. (Permission bits do not bind root, so a
+    read-only folder is only caught for other users or on read-only mounts.)"""
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise OutputError(out, "it exists and is not a folder")
+    anc = p
+    while not anc.exists():
+        if anc.is_symlink():
+            raise OutputError(out, f"'{anc}' is a dangling symbolic link")
+        if anc.parent == anc:
+            break
+        anc = anc.parent
+    if not anc.is_dir():
+        raise OutputError(out, f"'{anc}' is not a folder")
+    if not os.access(anc, os.W_OK | os.X_OK):
+        raise OutputError(out, f"'{anc}' is not writable")

@@ -2,14 +2,15 @@
 
 The compiled core defines the hierarchy rooted at :class:`ThermocontactError`;
 this module adds :class:`SceneError` for problems found in a scene file (or a
-scene dict) before anything reaches the core.
+scene dict) before anything reaches the core, and :class:`OutputError` for an
+output folder that cannot be written (found before anything is solved).
 """
 
 from __future__ import annotations
 
 from ._core import ThermocontactError
 
-__all__ = ["SceneError", "ThermocontactError"]
+__all__ = ["OutputError", "SceneError", "ThermocontactError"]
 
 
 class SceneError(ThermocontactError, ValueError):
@@ -31,3 +32,24 @@ class SceneError(ThermocontactError, ValueError):
         # Exception pickling replays ``args`` (the formatted message) into
         # __init__, which takes three arguments: rebuild from the parts.
         return (type(self), (self.file, self.key, self.reason))
+
+
+class OutputError(ThermocontactError, OSError):
+    """An output folder cannot be created or written.
+
+    Raised by :func:`thermocontact.run_scene` before anything is solved. The
+    message reads ``<folder>: cannot write the output folder: <why>``; the
+    parts are kept as ``folder`` and ``reason``. Also an :class:`OSError`, so
+    code that handles file-system errors catches it too.
+    """
+
+    def __init__(self, folder: str, reason: str) -> None:
+        self.folder = str(folder)
+        self.reason = reason
+        super().__init__(f"{self.folder}: cannot write the output folder: {reason}")
+
+    def __str__(self) -> str:  # OSError would format (errno, strerror) pairs
+        return self.args[0]
+
+    def __reduce__(self):
+        return (type(self), (self.folder, self.reason))

@@ -35,6 +35,14 @@ __all__ = [
 
 RECTANGLE_BOUNDARIES = ("bottom", "left", "right", "top")
 FREE_MODES = ("tx", "ty", "rz")
+#: upper bounds of integer settings: beyond them the core would fail to allocate
+#: (the process aborts) or the integer would not fit its machine type
+MAX_INCREMENTS = 100_000
+MAX_DIVISIONS = 1_000_000     # nx, ny of a rectangle
+MAX_BUDGET = 1_000_000_000    # solver.max_pivots, solver.max_restarts
+MAX_GAUSS = 4
+#: largest ratio of the largest to the smallest element of a graded rectangle
+MAX_GRADING_RATIO = 1e12
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
 _BARE = re.compile(r"^[A-Za-z0-9_-]+$")
 
@@ -348,6 +356,12 @@ def _join(path: str, key: str) -> str:
     return f"{path}.{k}" if path else k
 
 
+def _short(x: int) -> str:
+    """An integer for a message: huge ones as their order of magnitude."""
+    s = str(x)
+    return s if len(s) <= 20 else f"{s[0]}.{s[1:4]}e{len(s) - 1} ({len(s)} digits)"
+
+
 def _kind(x: Any) -> str:
     if isinstance(x, bool):
         return "a boolean"
@@ -422,11 +436,13 @@ class _V:
                 **kw: float) -> float | None:
         return self.num(d[key], _join(path, key), **kw) if key in d else default
 
-    def int_(self, x: Any, path: str, *, ge: int) -> int:
+    def int_(self, x: Any, path: str, *, ge: int, le: int | None = None) -> int:
         if isinstance(x, bool) or not isinstance(x, int):
             raise self.fail(path, f"expected an integer, got {_kind(x)}")
         if x < ge:
-            raise self.fail(path, f"must be >= {ge}, got {x}")
+            raise self.fail(path, f"must be >= {ge}, got {_short(x)}")
+        if le is not None and x > le:
+            raise self.fail(path, f"must be <= {le}, got {_short(x)}")
         return int(x)
 
     def str_(self, x: Any, path: str, choices: Sequence[str] | None = None) -> str:
@@ -506,15 +522,17 @@ def _build(d: Any, source: str, base: Path, mu_literals: list[str] | None) -> Sc
     contact = _contact(v, d.get("contact", {}), bmap, rigid, mu_literals)
 
     ld = v.table(d.get("load", {}), "load", ("increments",))
-    load = LoadSpec(v.int_(ld["increments"], "load.increments", ge=1) if "increments" in ld else 1)
+    load = LoadSpec(v.int_(ld["increments"], "load.increments", ge=1, le=MAX_INCREMENTS)
+                    if "increments" in ld else 1)
 
     so = v.table(d.get("solver", {}), "solver",
                  ("method", "max_pivots", "max_restarts", "warm_start", "pairing", "memory_limit_mb",
                   "verify_tol"))
     solver = SolverSpec(
         method=v.str_(so["method"], "solver.method", ("lemke",)) if "method" in so else "lemke",
-        max_pivots=v.int_(so["max_pivots"], "solver.max_pivots", ge=1) if "max_pivots" in so else None,
-        max_restarts=(v.int_(so["max_restarts"], "solver.max_restarts", ge=0)
+        max_pivots=(v.int_(so["max_pivots"], "solver.max_pivots", ge=1, le=MAX_BUDGET)
+                    if "max_pivots" in so else None),
+        max_restarts=(v.int_(so["max_restarts"], "solver.max_restarts", ge=0, le=MAX_BUDGET)
                       if "max_restarts" in so else None),
         warm_start=v.bool_(so, "warm_start", "solver", True),
         pairing=v.bool_(so, "pairing", "solver", True),
@@ -583,10 +601,18 @@ def _mesh(v: _V, m: Any, path: str, base: Path) -> RectangleMesh | FileMesh:
     for key, (a, b) in (("x", xs), ("y", ys)):
         if not b > a:
             raise v.fail(f"{path}.{key}", f"must be increasing [min, max], got [{a:g}, {b:g}]")
+    nx = v.int_(m["nx"], f"{path}.nx", ge=1, le=MAX_DIVISIONS)
+    ny = v.int_(m["ny"], f"{path}.ny", ge=1, le=MAX_DIVISIONS)
+    gx = v.opt_num(m, "grading_x", path, 1.0, gt=0.0)
+    gy = v.opt_num(m, "grading_y", path, 1.0, gt=0.0)
+    for key, g, n in (("grading_x", gx, nx), ("grading_y", gy, ny)):
+        # size ratio of the last to the first element: g^(n-1); overflow would give NaN nodes
+        if (n - 1) * abs(math.log10(g)) > math.log10(MAX_GRADING_RATIO):
+            raise v.fail(f"{path}.{key}",
+                         f"{key} = {g:g} over {n} elements gives a size ratio of "
+                         f"1e{(n - 1) * math.log10(g):+.0f}, above {MAX_GRADING_RATIO:g}")
     return RectangleMesh(
-        xs, ys, v.int_(m["nx"], f"{path}.nx", ge=1), v.int_(m["ny"], f"{path}.ny", ge=1),
-        grading_x=v.opt_num(m, "grading_x", path, 1.0, gt=0.0),
-        grading_y=v.opt_num(m, "grading_y", path, 1.0, gt=0.0),
+        xs, ys, nx, ny, grading_x=gx, grading_y=gy,
         element=v.str_(m["element"], f"{path}.element", ("Q8", "Q4")) if "element" in m else "Q8",
     )
 
@@ -607,7 +633,7 @@ def _body(v: _V, name: str, b: Any, path: str, mats: dict, base: Path) -> BodySp
             if s in modes:
                 raise v.fail(f"{path}.free_modes[{i}]", f"duplicate mode '{s}'")
             modes.append(s)
-    gauss = v.int_(b["gauss"], f"{path}.gauss", ge=1) if "gauss" in b else None
+    gauss = v.int_(b["gauss"], f"{path}.gauss", ge=1, le=MAX_GAUSS) if "gauss" in b else None
 
     def bcs(key: str, allowed: tuple[str, ...], required: tuple[str, ...], make):
         out = []

@@ -471,6 +471,7 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path, *, client: Any = None,
         with _client(client, scheduler, workers) as c:
             n_workers = _n_workers(c)
             rows.update(_submit_all(c, sw, todo, pdir, figures, fields, fp, retries, progress))
+        _clean_leftovers(pdir)  # e.g. the half-written folder of a task whose worker died
     ordered = [rows[p.id] for p in sw.points]
     wall = time.perf_counter() - t0
     write_tables(sw, ordered, out, meta={"wall_s": wall, "workers": n_workers,
@@ -538,7 +539,7 @@ def _client(client: Any, scheduler: str | None, workers: int | None) -> Iterator
     if n < 1:
         raise ValueError(f"workers must be >= 1, got {n}")
     with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=logging.ERROR) as cl, \
+                      dashboard_address=":0", silence_logs=logging.ERROR) as cl, \
             Client(cl) as c:
         yield c
 

@@ -87,6 +87,13 @@ impl fmt::Display for Error {
             }
             Error::Lcp { increment, failure, pairs } => {
                 write!(f, "increment {increment}: {failure}")?;
+                if matches!(failure, LcpFailure::Cycling { .. } | LcpFailure::RestartLimit { .. }) {
+                    write!(
+                        f,
+                        "; no contact status is consistent with its own thermal field (with perfect conduction and \
+                         insulation a steady state need not exist: Barber's paradox, docs/stability.md)"
+                    )?;
+                }
                 if !pairs.is_empty() {
                     write!(f, " (pairs involved: {})", list(pairs))?;
                 }

@@ -277,6 +277,19 @@ impl Body {
             to_py(e)
         })
     }
+    #[pyo3(signature = (nodes, value, ramp=true))]
+    fn temperature_nodes(&mut self, nodes: PyReadonlyArray1<'_, i64>, value: f64, ramp: bool) -> PyResult<()> {
+        let nodes = nodes
+            .as_array()
+            .iter()
+            .map(|&v| usize::try_from(v).map_err(|_| input(format!("body '{}': negative node index {v}", self.spec.name))))
+            .collect::<PyResult<Vec<_>>>()?;
+        self.spec.bcs.push(Bc::Temperature { nodes, value: Load::new(value, ramp) });
+        self.spec.validate().map_err(|e| {
+            self.spec.bcs.pop();
+            to_py(e)
+        })
+    }
     #[pyo3(signature = (boundary, value, ramp=true))]
     fn temperature(&mut self, boundary: &str, value: f64, ramp: bool) -> PyResult<()> {
         let nodes = self.nodes(boundary)?;

@@ -1,0 +1,309 @@
+"""LCP benchmark: Lemke time and pivots per load increment, warm start (default)
+against cold start, for Example 1, Example 2 and refined Example 1 meshes.
+
+Regenerate the numbers in ``benchmarks/results/lcp.{md,json}`` with::
+
+    python benchmarks/lcp.py            # refined meshes from ~50 up to ~2000 pairs
+    python benchmarks/lcp.py --quick    # refined meshes up to ~200 pairs
+
+(from the repository root, after ``pip install -e . --no-build-isolation``;
+``--help`` lists the knobs).
+
+Cases, all at mu = 0.3 with 10 load increments:
+
+* ``example1`` / ``example2``: the scenes ``python/thermocontact/scenes/example{1,2}.toml``,
+  loaded with ``thermocontact.load_scene`` and turned into a ``Problem`` with
+  ``thermocontact.build.build`` (what ``run_scene`` does).
+* ``example1 refined``: Example 1 (plate [0, 10] x [0, 10] mm, u_x = 0 on 'left',
+  u_y = 0 on 'bottom', T = 100 * lambda degC on 'bottom', every 'top' node paired
+  with a rigid fixed 0 degC plane at gap 0) built directly with ``_core``, with nx Q8
+  elements along x (2 nx + 1 pairs) and ``--ny`` elements along y graded toward
+  the contact edge y = 10 (``--grading-y`` < 1 shrinks them toward +y).
+
+Every case runs in its own child process: ``Problem.setup()``, then
+``Problem.solve(0.3, 10)`` (warm start, the default) and
+``Problem.solve(0.3, 10, {"warm_start": False})`` on the same set-up problem.
+Per increment the core reports ``lcp_seconds`` (Lemke alone), ``pivots`` and
+``restarts``. The refined ladder stops growing once an increment takes longer than
+``--stop-after`` seconds (or a case hits ``--case-timeout``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import fmt, header_lines, machine, peak_rss_mb, run_guarded, write_results  # noqa: E402
+
+MU = 0.3
+INCREMENTS = 10
+SCENES = Path(__file__).resolve().parent.parent / "python" / "thermocontact" / "scenes"
+# nx along x -> 2 nx + 1 pairs: 51, 101, 201, 501, 1001, 2001
+REFINED_NX = [25, 50, 100, 250, 500, 1000]
+QUICK_MAX_PAIRS = 210
+MARK = "RESULT "
+
+
+# ------------------------------------------------------------------ problems
+def scene_problem(name: str):
+    from thermocontact import load_scene
+    from thermocontact.build import build
+
+    scene = load_scene(SCENES / f"{name}.toml")
+    built = build(scene)
+    return built.problem, scene.solver.options(), built.n_pairs, sum(b.mesh.n_nodes for b in built.bodies)
+
+
+def refined_problem(nx: int, ny: int, grading_y: float, memory_limit_mb: float):
+    import numpy as np
+    import thermocontact._core as C
+
+    mesh = C.Mesh.rectangle(0.0, 10.0, 0.0, 10.0, nx, ny, 1.0, grading_y, "Q8")
+    body = C.Body("plate", mesh, C.Material(206000.0, 0.3, 0.052, 1.7e-5))
+    body.fix("left", "x", 0.0)
+    body.fix("bottom", "y", 0.0)
+    body.temperature("bottom", 100.0, ramp=True)
+    top = mesh.boundary_nodes("top")
+    p = len(top)
+    pb = C.Problem([body], memory_limit_mb)
+    pb.add_pairs(0, top, None, None, normals=np.tile([0.0, 1.0], (p, 1)), gaps=np.zeros(p),
+                 rigid_temperature=0.0, rigid_temperature_ramp=False)
+    return pb, {}, pb.n_pairs, mesh.n_nodes
+
+
+def summarise(r: dict, wall: float) -> dict:
+    import numpy as np
+
+    t = np.asarray(r["lcp_seconds"], float)
+    piv = np.asarray(r["pivots"], np.int64)
+    rs = np.asarray(r["restarts"], np.int64)
+    warm = np.asarray(r["warm"], bool)
+    status = np.asarray(r["status"])
+    tim = {k: float(v) for k, v in dict(r["timings"]).items()}
+    return {"lcp_size": int(r["lcp_size"]), "friction_rows": int(r.get("friction_rows", -1)),
+            "thermal_rows": int(r.get("thermal_rows", -1)),
+            "lcp_seconds": t.tolist(), "pivots": piv.tolist(), "restarts": rs.tolist(),
+            "warm": warm.tolist(), "total_pivots": int(piv.sum()), "total_restarts": int(rs.sum()),
+            "mean_s": float(t.mean()), "max_s": float(t.max()), "first_s": float(t[0]),
+            "solve_wall_s": wall, "timings": tim,
+            "closed_pairs_last": int((status[-1] != 0).sum()),
+            "max_residual": float(np.max(r["residual"]))}
+
+
+def worker(spec: dict) -> None:
+    """Set up one case and solve it warm, then cold; one RESULT line per stage."""
+    def emit(kind, d):
+        print(MARK + json.dumps({"kind": kind, **d}), flush=True)
+
+    t0 = time.perf_counter()
+    if spec["kind"] == "scene":
+        pb, opts, pairs, nodes = scene_problem(spec["scene"])
+    else:
+        pb, opts, pairs, nodes = refined_problem(spec["nx"], spec["ny"], spec["grading_y"],
+                                                 spec["memory_limit_mb"])
+    build_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    st = pb.setup()
+    emit("setup", {"pairs": pairs, "nodes": nodes, "build_s": build_s,
+                   "setup_wall_s": time.perf_counter() - t0,
+                   "setup": {k: v for k, v in st.items() if isinstance(v, float)}})
+    for mode, warm in (("warm", True), ("cold", False)):
+        o = dict(opts)
+        o["warm_start"] = warm
+        t0 = time.perf_counter()
+        r = pb.solve(MU, INCREMENTS, o)
+        emit(mode, summarise(r, time.perf_counter() - t0))
+    emit("done", {"peak_mb": peak_rss_mb()})
+
+
+def run_case(spec: dict, timeout: float) -> dict:
+    """One case in a child process (re-run if a build disturbed it)."""
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", json.dumps(spec)]
+    p = run_guarded(cmd, timeout)
+    res = {"spec": spec, "child_wall_s": p["wall_s"], "timed_out": p["timed_out"],
+           "returncode": p["returncode"], "attempts": p["attempt"],
+           "disturbed_by_builds": p["disturbed"], "waited_for_builds_s": p["waited_for_builds_s"]}
+    for line in p["stdout"].splitlines():
+        if line.startswith(MARK):
+            d = json.loads(line[len(MARK):])
+            res[d.pop("kind")] = d
+    if p["timed_out"]:
+        res["error"] = f"case timed out after {timeout:.0f} s"
+    elif "done" not in res:
+        lines = p["stderr"].strip().splitlines()
+        res["error"] = " | ".join(lines[-3:])[-600:]
+    return res
+
+
+# ------------------------------------------------------------------ report
+def cell(d: dict | None, key: str, f=fmt) -> str:
+    return f(d[key]) if d and key in d else "-"
+
+
+def ms(v) -> str:
+    return fmt(v * 1e3)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="refined meshes only up to ~200 pairs")
+    ap.add_argument("--nx", type=int, nargs="+", metavar="NX",
+                    help=f"elements along x of the refined meshes (default {' '.join(map(str, REFINED_NX))})")
+    ap.add_argument("--ny", type=int, default=6, help="elements along y of the refined meshes (default 6)")
+    ap.add_argument("--grading-y", type=float, default=0.5,
+                    help="ratio of consecutive element heights along +y (<1 shrinks toward the "
+                         "contact edge y = 10; default 0.5)")
+    ap.add_argument("--stop-after", type=float, default=60.0,
+                    help="stop growing the pair count once one increment takes longer (s, default 60)")
+    ap.add_argument("--case-timeout", type=float, default=300.0,
+                    help="seconds allowed to one case (setup + warm + cold solve; default 300)")
+    ap.add_argument("--memory-limit-mb", type=float, default=8192.0,
+                    help="Problem memory limit for the refined meshes (default 8192)")
+    ap.add_argument("--no-write", action="store_true", help="do not write benchmarks/results/")
+    ap.add_argument("--worker", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.worker:
+        worker(json.loads(args.worker))
+        return 0
+
+    nxs = sorted(set(args.nx or REFINED_NX))
+    if args.quick:
+        nxs = [n for n in nxs if 2 * n + 1 <= QUICK_MAX_PAIRS]
+    info = machine()
+    cmd = "python benchmarks/lcp.py" + (" --quick" if args.quick else "") + \
+        (f" --nx {' '.join(map(str, args.nx))}" if args.nx else "")
+    head = header_lines("LCP benchmark (benchmarks/lcp.py)", info)
+    head += [f"- mu = {MU}, {INCREMENTS} increments; refined Example 1: ny = {args.ny}, "
+             f"grading_y = {args.grading_y}",
+             f"- command: `{cmd}`"]
+    print("\n".join(head), flush=True)
+    print()
+
+    t_start = time.perf_counter()
+    cases = [("Example 1", {"kind": "scene", "scene": "example1"}),
+             ("Example 2", {"kind": "scene", "scene": "example2"})]
+    cases += [(f"Ex. 1 refined nx={nx}", {"kind": "refined", "nx": nx, "ny": args.ny,
+                                          "grading_y": args.grading_y,
+                                          "memory_limit_mb": args.memory_limit_mb}) for nx in nxs]
+    results = []
+    stopped = None
+    for label, spec in cases:
+        if stopped and spec["kind"] == "refined":
+            results.append({"label": label, "spec": spec, "skipped": stopped})
+            print(f"{label}: skipped ({stopped})", flush=True)
+            continue
+        r = run_case(spec, args.case_timeout)
+        r["label"] = label
+        results.append(r)
+        s, w, c = r.get("setup"), r.get("warm"), r.get("cold")
+        line = f"{label}: " + (f"{s['pairs']} pairs, " if s else "")
+        if w:
+            line += f"LCP n = {w['lcp_size']}, warm {w['total_pivots']} pivots / mean {ms(w['mean_s'])} ms"
+        if c:
+            line += f", cold {c['total_pivots']} pivots / mean {ms(c['mean_s'])} ms"
+        if "error" in r:
+            line += f"  [{r['error']}]"
+        print(line, flush=True)
+        worst = max([d["max_s"] for d in (w, c) if d] or [0.0])
+        if spec["kind"] == "refined" and not stopped:
+            if worst > args.stop_after:
+                stopped = (f"an increment of nx = {spec['nx']} ({s['pairs'] if s else '?'} pairs) took "
+                           f"{worst:.1f} s > {args.stop_after:.0f} s")
+            elif r.get("timed_out") or "error" in r:
+                stopped = f"nx = {spec['nx']}: {r.get('error', 'failed')}"
+            r["stop_reason"] = stopped
+    total = time.perf_counter() - t_start
+
+    md = head + [f"- total benchmark wall time: {total:.0f} s", "",
+                 "## Time and pivots per increment, warm vs cold start", "",
+                 "Times are the core's `lcp_seconds` (Lemke alone) per increment, in ms. 'first w/c' is",
+                 "increment 1 of the warm / the cold run: it starts cold in both (the warm run is solved",
+                 "first). Pivot ratio = cold / warm total pivots over the 10 increments. 'n' is the LCP size; 'closed' the pairs in contact at the last increment.",
+                 "",
+                 "| case | pairs | n | closed | pivots warm | pivots cold | ratio | restarts w/c "
+                 "| mean warm | max warm | mean cold | max cold | first w/c | setup s |",
+                 "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in results:
+        if "skipped" in r:
+            md.append(f"| {r['label']} | {2 * r['spec']['nx'] + 1} | | | skipped: {r['skipped']} | | | | | | | | | |")
+            continue
+        s, w, c = r.get("setup"), r.get("warm"), r.get("cold")
+        ratio = (c["total_pivots"] / w["total_pivots"]) if (w and c and w["total_pivots"]) else None
+        row = (f"| {r['label']} | {cell(s, 'pairs')} | {cell(w or c, 'lcp_size')} | {cell(w or c, 'closed_pairs_last')} "
+               f"| {cell(w, 'total_pivots')} | {cell(c, 'total_pivots')} | {fmt(ratio)} "
+               f"| {cell(w, 'total_restarts')}/{cell(c, 'total_restarts')} "
+               f"| {cell(w, 'mean_s', ms)} | {cell(w, 'max_s', ms)} | {cell(c, 'mean_s', ms)} "
+               f"| {cell(c, 'max_s', ms)} | {cell(w, 'first_s', ms)}/{cell(c, 'first_s', ms)} "
+               f"| {fmt(s['setup_wall_s']) if s else '-'} |")
+        if "error" in r:
+            row += f" {r['error']}"
+        md.append(row)
+    md += ["", "Per-increment detail (ms / pivots), increments 1..10:", ""]
+    for r in results:
+        for mode in ("warm", "cold"):
+            d = r.get(mode)
+            if d:
+                md.append(f"- {r['label']} {mode}: "
+                          + ", ".join(f"{ms(t)}/{p}" for t, p in zip(d["lcp_seconds"], d["pivots"])))
+    if stopped:
+        md += ["", f"Refined ladder stopped: {stopped}."]
+
+    # targets (stated, not asserted)
+    md += ["", "## Targets (stated, not asserted)", ""]
+    tg = {}
+    paper = [r for r in results if r.get("spec", {}).get("kind") == "scene" and r.get("warm")]
+    for r in paper:
+        w, c = r["warm"], r.get("cold")
+        ok = w["max_s"] <= 1e-3
+        tg[f"{r['label']}_le_1ms"] = {"max_warm_s": w["max_s"], "mean_warm_s": w["mean_s"],
+                                       "max_cold_s": c["max_s"] if c else None, "met": ok}
+        md.append(f"- <= 1 ms per increment at the paper's size ({r['label']}, {r['setup']['pairs']} pairs): "
+                  f"warm max {ms(w['max_s'])} ms, mean {ms(w['mean_s'])} ms"
+                  + (f"; cold max {ms(c['max_s'])} ms" if c else "")
+                  + f" -> {'met' if ok else 'NOT met'} (warm)")
+    k1000 = [r for r in results if r.get("setup") and 900 <= r["setup"]["pairs"] <= 1100]
+    if k1000:
+        r = k1000[0]
+        c = r.get("cold")
+        if c:
+            ok = c["max_s"] <= 2.0
+            tg["cold_le_2s_at_1000_pairs"] = {"pairs": r["setup"]["pairs"], "max_cold_s": c["max_s"],
+                                              "mean_cold_s": c["mean_s"], "met": ok}
+            md.append(f"- <= 2 s per increment at 1000 pairs from a cold start ({r['setup']['pairs']} pairs): "
+                      f"cold max {fmt(c['max_s'])} s, mean {fmt(c['mean_s'])} s -> {'met' if ok else 'NOT met'}")
+        else:
+            md.append(f"- <= 2 s per increment at 1000 pairs from a cold start: cold run did not finish "
+                      f"({r.get('error', '')})")
+    else:
+        md.append("- <= 2 s per increment at 1000 pairs from a cold start: no case with ~1000 pairs was run"
+                  + (" (--quick)" if args.quick else ""))
+    bad, good = [], []
+    for r in results:
+        w, c = r.get("warm"), r.get("cold")
+        if w and c and w["total_pivots"]:
+            (good if c["total_pivots"] >= 3 * w["total_pivots"] else bad).append(
+                f"{r['label']} {c['total_pivots'] / w['total_pivots']:.2f}x")
+    tg["warm_3x_fewer_pivots"] = {"met_in": good, "not_met_in": bad, "met": not bad}
+    md.append("- warm start >= 3x fewer pivots than cold over the 10 increments: "
+              + (f"met in {', '.join(good)}" if good else "met in none")
+              + (f"; NOT met in {', '.join(bad)}" if bad else ""))
+    md.append("")
+    text = "\n".join(md)
+    print()
+    print("\n".join(md[len(head):]))
+    if not args.no_write:
+        data = {"benchmark": "lcp", "machine": info, "mu": MU, "increments": INCREMENTS,
+                "args": {k: v for k, v in vars(args).items() if k != "worker"},
+                "cases": results, "stopped": stopped, "targets": tg, "total_wall_s": total}
+        mdp, jsp = write_results("lcp", text, data)
+        print(f"wrote {mdp} and {jsp}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
