@@ -94,11 +94,29 @@ def summarise(r: dict, wall: float) -> dict:
             "max_residual": float(np.max(r["residual"]))}
 
 
+REPEAT_BELOW_S = 1.0  # a case whose warm + cold solve takes less is repeated
+REPEATS = 5           # (per-increment minimum over the repeats is reported)
+
+
+def combine(runs: list[dict]) -> dict:
+    """Per-increment minimum time over repeated solves of one mode."""
+    import numpy as np
+
+    d = dict(runs[0])
+    t = np.min(np.array([r["lcp_seconds"] for r in runs]), axis=0)
+    d.update(lcp_seconds=t.tolist(), mean_s=float(t.mean()), max_s=float(t.max()), first_s=float(t[0]),
+             solve_wall_s=min(r["solve_wall_s"] for r in runs), repeats=len(runs),
+             deterministic=all(r["pivots"] == runs[0]["pivots"] for r in runs))
+    return d
+
+
 def worker(spec: dict) -> None:
-    """Set up one case and solve it warm, then cold; one RESULT line per stage."""
+    """Set up one case and solve it warm, then cold; RESULT lines (a later line of
+    the same kind supersedes an earlier one)."""
     def emit(kind, d):
         print(MARK + json.dumps({"kind": kind, **d}), flush=True)
 
+    deadline = time.perf_counter() + spec.get("budget_s", float("inf"))
     t0 = time.perf_counter()
     if spec["kind"] == "scene":
         pb, opts, pairs, nodes = scene_problem(spec["scene"])
@@ -111,12 +129,41 @@ def worker(spec: dict) -> None:
     emit("setup", {"pairs": pairs, "nodes": nodes, "build_s": build_s,
                    "setup_wall_s": time.perf_counter() - t0,
                    "setup": {k: v for k, v in st.items() if isinstance(v, float)}})
-    for mode, warm in (("warm", True), ("cold", False)):
-        o = dict(opts)
-        o["warm_start"] = warm
+    if spec.get("probe"):
+        # one cold increment at the full load (lambda = 1): what one increment costs
+        o = dict(opts, warm_start=False)
         t0 = time.perf_counter()
-        r = pb.solve(MU, INCREMENTS, o)
-        emit(mode, summarise(r, time.perf_counter() - t0))
+        r = pb.solve(MU, 1, o)
+        emit("probe", summarise(r, time.perf_counter() - t0))
+        emit("done", {"peak_mb": peak_rss_mb()})
+        return
+    runs = {"warm": [], "cold": []}
+    first_call = None
+    for rep in range(REPEATS):
+        rep_wall = 0.0
+        for mode, warm in (("warm", True), ("cold", False)):
+            if mode == "cold" and rep == 0:
+                pred = INCREMENTS * runs["warm"][0]["first_s"]
+                if time.perf_counter() + pred > deadline:
+                    emit("cold_skipped", {"predicted_s": pred, "reason":
+                         f"cold run predicted {pred:.0f} s (10 x the first increment) > the time left"})
+                    break
+            o = dict(opts, warm_start=warm)
+            t0 = time.perf_counter()
+            r = pb.solve(MU, INCREMENTS, o)
+            wall = time.perf_counter() - t0
+            rep_wall += wall
+            d = summarise(r, wall)
+            if first_call is None:
+                first_call = d["first_s"]
+            runs[mode].append(d)
+            if rep == 0:
+                emit(mode, dict(d, first_call_s=first_call))
+        if not runs["cold"] or rep_wall >= REPEAT_BELOW_S or time.perf_counter() > deadline:
+            break
+    for mode in ("warm", "cold"):
+        if runs[mode]:
+            emit(mode, dict(combine(runs[mode]), first_call_s=first_call))
     emit("done", {"peak_mb": peak_rss_mb()})
 
 
@@ -162,6 +209,9 @@ def main() -> int:
                     help="stop growing the pair count once one increment takes longer (s, default 60)")
     ap.add_argument("--case-timeout", type=float, default=300.0,
                     help="seconds allowed to one case (setup + warm + cold solve; default 300)")
+    ap.add_argument("--budget", type=float, default=330.0,
+                    help="seconds for the whole run (default 330): a refined case predicted not to "
+                         "fit runs as a single-increment probe, a cold run predicted not to fit is skipped")
     ap.add_argument("--memory-limit-mb", type=float, default=8192.0,
                     help="Problem memory limit for the refined meshes (default 8192)")
     ap.add_argument("--no-write", action="store_true", help="do not write benchmarks/results/")
@@ -192,57 +242,112 @@ def main() -> int:
                                           "memory_limit_mb": args.memory_limit_mb}) for nx in nxs]
     results = []
     stopped = None
+    history = []  # (pairs, seconds of one cold increment) of the refined cases run
+
+    def predict(pairs: int) -> float | None:
+        """One cold increment at `pairs`, from a power law through the last two refined cases."""
+        import math
+
+        if len(history) < 2:
+            return None
+        (n1, t1), (n2, t2) = history[-2], history[-1]
+        e = math.log(t2 / t1) / math.log(n2 / n1) if t1 > 0 and t2 > 0 and n2 != n1 else 3.0
+        return t2 * (pairs / n2) ** e
+
     for label, spec in cases:
         if stopped and spec["kind"] == "refined":
             results.append({"label": label, "spec": spec, "skipped": stopped})
             print(f"{label}: skipped ({stopped})", flush=True)
             continue
-        r = run_case(spec, args.case_timeout)
+        left = args.budget - (time.perf_counter() - t_start)
+        spec = dict(spec, budget_s=max(left - 5.0, 1.0))
+        pred = predict(2 * spec["nx"] + 1) if spec["kind"] == "refined" else None
+        if pred is not None:
+            # warm run ~ 1.7 first increments, cold run ~ 10, plus set-up
+            if 1.7 * pred > left:
+                spec["probe"] = True
+                spec["probe_reason"] = (f"predicted {pred:.0f} s per cold increment: the 10-increment warm "
+                                        f"run alone would not fit the {left:.0f} s left")
+        if left < 5.0:
+            results.append({"label": label, "spec": spec, "skipped": "time budget used up"})
+            print(f"{label}: skipped (time budget used up)", flush=True)
+            continue
+        r = run_case(spec, min(args.case_timeout, max(left, 30.0)))
         r["label"] = label
         results.append(r)
-        s, w, c = r.get("setup"), r.get("warm"), r.get("cold")
+        s, w, c, pr = r.get("setup"), r.get("warm"), r.get("cold"), r.get("probe")
         line = f"{label}: " + (f"{s['pairs']} pairs, " if s else "")
         if w:
             line += f"LCP n = {w['lcp_size']}, warm {w['total_pivots']} pivots / mean {ms(w['mean_s'])} ms"
         if c:
             line += f", cold {c['total_pivots']} pivots / mean {ms(c['mean_s'])} ms"
+        if "cold_skipped" in r:
+            line += f", cold skipped ({r['cold_skipped']['reason']})"
+        if pr:
+            line += (f"LCP n = {pr['lcp_size']}, single-increment probe ({spec['probe_reason']}): "
+                     f"{pr['first_s']:.2f} s, {pr['total_pivots']} pivots")
         if "error" in r:
             line += f"  [{r['error']}]"
         print(line, flush=True)
-        worst = max([d["max_s"] for d in (w, c) if d] or [0.0])
-        if spec["kind"] == "refined" and not stopped:
-            if worst > args.stop_after:
-                stopped = (f"an increment of nx = {spec['nx']} ({s['pairs'] if s else '?'} pairs) took "
-                           f"{worst:.1f} s > {args.stop_after:.0f} s")
-            elif r.get("timed_out") or "error" in r:
-                stopped = f"nx = {spec['nx']}: {r.get('error', 'failed')}"
-            r["stop_reason"] = stopped
+        if spec["kind"] == "refined":
+            one = (c or {}).get("first_s") or (pr or {}).get("first_s") or (w or {}).get("first_s")
+            if one and s:
+                history.append((s["pairs"], one))
+            worst = max([d["max_s"] for d in (w, c, pr) if d] or [0.0])
+            if not stopped:
+                if worst > args.stop_after:
+                    stopped = (f"an increment at {s['pairs'] if s else '?'} pairs (nx = {spec['nx']}) took "
+                               f"{worst:.1f} s > {args.stop_after:.0f} s")
+                elif r.get("timed_out") or "error" in r:
+                    stopped = f"nx = {spec['nx']}: {r.get('error', 'failed')}"
+                elif pr:
+                    stopped = f"nx = {spec['nx']} could only be probed ({spec['probe_reason']})"
+                r["stop_reason"] = stopped
     total = time.perf_counter() - t_start
 
     md = head + [f"- total benchmark wall time: {total:.0f} s", "",
                  "## Time and pivots per increment, warm vs cold start", "",
                  "Times are the core's `lcp_seconds` (Lemke alone) per increment, in ms. 'first w/c' is",
-                 "increment 1 of the warm / the cold run: it starts cold in both (the warm run is solved",
-                 "first). Pivot ratio = cold / warm total pivots over the 10 increments. 'n' is the LCP size; 'closed' the pairs in contact at the last increment.",
+                 "increment 1 of the warm / the cold run, which starts cold in both. A case whose warm + cold",
+                 "solves take under 1 s is repeated up to 5 times and the per-increment minimum is shown;",
+                 "'1st call' is increment 1 of the very first solve on the freshly set-up Problem (the warm",
+                 "run, solved first), which carries a one-off overhead. Pivot ratio = cold / warm total pivots",
+                 "over the 10 increments. 'n' is the LCP size; 'closed' the pairs in contact at the last",
+                 "increment; 'setup' is `Problem.setup()` wall time in s.",
                  "",
                  "| case | pairs | n | closed | pivots warm | pivots cold | ratio | restarts w/c "
-                 "| mean warm | max warm | mean cold | max cold | first w/c | setup s |",
-                 "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+                 "| mean warm | max warm | mean cold | max cold | first w/c | 1st call | setup |",
+                 "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    probes = []
     for r in results:
         if "skipped" in r:
-            md.append(f"| {r['label']} | {2 * r['spec']['nx'] + 1} | | | skipped: {r['skipped']} | | | | | | | | | |")
+            md.append(f"| {r['label']} | {2 * r['spec']['nx'] + 1 if 'nx' in r['spec'] else '-'} | | | skipped: {r['skipped']} "
+                      "| | | | | | | | | | |")
             continue
-        s, w, c = r.get("setup"), r.get("warm"), r.get("cold")
+        s, w, c, pr = r.get("setup"), r.get("warm"), r.get("cold"), r.get("probe")
+        if pr:
+            probes.append(r)
+            md.append(f"| {r['label']} | {cell(s, 'pairs')} | {pr['lcp_size']} | {pr['closed_pairs_last']} "
+                      f"| probe only: 1 cold increment at lambda = 1, {pr['total_pivots']} pivots, "
+                      f"{fmt(pr['first_s'])} s | | | | | | | | | | {fmt(s['setup_wall_s']) if s else '-'} |")
+            continue
         ratio = (c["total_pivots"] / w["total_pivots"]) if (w and c and w["total_pivots"]) else None
+        cold_txt = "skipped" if "cold_skipped" in r else "-"
+        cc = (lambda key, f=fmt: cell(c, key, f)) if c else (lambda key, f=fmt: cold_txt)
         row = (f"| {r['label']} | {cell(s, 'pairs')} | {cell(w or c, 'lcp_size')} | {cell(w or c, 'closed_pairs_last')} "
-               f"| {cell(w, 'total_pivots')} | {cell(c, 'total_pivots')} | {fmt(ratio)} "
-               f"| {cell(w, 'total_restarts')}/{cell(c, 'total_restarts')} "
-               f"| {cell(w, 'mean_s', ms)} | {cell(w, 'max_s', ms)} | {cell(c, 'mean_s', ms)} "
-               f"| {cell(c, 'max_s', ms)} | {cell(w, 'first_s', ms)}/{cell(c, 'first_s', ms)} "
-               f"| {fmt(s['setup_wall_s']) if s else '-'} |")
+               f"| {cell(w, 'total_pivots')} | {cc('total_pivots')} | {fmt(ratio)} "
+               f"| {cell(w, 'total_restarts')}/{cc('total_restarts')} "
+               f"| {cell(w, 'mean_s', ms)} | {cell(w, 'max_s', ms)} | {cc('mean_s', ms)} "
+               f"| {cc('max_s', ms)} | {cell(w, 'first_s', ms)}/{cc('first_s', ms)} "
+               f"| {cell(w, 'first_call_s', ms)} | {fmt(s['setup_wall_s']) if s else '-'} |")
         if "error" in r:
             row += f" {r['error']}"
         md.append(row)
+    for r in results:
+        if "cold_skipped" in r:
+            md.append(f"\n{r['label']}: cold run skipped: {r['cold_skipped']['reason']}.")
+        if r.get("probe"):
+            md.append(f"\n{r['label']}: only probed ({r['spec']['probe_reason']}).")
     md += ["", "Per-increment detail (ms / pivots), increments 1..10:", ""]
     for r in results:
         for mode in ("warm", "cold"):
@@ -259,17 +364,19 @@ def main() -> int:
     paper = [r for r in results if r.get("spec", {}).get("kind") == "scene" and r.get("warm")]
     for r in paper:
         w, c = r["warm"], r.get("cold")
-        ok = w["max_s"] <= 1e-3
+        worst = max(w["max_s"], c["max_s"] if c else 0.0)
+        ok = worst <= 1e-3
         tg[f"{r['label']}_le_1ms"] = {"max_warm_s": w["max_s"], "mean_warm_s": w["mean_s"],
-                                       "max_cold_s": c["max_s"] if c else None, "met": ok}
+                                       "max_cold_s": c["max_s"] if c else None,
+                                       "first_call_s": w.get("first_call_s"), "met": ok}
         md.append(f"- <= 1 ms per increment at the paper's size ({r['label']}, {r['setup']['pairs']} pairs): "
-                  f"warm max {ms(w['max_s'])} ms, mean {ms(w['mean_s'])} ms"
-                  + (f"; cold max {ms(c['max_s'])} ms" if c else "")
-                  + f" -> {'met' if ok else 'NOT met'} (warm)")
+                  f"max {ms(w['max_s'])} ms warm, {ms(c['max_s']) if c else '-'} ms cold -> "
+                  f"{'met' if ok else 'NOT met'}; the very first increment on a fresh Problem took "
+                  f"{ms(w['first_call_s'])} ms")
     k1000 = [r for r in results if r.get("setup") and 900 <= r["setup"]["pairs"] <= 1100]
     if k1000:
         r = k1000[0]
-        c = r.get("cold")
+        c = r.get("cold") or r.get("probe")
         if c:
             ok = c["max_s"] <= 2.0
             tg["cold_le_2s_at_1000_pairs"] = {"pairs": r["setup"]["pairs"], "max_cold_s": c["max_s"],
@@ -277,8 +384,11 @@ def main() -> int:
             md.append(f"- <= 2 s per increment at 1000 pairs from a cold start ({r['setup']['pairs']} pairs): "
                       f"cold max {fmt(c['max_s'])} s, mean {fmt(c['mean_s'])} s -> {'met' if ok else 'NOT met'}")
         else:
-            md.append(f"- <= 2 s per increment at 1000 pairs from a cold start: cold run did not finish "
-                      f"({r.get('error', '')})")
+            w = r.get("warm")
+            md.append("- <= 2 s per increment at 1000 pairs from a cold start: cold run not done"
+                      + (f"; the warm run's first increment (a cold start) took {fmt(w['first_s'])} s "
+                         f"-> {'met' if w['first_s'] <= 2 else 'NOT met'} for that increment" if w else "")
+                      + (f" ({r.get('error')})" if r.get("error") else ""))
     else:
         md.append("- <= 2 s per increment at 1000 pairs from a cold start: no case with ~1000 pairs was run"
                   + (" (--quick)" if args.quick else ""))

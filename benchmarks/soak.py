@@ -54,7 +54,8 @@ DOC = ROOT / "docs" / "robustness.md"
 TOL_RESIDUAL = 1e-9
 TOL_COULOMB = 1e-9
 TOL_FORCE = 1e-8     # equilibrium, relative to the forces involved
-TOL_TEMP = 1e-8      # T1 = T2, relative to the largest temperature
+TOL_TEMP = 1e-6      # T1 = T2, relative to the largest temperature (ill-conditioned
+                     # K_theta_theta: a body held thermally by a weak convection only)
 TOL_LEN = 1e-10      # slip / gap, relative to the problem size
 
 SIDES = {"bottom": (0.0, -1.0), "top": (0.0, 1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}
@@ -212,8 +213,9 @@ def external_force(scene, body: str, lam: float) -> np.ndarray:
     return f
 
 
-def check(scene, built, results: list, size: float) -> list[str]:
-    """Every violated invariant of the solved friction cases, as text (empty: all good)."""
+def check(scene, built, results: list, size: float, residual: bool = True) -> list[str]:
+    """Every violated invariant of the solved friction cases, as text (empty: all good).
+    ``residual=False`` skips the LCP residual (for the second opinion below)."""
     bad: list[str] = []
     normals = np.concatenate([ps.normals for ps in built.pairs]) if built.pairs else np.zeros((0, 2))
     tangents = _tangent(normals)
@@ -243,7 +245,7 @@ def check(scene, built, results: list, size: float) -> list[str]:
             for key, a in arrays.items():
                 if not np.all(np.isfinite(a)):
                     bad.append(f"{inc}: {key} has non-finite values")
-            if not r.residual[k] <= TOL_RESIDUAL:
+            if residual and not r.residual[k] <= TOL_RESIDUAL:
                 bad.append(f"{inc}: LCP residual {r.residual[k]:.3e} > {TOL_RESIDUAL:g}")
             if len(P) == 0:
                 continue
@@ -321,7 +323,8 @@ def run_case(seed: int, write_every: int = 29) -> dict:
     from thermocontact.build import build
 
     d, meta = make_scene(seed)
-    info: dict[str, Any] = {"seed": seed, "scene": _brief(meta)}
+    info: dict[str, Any] = {"seed": seed, "scene": _brief(meta), "thermal": meta["thermal"],
+                            "mode": meta["mode"], "counter": meta["counter"]}
     t0 = time.perf_counter()
     tmp = None
     try:
@@ -344,6 +347,8 @@ def run_case(seed: int, write_every: int = 29) -> dict:
             else:
                 info["outcome"] = "typed error"
                 info["scene_error"] = isinstance(e, SceneError)
+                if isinstance(e, tc.VerificationError):
+                    info.update(second_opinion(scene, built, meta["size"]))
             return info
         info["seconds"] = time.perf_counter() - t0
         info["pairs"] = int(built.n_pairs)
@@ -373,6 +378,25 @@ def run_case(seed: int, write_every: int = 29) -> dict:
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def second_opinion(scene, built, size: float) -> dict:
+    """After a VerificationError: solve again accepting any residual and check
+    the physics of what the solver had found. If every invariant holds, the
+    core rejected a valid solution (a false alarm of its verification)."""
+    import thermocontact as tc
+
+    try:
+        sc = scene.with_values({"solver.verify_tol": 1e300})
+        rs = tc.run_scene(sc, progress=False, figures=False, fields=False)
+    except tc.ThermocontactError as e:
+        return {"false_alarm": False, "second_opinion": f"{type(e).__name__}: {e}"[:300]}
+    bad = check(sc, built, rs, size, residual=False)
+    worst = max(float(r.residual.max()) for r in rs)
+    if bad:
+        return {"false_alarm": False, "second_opinion": f"residual {worst:.3e}; " + bad[0][:300]}
+    return {"false_alarm": True,
+            "second_opinion": f"the rejected solution (residual {worst:.3e}) satisfies every check"}
 
 
 def _check_folders(out: Path, labels: list[str]) -> list[str]:
@@ -466,9 +490,10 @@ def summarize(cases: list[dict]) -> dict:
     outcomes = Counter(c["outcome"] for c in cases)
     errors = Counter(c["error_class"] for c in cases if c["outcome"] == "typed error")
     defects = [c for c in cases if c["outcome"] == "defect"]
+    false_alarms = [c for c in cases if c.get("false_alarm")]
     slow = sorted(cases, key=lambda c: -c.get("seconds", 0.0))[:10]
     return {"n": len(cases), "outcomes": dict(outcomes), "typed_errors": dict(errors),
-            "defects": defects, "slowest": slow,
+            "defects": defects, "false_alarms": false_alarms, "slowest": slow,
             "total_seconds": sum(c.get("seconds", 0.0) for c in cases)}
 
 
@@ -506,6 +531,7 @@ def _machine() -> dict:
 def markdown(summary: dict, args, machine: dict) -> str:
     n = summary["n"]
     oc = summary["outcomes"]
+    cases = summary.get("all", [])
     lines = [
         "# Robustness: the soak of random scenes",
         "",
@@ -518,22 +544,32 @@ def markdown(summary: dict, args, machine: dict) -> str:
         f"- machine: {machine['cpu']}, {machine['cores']} cores, {machine['memory_gb']} GB RAM; "
         f"python {machine['python']} on {machine['platform']}",
         f"- date: {machine['date']}; git {machine['git']}",
-        f"- {n} scenes in {summary['total_seconds']:.1f} s of solver wall time "
-        f"(case i uses the seed {args.seed} + i; `python benchmarks/soak.py --case SEED` re-runs one)",
+        f"- {n} scenes, {summary['total_seconds']:.1f} s in all (case i uses the seed "
+        f"{args.seed} + i; `python benchmarks/soak.py --case SEED` re-runs one and prints it)",
         "",
-        "Each scene is random within bounds (see `make_scene` in `benchmarks/soak.py`): a rectangle "
+        "Each scene is random within bounds (`make_scene` in `benchmarks/soak.py`): a rectangle "
         "of 1-50 mm by 1-50 mm, 1-12 by 1-12 Q8 or Q4 elements, 0-0.05 mm above a rigid plane, a "
-        "rigid cylinder or a second body; pushed by a prescribed displacement or by a pressure with "
-        "free rigid-body motions; mu in [0, 1] (one or two values); 1-20 increments; thermal loads "
-        "on or off. It goes through `Scene.from_dict` and `run_scene` and must either solve with "
-        "every check below satisfied or raise a typed error (a subclass of `ThermocontactError`).",
+        "rigid cylinder or a second body (same element size, possibly wider, 5% of the time of the "
+        "other element kind); pushed down by a prescribed displacement of its top (up to 0.1 mm) "
+        "or by a pressure with `ty` (or `tx`, `ty`, `rz`, sometimes with a tangential traction) "
+        "declared free; mu in [0, 1] (one or two values); 1-20 increments; half of them thermal "
+        "(the top of the upper body heated, the lower body or the rigid body at 0 degC; 15% with "
+        "a heat flux instead, which the core rejects; 20% with convection). Every scene goes "
+        "through `Scene.from_dict` and `run_scene` (one in 29 also writes its output folders, "
+        "which must then hold exactly the complete `mu_*` folders) and must either solve with "
+        "every check below satisfied or raise a typed error (a subclass of `ThermocontactError`); "
+        "anything else is a defect.",
         "",
         f"Checks on every increment of every solved case: LCP residual <= {TOL_RESIDUAL:g}; "
         f"|S_T| <= mu P (1 + {TOL_COULOMB:g}); slipping pairs at |S_T| = mu P; sticking pairs "
         f"without slip and closed pairs without gap (<= {TOL_LEN:g} x size); open pairs with "
-        "P = Q = 0 (exactly) and no penetration; T1 = T2 at closed thermal pairs "
+        "P = Q = 0 (exactly), S_T = 0 and no penetration; T1 = T2 at closed thermal pairs "
         f"(<= {TOL_TEMP:g} x max |T|); each body's support reactions + external loads + contact "
-        f"forces = 0 in x and y (<= {TOL_FORCE:g} x the forces involved); all fields finite.",
+        f"forces = 0 in x and y (<= {TOL_FORCE:g} x the forces involved); the artificial supports "
+        "of free rigid-body modes unloaded; every field finite. After a `VerificationError` the "
+        "scene is solved again with `solver.verify_tol = 1e300` and the solution the core had "
+        "rejected goes through the same checks (without the residual): when it passes them all, "
+        "the rejection was a false alarm.",
         "",
         "## Outcomes",
         "",
@@ -542,22 +578,44 @@ def markdown(summary: dict, args, machine: dict) -> str:
     ]
     for k in ("solved", "typed error", "defect"):
         lines.append(f"| {k} | {oc.get(k, 0)} |")
-    lines += ["", "Typed errors by class:", "", "| class | scenes |", "|---|---:|"]
+    lines += ["", "Typed errors by class (thermal: scenes with thermal loads):", "",
+              "| class | scenes | thermal | not thermal | false alarms |", "|---|---:|---:|---:|---:|"]
     for k, v in sorted(summary["typed_errors"].items(), key=lambda kv: -kv[1]):
-        lines.append(f"| `{k}` | {v} |")
+        cs = [c for c in cases if c["outcome"] == "typed error" and c["error_class"] == k]
+        th = sum(1 for c in cs if c.get("thermal"))
+        fa = sum(1 for c in cs if c.get("false_alarm"))
+        lines.append(f"| `{k}` | {v} | {th} | {v - th} | {fa if k == 'VerificationError' else '-'} |")
     if not summary["typed_errors"]:
-        lines.append("| - | 0 |")
+        lines.append("| - | 0 | | | |")
     lines += ["", "## Defects", ""]
     if not summary["defects"]:
-        lines.append("None.")
+        lines.append("None: no crash, no untyped exception, no caught panic, no violated check.")
     for c in summary["defects"]:
         lines.append(f"- seed {c['seed']} ({c.get('scene', '')}): {c.get('defect')}"
                      + (f": `{c['error_class']}: {c.get('message', '')}`" if "error_class" in c else ""))
         for v in c.get("violations", [])[:5]:
             lines.append(f"  - {v}")
-    lines += ["", "## Typed errors, one example per class", ""]
+    fa = summary.get("false_alarms", [])
+    lines += ["", "## Typed errors that are core defects", ""]
+    nver = summary["typed_errors"].get("VerificationError", 0)
+    lines.append(
+        f"{len(fa)} of the {nver} `VerificationError`s are false alarms: the solution the core "
+        "rejected satisfies every check. They are typed, so they are not counted as defects "
+        "above, but they are solvable scenes the solver refuses. Seeds: "
+        + (", ".join(str(c["seed"]) for c in fa[:40]) + (" ..." if len(fa) > 40 else "") if fa else "none")
+        + ". The cause is reproduced in `crates/tc-core/tests/fuzz.rs` "
+        "(`lcp_tiny_negative_r_entry_is_rejected`: the LCP z = w - 1e-10 is refused) and "
+        "`crates/tc-core/tests/contact_fuzz.rs` (`contact_fuzz_frictional_open_pairs_are_verified`): "
+        "the solver's feasibility test is absolute in the equilibrated units while `verify` is "
+        "relative per row, so an r with round-off entries (the tangential rows of open pairs) "
+        "is accepted unpivoted and then rejected.")
+    lines += ["", "`CyclingError` and `LcpRayTermination` are not proven defects: a frictional or "
+              "paired (thermal) LCP need not have a solution, and the core attributes thermal "
+              "cycling to Barber's paradox. All frictionless, non-thermal problems of "
+              "`contact_fuzz.rs` (200 seeds) solve.", ""]
+    lines += ["## One example per typed error class", ""]
     seen = set()
-    for c in [c for c in summary.get("all", []) if c["outcome"] == "typed error"]:
+    for c in [c for c in cases if c["outcome"] == "typed error"]:
         if c["error_class"] in seen:
             continue
         seen.add(c["error_class"])
@@ -566,7 +624,8 @@ def markdown(summary: dict, args, machine: dict) -> str:
               "| seed | scene | outcome | seconds | pairs | LCP size | pivots |",
               "|---:|---|---|---:|---:|---:|---:|"]
     for c in summary["slowest"]:
-        lines.append(f"| {c['seed']} | {c.get('scene', '')} | {c['outcome']} | "
+        out = c["outcome"] + (f" ({c['error_class']})" if c["outcome"] != "solved" and "error_class" in c else "")
+        lines.append(f"| {c['seed']} | {c.get('scene', '')} | {out} | "
                      f"{c.get('seconds', 0.0):.3f} | {c.get('pairs', '-')} | {c.get('lcp_size', '-')} | "
                      f"{c.get('pivots', '-')} |")
     return "\n".join(lines) + "\n"
@@ -608,6 +667,8 @@ def main(argv=None) -> int:
           f"{oc.get('defect', 0)} defects; {time.perf_counter() - t0:.0f} s")
     for c in s["defects"]:
         print(f"  defect: seed {c['seed']}: {c.get('defect')} {c.get('message', '')}")
+    if s["false_alarms"]:
+        print(f"  {len(s['false_alarms'])} VerificationErrors are false alarms (typed; see the report)")
     if not args.no_write:
         mach = _machine()
         DOC.write_text(markdown(s, args, mach))

@@ -26,6 +26,7 @@ import argparse
 import logging
 import os
 import platform
+import resource
 import shutil
 import statistics
 import tempfile
@@ -104,6 +105,37 @@ def empty_tasks(client, n_latency: int = 200, n_batch: int = 1000) -> tuple[floa
     return latency, batch
 
 
+def busy_core_s() -> float:
+    """CPU time (core-seconds) the whole machine has spent busy since boot (/proc/stat)."""
+    try:
+        f = [int(x) for x in open("/proc/stat").readline().split()[1:]]
+    except OSError:
+        return float("nan")
+    idle = f[3] + (f[4] if len(f) > 4 else 0)
+    return (sum(f[:8]) - idle) / os.sysconf("SC_CLK_TCK")
+
+
+def own_cpu_s() -> float:
+    """CPU time of this process (user + system)."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def workers_cpu_s(client) -> float:
+    return sum(client.run(own_cpu_s).values())
+
+
+def measured(fn, client):
+    """Run fn(); return its result, its wall time, the CPU time of this process and the
+    workers, and the CPU time every other process on the machine used meanwhile."""
+    b0, s0, w0 = busy_core_s(), own_cpu_s(), workers_cpu_s(client)
+    t0 = time.perf_counter()
+    res = fn()
+    wall = time.perf_counter() - t0
+    b1, s1, w1 = busy_core_s(), own_cpu_s(), workers_cpu_s(client)
+    return res, wall, s1 - s0, w1 - w0, (b1 - b0) - (s1 - s0) - (w1 - w0)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
@@ -115,7 +147,6 @@ def main() -> None:
 
     sw = the_sweep()
     n = len(sw.points)
-    load0 = os.getloadavg()
     warm_up()
     results = []
     tmp = Path(tempfile.mkdtemp(prefix="tc-sweep-bench-"))
@@ -132,10 +163,10 @@ def main() -> None:
             latency, batch = empty_tasks(c)
             for name in a.configs.split(","):
                 o = CONFIGS[name]
-                w_seq, r_seq = sequential(sw, tmp / f"{name}-seq", **o)
-                l_seq = os.getloadavg()[0]
-                w_dask, r_dask = on_dask(sw, tmp / f"{name}-dask", c, **o)
-                l_dask = os.getloadavg()[0]
+                r_seq, w_seq, cpu_seq, _, other_seq = measured(
+                    lambda: sequential(sw, tmp / f"{name}-seq", **o)[1], c)
+                r_dask, w_dask, cpu_client, cpu_dask, other_dask = measured(
+                    lambda: on_dask(sw, tmp / f"{name}-dask", c, **o)[1], c)
                 same = all(x["status"] == y["status"] == "solved"
                            and all(x[k] == y[k] for k in ("peak_pressure", "total_normal_force",
                                                           "total_tangential_force", "stick_extent",
@@ -149,50 +180,59 @@ def main() -> None:
                     "speedup": w_seq / w_dask,
                     "overhead": w_dask - s_dask / a.workers,
                     "overhead_per_task": (a.workers * w_dask - s_dask) / n,
-                    "task_median": statistics.median(r["wall_s"] for r in r_dask),
-                    "same": same, "load": (l_seq, l_dask)})
+                    "task_median_seq": statistics.median(r["wall_s"] for r in r_seq),
+                    "task_median_dask": statistics.median(r["wall_s"] for r in r_dask),
+                    "cpu_seq": cpu_seq, "cpu_dask": cpu_dask, "cpu_client": cpu_client,
+                    "other_seq": other_seq, "other_dask": other_dask, "same": same})
                 shutil.rmtree(tmp / f"{name}-seq")
                 shutil.rmtree(tmp / f"{name}-dask")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    load1 = os.getloadavg()
 
     import dask
 
+    W = a.workers
     lines = [
         f"# sweep benchmark — {n} points (Example 1, {len(MU)} mu x {len(INCREMENTS)} increments)",
         "",
-        f"{cpu()}, {os.cpu_count()} cores; LocalCluster of {a.workers} worker processes x 1 "
+        f"{cpu()}, {os.cpu_count()} cores; LocalCluster of {W} worker processes x 1 "
         f"thread; thermocontact {tc.__version__}, dask {dask.__version__}; "
-        f"{time.strftime('%Y-%m-%d %H:%M')}; load average {load0[0]:.2f} before, "
-        f"{load1[0]:.2f} after.",
+        f"{time.strftime('%Y-%m-%d %H:%M')}.",
         "",
         "Regenerate: `python benchmarks/sweep.py` (options `--workers N`, `--configs full,light`).",
         "",
         "| output | sequential, 1 process (s) | dask LocalCluster (s) | speed-up | "
-        "median task (s) | Σ task walls, dask (s) | overhead: wall − Σ/workers (s) | "
-        "overhead per task (ms) | same numbers | load avg after seq / dask |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "median task, seq / dask (s) | Σ task walls, seq / dask (s) | "
+        "task CPU, seq / dask (core-s) | other processes' CPU, seq / dask (core-s) | "
+        "dask overhead: wall − Σ/workers (s) | per task (ms) | same numbers |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results:
         lines.append(
             f"| {r['config']} | {r['seq_wall']:.2f} | {r['dask_wall']:.2f} | {r['speedup']:.2f}× | "
-            f"{r['task_median']:.3f} | {r['dask_task_sum']:.2f} | {r['overhead']:.2f} | "
-            f"{1e3 * r['overhead_per_task']:.1f} | {'yes' if r['same'] else 'NO'} | "
-            f"{r['load'][0]:.1f} / {r['load'][1]:.1f} |")
+            f"{r['task_median_seq']:.3f} / {r['task_median_dask']:.3f} | "
+            f"{r['seq_task_sum']:.2f} / {r['dask_task_sum']:.2f} | "
+            f"{r['cpu_seq']:.1f} / {r['cpu_dask']:.1f} | {r['other_seq']:.1f} / {r['other_dask']:.1f} | "
+            f"{r['overhead']:.2f} | {1e3 * r['overhead_per_task']:.1f} | "
+            f"{'yes' if r['same'] else 'NO'} |")
     lines += [
         "",
-        f"* cluster start-up ({a.workers} processes): {t_start:.2f} s, plus {t_warm:.2f} s to "
+        f"* cluster start-up ({W} processes): {t_start:.2f} s, plus {t_warm:.2f} s to "
         "import the package and matplotlib on the workers (not in the walls above);",
         f"* empty task, submit + result one at a time: {1e3 * latency:.2f} ms per round trip; "
         f"1000 empty tasks at once: {1e3 * batch:.3f} ms per task;",
         "* `full` = the scene's output (VTU fields per increment and PNG figures), `light` = "
         "figures and fields off (contact.csv, summary.json, results.npz/json);",
-        "* the machine is shared: a load average above the worker count means other "
-        "processes competed for the cores (the Σ task walls then grow on the dask side);",
-        "* Σ task walls: the sum of the points' `wall_s` (build, solve, write), measured inside "
-        "the tasks; the sequential Σ is "
-        + ", ".join(f"{r['seq_task_sum']:.2f} s ({r['config']})" for r in results) + ".",
+        "* Σ task walls: the sum of the points' `wall_s` (build, solve, write) measured inside "
+        "the tasks; task CPU: this process (sequential) or the worker processes (dask); the "
+        "client and scheduler process used "
+        + ", ".join(f"{r['cpu_client']:.1f} core-s ({r['config']})" for r in results)
+        + " during the dask runs;",
+        "* other processes' CPU: the machine's busy time (/proc/stat) minus ours, i.e. what "
+        "other jobs on this shared machine took from the "
+        f"{os.cpu_count()} cores meanwhile; the ideal dask wall is Σ seq task walls / "
+        f"{W} = " + ", ".join(f"{r['seq_task_sum'] / W:.2f} s ({r['config']})" for r in results)
+        + ".",
     ]
     text = "\n".join(lines) + "\n"
     print(text)

@@ -133,7 +133,8 @@ def test_case_folder_contract(tmp_path):
     s = json.loads((folder / "summary.json").read_text())
     assert set(s) == {"scene", "mu", "increments", "total_normal_force", "peak_pressure",
                       "peak_pressure_x", "stick_extent", "first_contact_increment", "pivots",
-                      "restarts", "timings_s", "thermal_violations", "residual_max"}
+                      "restarts", "timings_s", "thermal_violations", "residual_max",
+                      "method", "iterations", "penetration", "elastic_slip"}
     assert s["scene"] == "fab" and s["mu"] == 0.1 and s["increments"] == 3
     assert s["total_normal_force"] == pytest.approx(r.total_normal_force.tolist())
     assert s["stick_extent"] == 1.0 and s["first_contact_increment"] == 2

@@ -98,7 +98,7 @@ def test_good_scene_loads():
     assert s.body("plate").temperature[0].ramp is True
     assert s.body("plate").displacement[0].ramp is False
     assert s.body("plate").convection[0].ramp is False
-    assert s.solver.options() == {"warm_start": True, "pairing": True, "max_pivots": 1000,
+    assert s.solver.options() == {"method": "lemke", "warm_start": True, "pairing": True, "max_pivots": 1000,
                                   "max_restarts": 5, "verify_tol": 1e-8}
     assert s.solver.memory_limit_mb == 512.0  # a Problem constructor argument
     assert s.output.profiles == (("base", "top"),)
@@ -111,7 +111,7 @@ def test_defaults():
     d["contact"] = {"pairs": [d["contact"]["pairs"][1]]}
     s = Scene.from_dict(d)
     assert s.load.increments == 1
-    assert s.solver.options() == {"warm_start": True, "pairing": True}
+    assert s.solver.options() == {"method": "lemke", "warm_start": True, "pairing": True}
     assert s.contact.friction.mu == (0.0,)
     assert s.output.fields and s.output.figures and s.output.profiles == ()
 

@@ -44,6 +44,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--mu", action="append", metavar="MU",
                    help="friction coefficient replacing the scene's (repeatable)")
     r.add_argument("--out", type=Path, metavar="DIR", help="write DIR/mu_<mu>/ per case")
+    r.add_argument("--method", choices=("lemke", "staggered", "penalty"),
+                   help="solution method replacing the scene's solver.method (docs/methods.md)")
     r.add_argument("--no-figures", action="store_true", help="write no PNG figures")
     r.set_defaults(func=_run)
 
@@ -135,17 +137,20 @@ def _written_note(out: Path, labels: Sequence[str], written: Sequence[Path]) -> 
 
 # ---------------------------------------------------------------------------
 def _run(args) -> int:
-    _solve(args.scene, args.mu, args.out, figures=False if args.no_figures else None)
+    _solve(args.scene, args.mu, args.out, figures=False if args.no_figures else None,
+           method=args.method)
     return 0
 
 
-def _solve(scene: Path, mu, out: Path | None, figures: bool | None) -> None:
+def _solve(scene: Path, mu, out: Path | None, figures: bool | None, method: str | None = None) -> None:
     from .driver import run_scene
     from .scene import load_scene
 
     sc = load_scene(scene)
     if mu is not None:
         sc = sc.with_mu(mu)
+    if method is not None:
+        sc = sc.with_values({"solver.method": method})
     written: list[Path] = []
 
     def report(r, folder):

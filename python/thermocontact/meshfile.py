@@ -2,7 +2,8 @@
 
 Cells ``quad8`` give a Q8 mesh, ``quad`` a Q4 mesh. Line cells (``line3`` for
 Q8, ``line`` for Q4) that belong to a physical group become named boundaries,
-named by the group's physical name (or its number when it has none). Every
+named by the group's physical name (or its number when it has none); lines
+of no physical group (physical tag 0) are ignored. Every
 other cell type is rejected, since the core has no element for it.
 """
 
@@ -98,6 +99,8 @@ def read_mesh(path: Path) -> MeshData:
         if etype == "line3":
             data = data[:, [0, 2, 1]]  # gmsh/meshio order [a, b, mid] -> core [a, mid, b]
         for t in np.unique(tags):
+            if t <= 0:
+                continue  # gmsh's physical tag 0: the line belongs to no physical group
             bnd.setdefault(tag_name.get(int(t), str(int(t))), []).append(data[tags == t])
     boundaries = {}
     for name, parts in bnd.items():

@@ -160,7 +160,20 @@ def summary(res: Results) -> dict:
         "timings_s": {k: finite_or_none(v) for k, v in res.stage_timings().items()},
         "thermal_violations": res.thermal_violations.tolist(),
         "residual_max": finite_or_none(float(res.residual.max())) if len(res.residual) else None,
+        # the method and its own error measures (penalty: penetration, elastic slip)
+        "method": res.extra.get("method", "lemke"),
+        "iterations": _int_list(res.extra.get("iterations")),
+        "penetration": _float_list(res.extra.get("penetration")),
+        "elastic_slip": _float_list(res.extra.get("elastic_slip")),
     }
+
+
+def _int_list(v) -> list | None:
+    return None if v is None else [int(x) for x in np.asarray(v).ravel()]
+
+
+def _float_list(v) -> list | None:
+    return None if v is None else [finite_or_none(float(x)) for x in np.asarray(v).ravel()]
 
 
 def write_summary(res: Results, path: Path) -> None:

@@ -225,6 +225,10 @@ class LoadSpec:
     increments: int = 1
 
 
+#: Solution methods of the contact conditions (docs/methods.md).
+METHODS = ("lemke", "staggered", "penalty")
+
+
 @dataclass(frozen=True)
 class SolverSpec:
     method: str = "lemke"
@@ -234,12 +238,15 @@ class SolverSpec:
     pairing: bool = True
     memory_limit_mb: float | None = None
     verify_tol: float | None = None
+    max_iterations: int | None = None
+    penalty_factor: float | None = None
+    penetration_tol: float | None = None
 
     def options(self) -> dict[str, Any]:
         """The ``options`` dict for ``Problem.solve`` (unset limits left to the core).
         ``memory_limit_mb`` is not among them: it goes to the ``Problem`` constructor."""
-        o: dict[str, Any] = {"warm_start": self.warm_start, "pairing": self.pairing}
-        for k in ("max_pivots", "max_restarts", "verify_tol"):
+        o: dict[str, Any] = {"method": self.method, "warm_start": self.warm_start, "pairing": self.pairing}
+        for k in ("max_pivots", "max_restarts", "verify_tol", "max_iterations", "penalty_factor", "penetration_tol"):
             if getattr(self, k) is not None:
                 o[k] = getattr(self, k)
         return o
@@ -527,9 +534,9 @@ def _build(d: Any, source: str, base: Path, mu_literals: list[str] | None) -> Sc
 
     so = v.table(d.get("solver", {}), "solver",
                  ("method", "max_pivots", "max_restarts", "warm_start", "pairing", "memory_limit_mb",
-                  "verify_tol"))
+                  "verify_tol", "max_iterations", "penalty_factor", "penetration_tol"))
     solver = SolverSpec(
-        method=v.str_(so["method"], "solver.method", ("lemke",)) if "method" in so else "lemke",
+        method=v.str_(so["method"], "solver.method", METHODS) if "method" in so else "lemke",
         max_pivots=(v.int_(so["max_pivots"], "solver.max_pivots", ge=1, le=MAX_BUDGET)
                     if "max_pivots" in so else None),
         max_restarts=(v.int_(so["max_restarts"], "solver.max_restarts", ge=0, le=MAX_BUDGET)
@@ -538,6 +545,10 @@ def _build(d: Any, source: str, base: Path, mu_literals: list[str] | None) -> Sc
         pairing=v.bool_(so, "pairing", "solver", True),
         memory_limit_mb=v.opt_num(so, "memory_limit_mb", "solver", gt=0.0),
         verify_tol=v.opt_num(so, "verify_tol", "solver", gt=0.0),
+        max_iterations=(v.int_(so["max_iterations"], "solver.max_iterations", ge=1, le=MAX_BUDGET)
+                        if "max_iterations" in so else None),
+        penalty_factor=v.opt_num(so, "penalty_factor", "solver", gt=0.0),
+        penetration_tol=v.opt_num(so, "penetration_tol", "solver", gt=0.0),
     )
 
     ou = v.table(d.get("output", {}), "output", ("profiles", "fields", "figures"))

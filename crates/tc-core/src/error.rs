@@ -41,6 +41,12 @@ pub enum Error {
     NoEquilibrium { increment: usize, body: String, pairs: Vec<usize>, detail: String },
     /// A solution failed its a-posteriori verification.
     Verification { increment: usize, detail: String },
+    /// The staggered method's contact status cycles instead of converging.
+    StatusOscillation { increment: usize, iterations: usize, pairs: Vec<usize> },
+    /// The penalty method's Newton (active-set) iteration did not converge.
+    NewtonDivergence { increment: usize, iterations: usize, detail: String },
+    /// The penalty method's penetration exceeds the admissible one.
+    Penetration { increment: usize, pair: usize, penetration: f64, tolerance: f64 },
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
@@ -105,6 +111,18 @@ impl fmt::Display for Error {
             Error::Verification { increment, detail } => {
                 write!(f, "increment {increment}: solution failed verification: {detail}")
             }
+            Error::StatusOscillation { increment, iterations, pairs } => write!(
+                f,
+                "increment {increment}: staggered method: the contact status oscillates after {iterations} iterations (pairs changing: {})",
+                list(pairs)
+            ),
+            Error::NewtonDivergence { increment, iterations, detail } => {
+                write!(f, "increment {increment}: penalty method: Newton did not converge in {iterations} iterations: {detail}")
+            }
+            Error::Penetration { increment, pair, penetration, tolerance } => write!(
+                f,
+                "increment {increment}: penalty method: penetration {penetration:.3e} mm at pair {pair} exceeds the tolerance {tolerance:.3e} mm"
+            ),
         }
     }
 }

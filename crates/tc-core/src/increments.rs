@@ -23,23 +23,67 @@ use crate::element::edge_mass;
 use crate::error::{check_finite, Error, Result};
 use crate::lcp::{self, Lcp, LcpFailure, LcpOptions, StartKind};
 use crate::rigid::RigidMode;
+use crate::staggered::Staggered;
 
 pub use crate::contact::{NodeRef, Pair};
+
+/// Solution method of the contact conditions (docs/methods.md).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Method {
+    /// The paper's paired LCP, modified Lemke (the default).
+    #[default]
+    Lemke,
+    /// "Zigzag": thermal solve with the contact status fixed, then the
+    /// mechanical LCP, until the status repeats.
+    Staggered,
+    /// Penalty normal and tangential stiffness, regularised Coulomb friction,
+    /// thermal conductance switched by the status; semi-smooth Newton.
+    Penalty,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Lemke => "lemke",
+            Method::Staggered => "staggered",
+            Method::Penalty => "penalty",
+        }
+    }
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "lemke" => Ok(Method::Lemke),
+            "staggered" => Ok(Method::Staggered),
+            "penalty" => Ok(Method::Penalty),
+            _ => Err(Error::Input { what: format!("unknown method '{s}' (expected lemke, staggered or penalty)") }),
+        }
+    }
+}
 
 /// Options of a solve; validated plain data with defaults.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolveOptions {
+    pub method: Method,
     pub lcp: LcpOptions,
     /// Warm-start each increment from the previous basis.
     pub warm_start: bool,
     /// Enforce the pairing constraint (P with Q, D_n with Θ). Off only to
     /// demonstrate what goes wrong without it.
     pub pairing: bool,
+    /// Iteration limit of the staggered and penalty methods.
+    pub max_iterations: usize,
+    pub penalty: crate::penalty::PenaltyOptions,
 }
 
 impl Default for SolveOptions {
     fn default() -> Self {
-        SolveOptions { lcp: LcpOptions::default(), warm_start: true, pairing: true }
+        SolveOptions {
+            method: Method::Lemke,
+            lcp: LcpOptions::default(),
+            warm_start: true,
+            pairing: true,
+            max_iterations: 50,
+            penalty: Default::default(),
+        }
     }
 }
 
@@ -87,17 +131,46 @@ pub struct Increment {
     pub pivots: usize,
     pub restarts: usize,
     pub start: StartKind,
-    /// Wall time of this increment's LCP solve (s).
+    /// Wall time of this increment's contact solve (s).
     pub lcp_seconds: f64,
+    /// Status iterations (staggered) or Newton iterations (penalty); 1 for Lemke.
+    pub iterations: usize,
+    /// Largest penetration −D_n (mm); 0 for the complementarity methods.
+    pub penetration: f64,
+    /// Largest tangential displacement of a sticking pair (mm): the penalty's elastic slip.
+    pub elastic_slip: f64,
     pub residual: f64,
     /// Pairs where a thermal variable came out negative (body 1 not hotter, ERRATA item 9).
     pub thermal_violations: Vec<usize>,
+}
+
+/// Contact quantities of one increment, whatever the method produced them.
+#[derive(Debug, Clone)]
+pub struct ContactState {
+    pub p: Vec<f64>,
+    pub s: Vec<f64>,
+    pub q: Vec<f64>,
+    pub phi: Vec<f64>,
+    pub gap: Vec<f64>,
+    pub slip: Vec<f64>,
+    /// Total relative tangential displacement δ_t, carried to the next increment.
+    pub delta_t: Vec<f64>,
+    pub status: Vec<Status>,
+    pub pivots: usize,
+    pub restarts: usize,
+    pub start: StartKind,
+    pub residual: f64,
+    pub violations: Vec<usize>,
+    pub iterations: usize,
+    pub penetration: f64,
+    pub elastic_slip: f64,
 }
 
 /// Result of a solve.
 #[derive(Debug, Clone)]
 pub struct Solution {
     pub mu: f64,
+    pub method: Method,
     pub increments: Vec<Increment>,
     pub lcp_size: usize,
     pub friction_rows: usize,
@@ -220,6 +293,10 @@ impl Problem {
         let p = self.pairs.len();
         let mut dt_prev = vec![0.0; p];
         let mut basis: Option<lcp::BasisFactor> = None;
+        let mut prev: Option<(Vec<Status>, Vec<f64>)> = None;
+        let staggered = (opt.method == Method::Staggered).then(|| Staggered::new(&m, &lay));
+        let mut friction = vec![false; p];
+        lay.fric.iter().for_each(|&i| friction[i] = true);
         let mut out = Vec::with_capacity(n);
         for k in 1..=n {
             let lam = k as f64 / n as f64;
@@ -236,22 +313,64 @@ impl Problem {
                 self.check_equilibrium(k, mu, &lt.h)?;
             }
             let t2 = Instant::now();
-            let problem = Lcp { m: &m, r: &r, groups: &groups };
-            let sol = match (&basis, opt.warm_start) {
-                (Some(f), true) => lcp::solve_warm(&problem, f, &opt.lcp),
-                _ => lcp::solve(&problem, None, &opt.lcp),
-            }
-            .map_err(|failure| self.lcp_error(k, &lay, failure, mu, &lt.h))?;
+            let state = match opt.method {
+                Method::Lemke => {
+                    let problem = Lcp { m: &m, r: &r, groups: &groups };
+                    let sol = match (&basis, opt.warm_start) {
+                        (Some(f), true) => lcp::solve_warm(&problem, f, &opt.lcp),
+                        _ => lcp::solve(&problem, None, &opt.lcp),
+                    }
+                    .map_err(|failure| self.lcp_error(k, &lay, failure, mu, &lt.h))?;
+                    basis = sol.factor.clone();
+                    self.lcp_state(mu, &lay, &sol, &lt, &dt_prev)
+                }
+                Method::Staggered => {
+                    let closed = prev.as_ref().map_or(vec![false; p], |(s, _)| s.iter().map(|x| *x != Status::Open).collect());
+                    if !opt.warm_start {
+                        basis = None;
+                    }
+                    let stag = staggered.as_ref().expect("built for this method");
+                    let (sol, it) = stag.solve(k, &m, &r, &lay, closed, &opt.lcp, opt.max_iterations, &mut basis)?;
+                    let mut st = self.lcp_state(mu, &lay, &sol, &lt, &dt_prev);
+                    st.iterations = it;
+                    st
+                }
+                Method::Penalty => {
+                    let zeros = vec![0.0; p];
+                    let step = crate::penalty::Step {
+                        increment: k,
+                        ops: &self.ops,
+                        pairs: &self.pairs,
+                        lt: &lt,
+                        friction: &friction,
+                        mu,
+                        dt_prev: &dt_prev,
+                        s_prev: prev.as_ref().map_or(&zeros, |(_, s)| s),
+                        prev: prev.as_ref().map(|(s, _)| s.as_slice()),
+                        max_iter: opt.max_iterations,
+                    };
+                    crate::penalty::solve(&step, &opt.penalty)?
+                }
+            };
             let lcp_seconds = t2.elapsed().as_secs_f64();
             timings.lcp += lcp_seconds;
             let t3 = Instant::now();
-            let mut inc = self.recover(k, lam, mu, &lay, &sol, &lt, &mut dt_prev)?;
+            dt_prev.clone_from(&state.delta_t);
+            prev = Some((state.status.clone(), state.s.clone()));
+            let mut inc = self.finish(lam, state);
             inc.lcp_seconds = lcp_seconds;
             timings.recovery += t3.elapsed().as_secs_f64();
-            basis = Some(sol.factor);
             out.push(inc);
         }
-        Ok(Solution { mu, increments: out, lcp_size: lay.n(), friction_rows: lay.fric.len(), thermal_rows: lay.therm.len(), timings })
+        Ok(Solution {
+            mu,
+            method: opt.method,
+            increments: out,
+            lcp_size: lay.n(),
+            friction_rows: lay.fric.len(),
+            thermal_rows: lay.therm.len(),
+            timings,
+        })
     }
 
     fn lcp_error(&self, k: usize, lay: &Layout, failure: LcpFailure, mu: f64, h: &[f64]) -> Error {
@@ -328,16 +447,15 @@ impl Problem {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn recover(
+    /// Contact quantities from an LCP solution in the layout of `lay`.
+    pub(crate) fn lcp_state(
         &self,
-        k: usize,
-        lam: f64,
         mu: f64,
         lay: &Layout,
         sol: &lcp::LcpSolution,
         lt: &crate::contact::LoadTerms,
-        dt_prev: &mut [f64],
-    ) -> Result<Increment> {
+        dt_prev: &[f64],
+    ) -> ContactState {
         let p = self.pairs.len();
         let nm = lay.n_modes;
         let f = lay.fric.len();
@@ -402,9 +520,48 @@ impl Problem {
                 }
             })
             .collect();
-        for i in 0..p {
-            dt_prev[i] = delta[2 * i + 1];
+        let delta_t = (0..p).map(|i| delta[2 * i + 1]).collect();
+        let violations = sol.follower_violations.iter().filter_map(|&v| lay.pair_of(v)).collect();
+        ContactState {
+            p: pv,
+            s,
+            q,
+            phi,
+            gap,
+            slip,
+            delta_t,
+            status,
+            pivots: sol.pivots,
+            restarts: sol.restarts,
+            start: sol.start,
+            residual: sol.residual,
+            violations,
+            iterations: 1,
+            penetration: 0.0,
+            elastic_slip: 0.0,
         }
+    }
+
+    /// Fields, reactions, temperatures and tractions of a contact state.
+    pub(crate) fn finish(&self, lam: f64, st: ContactState) -> Increment {
+        let ContactState {
+            p: pv,
+            s,
+            q,
+            phi,
+            gap,
+            slip,
+            status,
+            pivots,
+            restarts,
+            start,
+            residual,
+            violations,
+            iterations,
+            penetration,
+            elastic_slip,
+            ..
+        } = st;
         // full fields: contact forces and heat as extra loads, plus rigid modes
         let mut fields = Vec::with_capacity(self.bodies.len());
         let mut reactions = Vec::new();
@@ -450,9 +607,7 @@ impl Problem {
             })
             .collect();
         let (pressure, shear) = self.tractions(&pv, &s);
-        let thermal_violations: Vec<usize> = sol.follower_violations.iter().filter_map(|&v| lay.pair_of(v)).collect();
-        let _ = k;
-        Ok(Increment {
+        Increment {
             lam,
             p: pv,
             s,
@@ -468,13 +623,16 @@ impl Problem {
             reactions,
             support_residual,
             phi,
-            pivots: sol.pivots,
-            restarts: sol.restarts,
-            start: sol.start,
+            pivots,
+            restarts,
+            start,
             lcp_seconds: 0.0,
-            residual: sol.residual,
-            thermal_violations,
-        })
+            iterations,
+            penetration,
+            elastic_slip,
+            residual,
+            thermal_violations: violations,
+        }
     }
 
     fn tractions(&self, pv: &[f64], s: &[f64]) -> (Vec<f64>, Vec<f64>) {

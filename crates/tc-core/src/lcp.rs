@@ -145,7 +145,7 @@ pub struct LcpSolution {
     /// Followers whose value is negative (sign assumption violated, e.g. ERRATA item 9).
     pub follower_violations: Vec<usize>,
     /// Basis inverse of the scaled problem, reusable by [`solve_warm`] for the same M.
-    pub factor: BasisFactor,
+    pub factor: Option<BasisFactor>,
 }
 
 /// The problem data. `groups` holds (leader, follower) indices.
@@ -652,7 +652,7 @@ fn solve_impl(lcp: &Lcp<'_>, start: Option<Warm<'_>>, opt: &LcpOptions) -> Resul
             let (res, z, viol) = verify(lcp.m, lcp.r, &w, &follower);
             if res <= opt.verify_tol {
                 return Ok(LcpSolution {
-                    factor: BasisFactor { basic: st.basic.clone(), binv: st.binv.clone() },
+                    factor: Some(BasisFactor { basic: st.basic.clone(), binv: st.binv.clone() }),
                     w,
                     z,
                     basis: st.basis_bits(),

@@ -21,11 +21,13 @@ pub mod increments;
 pub mod lcp;
 pub mod material;
 pub mod mesh;
+pub mod penalty;
 pub mod rigid;
+pub mod staggered;
 
 pub use body::{Bc, Body, BodySpec, Load};
 pub use error::{Error, Result};
-pub use increments::{Pair, Problem, SolveOptions};
+pub use increments::{Method, Pair, Problem, SolveOptions};
 pub use material::Material;
 pub use mesh::{ElementKind, Mesh};
 pub use rigid::RigidMode;

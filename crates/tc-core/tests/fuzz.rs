@@ -678,7 +678,11 @@ fn p_matrix_case(n: usize, seed: u64, mscale: i32, rscale: i32) -> Result<(), Te
         let mut g = Rng::new(seed);
         let mut m = matrix(Family::PMatrix, n, &mut g);
         let s = 10f64.powi(mscale);
-        for j in 0..n { for i in 0..n { m[(i, j)] *= s; } }
+        for j in 0..n {
+            for i in 0..n {
+                m[(i, j)] *= s;
+            }
+        }
         let r: Vec<f64> = (0..n).map(|_| g.f() * 10f64.powi(rscale)).collect();
         let out = must_solve(&m, &r);
         prop_assert!(out.is_ok(), "n={n} seed={seed} mscale={mscale} rscale={rscale}: {}", out.err().unwrap());

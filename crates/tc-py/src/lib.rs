@@ -33,6 +33,9 @@ create_exception!(_core, PivotLimit, SolverError, "Lemke's method reached its pi
 create_exception!(_core, CyclingError, SolverError, "Restarts after pairing swaps repeated a basis or exceeded their limit.");
 create_exception!(_core, NoEquilibrium, SolverError, "No equilibrium exists for a body with free rigid-body motion.");
 create_exception!(_core, VerificationError, SolverError, "A computed solution failed its verification.");
+create_exception!(_core, StatusOscillation, SolverError, "The staggered method's contact status cycles.");
+create_exception!(_core, NewtonDivergence, SolverError, "The penalty method's Newton iteration did not converge.");
+create_exception!(_core, PenetrationError, SolverError, "The penalty method's penetration exceeds its tolerance.");
 
 fn to_py(e: Error) -> PyErr {
     let msg = e.to_string();
@@ -47,6 +50,9 @@ fn to_py(e: Error) -> PyErr {
         Error::Factorization { .. } => FactorizationError::new_err(msg),
         Error::NoEquilibrium { .. } => NoEquilibrium::new_err(msg),
         Error::Verification { .. } => VerificationError::new_err(msg),
+        Error::StatusOscillation { .. } => StatusOscillation::new_err(msg),
+        Error::NewtonDivergence { .. } => NewtonDivergence::new_err(msg),
+        Error::Penetration { .. } => PenetrationError::new_err(msg),
         Error::Lcp { failure, .. } => match failure {
             LcpFailure::RayTermination { .. } => LcpRayTermination::new_err(msg),
             LcpFailure::PivotLimit { .. } => PivotLimit::new_err(msg),
@@ -409,6 +415,21 @@ struct Problem {
     memory_limit_mb: f64,
 }
 
+const KNOWN_OPTIONS: [&str; 12] = [
+    "method",
+    "max_pivots",
+    "max_restarts",
+    "warm_start",
+    "pairing",
+    "verify_tol",
+    "max_iterations",
+    "penalty_factor",
+    "kn",
+    "kt",
+    "hc",
+    "penetration_tol",
+];
+
 macro_rules! opt_get {
     ($d:expr, $key:expr, $t:ty) => {{
         let r: PyResult<Option<$t>> = match $d {
@@ -520,10 +541,8 @@ impl Problem {
         if let Some(d) = &options {
             for k in d.keys() {
                 let k: String = k.extract()?;
-                if !["max_pivots", "max_restarts", "warm_start", "pairing", "verify_tol"].contains(&k.as_str()) {
-                    return Err(input(format!(
-                        "unknown solver option '{k}' (known: max_pivots, max_restarts, warm_start, pairing, verify_tol)"
-                    )));
+                if !KNOWN_OPTIONS.contains(&k.as_str()) {
+                    return Err(input(format!("unknown solver option '{k}' (known: {})", KNOWN_OPTIONS.join(", "))));
                 }
             }
         }
@@ -538,6 +557,22 @@ impl Problem {
         if let Some(v) = opt_get!(&options, "verify_tol", f64)? {
             opt.lcp.verify_tol = v;
         }
+        if let Some(v) = opt_get!(&options, "method", String)? {
+            opt.method = tc_core::Method::parse(&v).map_err(to_py)?;
+        }
+        if let Some(v) = opt_get!(&options, "max_iterations", usize)? {
+            opt.max_iterations = v;
+        }
+        if let Some(v) = opt_get!(&options, "penalty_factor", f64)? {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(input(format!("option 'penalty_factor' = {v} must be finite and > 0")));
+            }
+            opt.penalty.factor = v;
+        }
+        opt.penalty.kn = opt_get!(&options, "kn", f64)?;
+        opt.penalty.kt = opt_get!(&options, "kt", f64)?;
+        opt.penalty.hc = opt_get!(&options, "hc", f64)?;
+        opt.penalty.penetration_tol = opt_get!(&options, "penetration_tol", f64)?;
         if self.built.is_none() {
             self.setup(py)?;
         }
@@ -556,6 +591,7 @@ fn solution_dict<'py>(py: Python<'py>, pb: &CoreProblem, sol: &Solution) -> PyRe
     let p = pb.pairs.len();
     let d = PyDict::new(py);
     d.set_item("mu", sol.mu)?;
+    d.set_item("method", sol.method.name())?;
     d.set_item("increments", k)?;
     d.set_item("load_factor", Array1::from_iter(sol.increments.iter().map(|i| i.lam)).into_pyarray(py))?;
     let xy: Vec<[f64; 2]> = pb.pairs.iter().map(|q| pb.bodies[q.a.body].spec.mesh.coords()[q.a.node]).collect();
@@ -575,6 +611,9 @@ fn solution_dict<'py>(py: Python<'py>, pb: &CoreProblem, sol: &Solution) -> PyRe
     d.set_item("status", Array2::from_shape_fn((k, p), |(a, b)| code(sol.increments[a].status[b])).into_pyarray(py))?;
     d.set_item("pivots", Array1::from_iter(sol.increments.iter().map(|i| i.pivots as i64)).into_pyarray(py))?;
     d.set_item("lcp_seconds", Array1::from_iter(sol.increments.iter().map(|i| i.lcp_seconds)).into_pyarray(py))?;
+    d.set_item("iterations", Array1::from_iter(sol.increments.iter().map(|i| i.iterations as i64)).into_pyarray(py))?;
+    d.set_item("penetration", Array1::from_iter(sol.increments.iter().map(|i| i.penetration)).into_pyarray(py))?;
+    d.set_item("elastic_slip", Array1::from_iter(sol.increments.iter().map(|i| i.elastic_slip)).into_pyarray(py))?;
     d.set_item("restarts", Array1::from_iter(sol.increments.iter().map(|i| i.restarts as i64)).into_pyarray(py))?;
     d.set_item("warm", Array1::from_iter(sol.increments.iter().map(|i| i.start != StartKind::Cold)).into_pyarray(py))?;
     d.set_item("residual", Array1::from_iter(sol.increments.iter().map(|i| i.residual)).into_pyarray(py))?;
@@ -653,6 +692,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         ("CyclingError", py.get_type::<CyclingError>()),
         ("NoEquilibrium", py.get_type::<NoEquilibrium>()),
         ("VerificationError", py.get_type::<VerificationError>()),
+        ("StatusOscillation", py.get_type::<StatusOscillation>()),
+        ("NewtonDivergence", py.get_type::<NewtonDivergence>()),
+        ("PenetrationError", py.get_type::<PenetrationError>()),
     ] {
         m.add(name, ty)?;
     }

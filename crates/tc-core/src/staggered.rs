@@ -1,0 +1,123 @@
+//! The staggered ("zigzag") method cited in the paper's introduction: with the
+//! contact status fixed, the thermal problem is linear (closed pairs Θ = 0,
+//! open pairs Q = 0); its heat flows load the mechanical LCP (the rows of
+//! eq 60 without the thermal block), whose solution gives a new status; repeat
+//! until the status repeats. A status seen before that is not the current one
+//! is a cycle: reported as [`Error::StatusOscillation`], never as an answer.
+
+use std::collections::HashSet;
+
+use faer::Mat;
+
+use crate::contact::Layout;
+use crate::error::{Error, Result};
+use crate::lcp::{self, BasisFactor, Lcp, LcpOptions, LcpSolution};
+
+/// The mechanical block of M, extracted once per solve.
+pub struct Staggered {
+    n_mech: usize,
+    m_mech: Mat<f64>,
+}
+
+impl Staggered {
+    pub fn new(m: &Mat<f64>, lay: &Layout) -> Self {
+        let n_mech = lay.n() - lay.therm.len();
+        Staggered { n_mech, m_mech: Mat::from_fn(n_mech, n_mech, |i, j| m[(i, j)]) }
+    }
+
+    /// One increment: `closed` is the starting status per pair (the previous
+    /// increment's); `warm` carries the mechanical LCP's basis between calls.
+    /// Returns the solution in the full layout and the number of status iterations.
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve(
+        &self,
+        increment: usize,
+        m: &Mat<f64>,
+        r: &[f64],
+        lay: &Layout,
+        mut closed: Vec<bool>,
+        opt: &LcpOptions,
+        max_iter: usize,
+        warm: &mut Option<BasisFactor>,
+    ) -> Result<(LcpSolution, usize)> {
+        let nm = self.n_mech;
+        let h = lay.therm.len();
+        let mut seen: HashSet<Vec<bool>> = HashSet::new();
+        let mut pivots = 0;
+        for it in 1..=max_iter {
+            // thermal solve with the status fixed
+            let c: Vec<usize> = (0..h).filter(|&j| closed[lay.therm[j]]).collect();
+            let mut q = vec![0.0; h];
+            if !c.is_empty() {
+                let a = nalgebra::DMatrix::from_fn(c.len(), c.len(), |i, j| m[(lay.q(c[i]), lay.q(c[j]))]);
+                let b = nalgebra::DVector::from_fn(c.len(), |i, _| -r[lay.q(c[i])]);
+                let x = a
+                    .lu()
+                    .solve(&b)
+                    .ok_or_else(|| Error::Verification { increment, detail: "singular thermal block in the staggered method".into() })?;
+                for (i, &j) in c.iter().enumerate() {
+                    q[j] = x[i];
+                }
+            }
+            // the mechanical LCP loaded by those heat flows
+            let mut rm = r[..nm].to_vec();
+            for (j, &qj) in q.iter().enumerate() {
+                if qj != 0.0 {
+                    for (i, v) in rm.iter_mut().enumerate() {
+                        *v += m[(i, lay.q(j))] * qj;
+                    }
+                }
+            }
+            let prob = Lcp { m: &self.m_mech, r: &rm, groups: &[] };
+            let sol = match warm.as_ref() {
+                Some(f) => lcp::solve_warm(&prob, f, opt),
+                None => lcp::solve(&prob, None, opt),
+            }
+            .map_err(|failure| Error::Lcp { increment, failure, pairs: Vec::new() })?;
+            pivots += sol.pivots;
+            *warm = sol.factor.clone();
+            let new: Vec<bool> = (0..lay.p).map(|i| sol.basis[i]).collect();
+            let thermal_same = lay.therm.iter().all(|&i| new[i] == closed[i]);
+            if thermal_same {
+                let mut w = vec![0.0; lay.n()];
+                w[..nm].copy_from_slice(&sol.w);
+                for (j, &qj) in q.iter().enumerate() {
+                    w[lay.q(j)] = qj;
+                }
+                let followers = vec![false; lay.n()];
+                let (res, z, _) = lcp::verify(m, r, &w, &followers);
+                let mut basis = vec![false; lay.n()];
+                basis[..nm].copy_from_slice(&sol.basis);
+                for &j in &c {
+                    basis[lay.q(j)] = true;
+                }
+                let viol = (0..h)
+                    .filter(|&j| (basis[lay.q(j)] && w[lay.q(j)] < 0.0) || (!basis[lay.q(j)] && z[lay.q(j)] < 0.0))
+                    .map(|j| lay.q(j))
+                    .collect();
+                return Ok((
+                    LcpSolution {
+                        w,
+                        z,
+                        basis,
+                        pivots,
+                        restarts: 0,
+                        start: sol.start,
+                        residual: res,
+                        follower_violations: viol,
+                        factor: None,
+                    },
+                    it,
+                ));
+            }
+            let key: Vec<bool> = lay.therm.iter().map(|&i| new[i]).collect();
+            if !seen.insert(key) {
+                let flips = lay.therm.iter().copied().filter(|&i| new[i] != closed[i]).collect();
+                return Err(Error::StatusOscillation { increment, iterations: it, pairs: flips });
+            }
+            closed = new;
+        }
+        let _ = &self.m_mech;
+        Err(Error::StatusOscillation { increment, iterations: max_iter, pairs: Vec::new() })
+    }
+}

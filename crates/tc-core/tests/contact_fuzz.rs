@@ -1,0 +1,210 @@
+//! Random contact problems solved through `Problem` (the Rust side of
+//! benchmarks/soak.py): a rectangle pushed by a prescribed displacement onto a
+//! rigid plane, with friction, optionally heated. Such a problem always has a
+//! solution when it is frictionless and not thermal (the LCP matrix is then a
+//! P-matrix), so every typed solver failure there is a solver defect.
+//!
+//! `contact_fuzz_frictionless_always_solves` runs by default (200 seeds); the
+//! `#[ignore]` tests pin the defects found and survey the failures (run them
+//! with `cargo test -p tc-core --test contact_fuzz -- --ignored --nocapture`):
+//! they print, for each failing seed, the failure and whether the same LCP
+//! is solved once r's round-off entries (|r_i| <= 1e-12 max|r|) are set to zero.
+
+use faer::Mat;
+use tc_core::body::{Bc, BodySpec, Load};
+use tc_core::condensation::Flexibility;
+use tc_core::contact::{lcp_matrix, lcp_rhs, load_terms, operators, Layout, NodeRef, Pair};
+use tc_core::error::Error;
+use tc_core::lcp::{self, Lcp, LcpOptions};
+use tc_core::{ElementKind, Material, Mesh, Problem, SolveOptions};
+
+struct Rng(u64);
+impl Rng {
+    fn new(seed: u64) -> Self {
+        Rng(seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407) | 1)
+    }
+    fn u(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn int(&mut self, lo: usize, hi: usize) -> usize {
+        lo + (self.u() * (hi - lo + 1) as f64) as usize % (hi - lo + 1)
+    }
+    fn logu(&mut self, lo: f64, hi: f64) -> f64 {
+        (lo.ln() + self.u() * (hi.ln() - lo.ln())).exp()
+    }
+}
+
+#[derive(Debug, Clone)]
+struct Scene {
+    kind: ElementKind,
+    w: f64,
+    h: f64,
+    nx: usize,
+    ny: usize,
+    gap: f64,
+    d: f64,
+    top_x: bool,
+    mu: f64,
+    n: usize,
+    thermal: bool,
+    mat: Material,
+}
+
+fn scene(seed: u64, frictionless: bool, thermal: bool) -> Scene {
+    let mut g = Rng::new(seed);
+    Scene {
+        kind: if g.u() < 0.5 { ElementKind::Q8 } else { ElementKind::Q4 },
+        w: g.logu(1.0, 50.0),
+        h: g.logu(1.0, 50.0),
+        nx: g.int(1, 12),
+        ny: g.int(1, 12),
+        gap: if g.u() < 0.2 { 0.0 } else { 0.05 * g.u() },
+        d: 0.1 * g.u(),
+        top_x: g.u() < 0.5,
+        mu: if frictionless { 0.0 } else { g.u() },
+        n: g.int(1, 20),
+        thermal,
+        mat: Material { e: g.logu(1e3, 4e5), nu: 0.45 * g.u(), k: g.logu(0.01, 0.4), alpha: 1e-6 + 2.9e-5 * g.u() },
+    }
+}
+
+fn problem(s: &Scene) -> Problem {
+    let mesh = Mesh::rectangle(0.0, s.w, s.gap, s.gap + s.h, s.nx, s.ny, 1.0, 1.0, s.kind).unwrap();
+    let mut spec = BodySpec::new("block", mesh, s.mat);
+    let top = spec.mesh.boundary_nodes("", "top").unwrap();
+    spec.bcs.push(Bc::Displacement { nodes: top.clone(), comp: 1, value: Load::new(-s.d, true) });
+    let xs = if s.top_x { top.clone() } else { spec.mesh.boundary_nodes("", "left").unwrap() };
+    spec.bcs.push(Bc::Displacement { nodes: xs, comp: 0, value: Load::default() });
+    if s.thermal {
+        spec.bcs.push(Bc::Temperature { nodes: top, value: Load::new(100.0, true) });
+    }
+    let bottom = spec.mesh.boundary_nodes("", "bottom").unwrap();
+    let pairs = bottom
+        .iter()
+        .map(|&v| Pair {
+            a: NodeRef { body: 0, node: v },
+            b: None,
+            normal: [0.0, -1.0],
+            gap0: spec.mesh.coords()[v][1],
+            rigid_temperature: if s.thermal { Some(Load::default()) } else { None },
+        })
+        .collect();
+    Problem::new(vec![spec], pairs, 4096.0).unwrap()
+}
+
+/// M and r of increment 1 (no history), rebuilt from the public contact API.
+fn first_lcp(pb: &Problem, s: &Scene) -> (Mat<f64>, Vec<f64>, Vec<(usize, usize)>) {
+    let flex: Vec<Flexibility> = (0..pb.bodies.len()).map(|k| pb.flexibility(k).clone()).collect();
+    let local: Vec<Vec<usize>> = pb
+        .bodies
+        .iter()
+        .zip(&flex)
+        .map(|(b, f)| {
+            let mut l = vec![usize::MAX; b.n_nodes()];
+            for (i, &v) in f.nodes.iter().enumerate() {
+                l[v] = i;
+            }
+            l
+        })
+        .collect();
+    let ops = operators(&pb.bodies, &flex, &local, &pb.pairs, pb.thermal);
+    let lay = Layout::new(&ops, s.mu, pb.modes.len());
+    let m = lcp_matrix(&ops, &lay, s.mu);
+    let lam = 1.0 / s.n as f64;
+    let ext: Vec<_> = pb.bodies.iter().map(|b| b.solve(lam, None, None)).collect();
+    let ubar: Vec<Vec<f64>> =
+        ext.iter().zip(&flex).map(|(f, fl)| fl.nodes.iter().flat_map(|&v| [f.u[2 * v], f.u[2 * v + 1]]).collect()).collect();
+    let tbar: Vec<Vec<f64>> = ext.iter().zip(&flex).map(|(f, fl)| fl.nodes.iter().map(|&v| f.t[v]).collect()).collect();
+    let h: Vec<f64> = pb.bodies.iter().flat_map(|b| b.mode_loads(lam)).collect();
+    let lt = load_terms(&pb.pairs, &local, &ubar, &tbar, h, lam);
+    let r = lcp_rhs(&lay, &pb.pairs, &lt, &vec![0.0; pb.pairs.len()]);
+    (m, r, lay.groups())
+}
+
+/// Runs `count` seeds; returns the failures as text (seed, failure, what a cleaned r gives).
+fn sweep(first: u64, count: u64, frictionless: bool, thermal: bool) -> (usize, Vec<String>) {
+    let mut bad = Vec::new();
+    let mut solved = 0;
+    for seed in first..first + count {
+        let s = scene(seed, frictionless, thermal);
+        let pb = problem(&s);
+        match pb.solve(s.mu, s.n, &SolveOptions::default()) {
+            Ok(_) => solved += 1,
+            Err(e) => {
+                let mut note = String::new();
+                if let Error::Lcp { increment: 1, .. } = e {
+                    let (m, r, groups) = first_lcp(&pb, &s);
+                    let rmax = r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                    let tiny: Vec<usize> = (0..r.len()).filter(|&i| r[i] != 0.0 && r[i].abs() <= 1e-12 * rmax).collect();
+                    let clean: Vec<f64> = r.iter().map(|&v| if v.abs() <= 1e-12 * rmax { 0.0 } else { v }).collect();
+                    let again = lcp::solve(&Lcp { m: &m, r: &clean, groups: &groups }, None, &LcpOptions::default());
+                    note = format!(
+                        "; LCP n={}, {} round-off entries in r (max |r| {rmax:.3e}); with them zeroed: {}",
+                        r.len(),
+                        tiny.len(),
+                        match again {
+                            Ok(sol) => format!("solved ({} pivots)", sol.pivots),
+                            Err(f) => format!("{f}"),
+                        }
+                    );
+                }
+                bad.push(format!("seed {seed} {s:?}: {e}{note}"));
+            }
+        }
+    }
+    (solved, bad)
+}
+
+/// Frictionless, non-thermal: the LCP is z = W_nn P + r with W_nn positive
+/// definite, a P-matrix LCP, always solvable: every seed must solve.
+#[test]
+fn contact_fuzz_frictionless_always_solves() {
+    let (solved, bad) = sweep(0, 200, true, false);
+    assert!(bad.is_empty(), "{solved} solved, {} failed:\n{}", bad.len(), bad.join("\n"));
+}
+
+/// Core defect: with friction, about half of these displacement-driven
+/// problems fail at increment 1 with "LCP solution failed verification
+/// (relative residual 1.000e0)". The pairs are open there (the prescribed
+/// displacement has not closed the gap yet) and r's tangential rows hold
+/// round-off (|r_i| ~ 1e-17 against gaps ~ 1e-2): the solver takes the
+/// starting basis as feasible and `verify` rejects it. Setting those entries
+/// to zero, the same LCP is solved with 0 pivots. Same root cause as
+/// fuzz.rs `lcp_tiny_negative_r_entry_is_rejected`.
+#[test]
+#[ignore = "core defect: VerificationError on frictional contact whose pairs are open (round-off in r)"]
+fn contact_fuzz_frictional_open_pairs_are_verified() {
+    let (solved, bad) = sweep(0, 200, false, false);
+    let verification: Vec<&String> = bad.iter().filter(|b| b.contains("failed verification")).collect();
+    for b in &verification {
+        println!("{b}");
+    }
+    assert!(verification.is_empty(), "{solved} solved; {} VerificationErrors (of {} failures)", verification.len(), bad.len());
+}
+
+/// Frictional and thermal problems: every failure, for the report (a ray
+/// termination or a cycling of a frictional or paired LCP is not by itself
+/// a proof of a defect: those LCPs need not have a solution).
+#[test]
+#[ignore = "survey: prints the solver failures on random frictional and thermal contact problems"]
+fn contact_fuzz_frictional_and_thermal_survey() {
+    for (fr, th) in [(false, false), (true, true), (false, true)] {
+        let (solved, bad) = sweep(0, 200, fr, th);
+        let mut kinds = std::collections::BTreeMap::new();
+        for b in &bad {
+            let k = ["failed verification", "ray termination", "cycling", "restart limit", "pivot limit", "pairing swap"]
+                .iter()
+                .find(|k| b.contains(*k))
+                .copied()
+                .unwrap_or("other");
+            *kinds.entry(k).or_insert(0) += 1;
+        }
+        println!("frictionless={fr} thermal={th}: {solved} solved, {} failed {kinds:?}", bad.len());
+        for b in &bad {
+            println!("  {b}");
+        }
+    }
+}

@@ -1,0 +1,98 @@
+//! The three methods on the same scenes: agreement where all work, and each
+//! method's failure mode as its typed error.
+
+mod common;
+
+use tc_core::body::{Bc, BodySpec, Load};
+use tc_core::contact::{NodeRef, Pair};
+use tc_core::increments::Status;
+use tc_core::penalty::PenaltyOptions;
+use tc_core::{ElementKind, Error, Mesh, Method, Problem, RigidMode, SolveOptions};
+
+fn opts(method: Method) -> SolveOptions {
+    SolveOptions { method, ..Default::default() }
+}
+
+#[test]
+fn methods_agree_on_example1_mu_03() {
+    let e1 = common::example1(10.0, 8, 7, ElementKind::Q8);
+    let lemke = e1.solve(0.3, 10, &opts(Method::Lemke)).unwrap();
+    for m in [Method::Staggered, Method::Penalty] {
+        let s = e1.solve(0.3, 10, &opts(m)).unwrap();
+        let (a, b) = (lemke.increments.last().unwrap(), s.increments.last().unwrap());
+        let (fa, fb): (f64, f64) = (a.p.iter().sum(), b.p.iter().sum());
+        assert!((fa - fb).abs() <= 0.01 * fa, "{m:?}: total normal force {fb} vs {fa}");
+        let differ = a.status.iter().zip(&b.status).filter(|(x, y)| x != y).count();
+        assert!(differ <= 1, "{m:?}: status {:?} vs {:?}", b.status, a.status);
+    }
+    let pen = e1.solve(0.3, 10, &opts(Method::Penalty)).unwrap();
+    let inc = pen.increments.last().unwrap();
+    assert!(inc.penetration > 0.0 && inc.penetration < 1e-6, "penetration {}", inc.penetration);
+}
+
+#[test]
+fn methods_agree_on_example2() {
+    let e2 = common::example2();
+    let lemke = e2.solve(0.1, 10, &opts(Method::Lemke)).unwrap();
+    let stag = e2.solve(0.1, 10, &opts(Method::Staggered)).unwrap();
+    for (a, b) in lemke.increments.iter().zip(&stag.increments) {
+        for i in 0..a.p.len() {
+            assert!((a.p[i] - b.p[i]).abs() <= 1e-6 * a.p.iter().fold(1.0f64, |m, v| m.max(*v)));
+        }
+    }
+    assert!(stag.increments.iter().any(|i| i.iterations > 1), "closing pairs need status iterations");
+}
+
+/// Barber's paradox: a block heated on top, pressed on a rigid floor at 0 °C, held only by its contact.
+fn heated_block() -> Problem {
+    let mesh = Mesh::rectangle(0.0, 10.0, 0.0, 5.0, 4, 2, 1.0, 1.0, ElementKind::Q8).unwrap();
+    let mut s = BodySpec::new("block", mesh, common::STEEL);
+    common::fix(&mut s, "left", 0);
+    s.free_modes = vec![RigidMode::Ty];
+    s.bcs.push(Bc::Pressure { boundary: "top".into(), p: Load::new(5.0, true) });
+    common::temp(&mut s, "top", Load::new(100.0, true));
+    let pairs = common::nodes(&s.mesh, "bottom")
+        .iter()
+        .map(|&v| Pair {
+            a: NodeRef { body: 0, node: v },
+            b: None,
+            normal: [0.0, -1.0],
+            gap0: 0.0,
+            rigid_temperature: Some(Load::new(0.0, false)),
+        })
+        .collect();
+    Problem::new(vec![s], pairs, 1024.0).unwrap()
+}
+
+#[test]
+fn each_method_fails_loudly_where_no_steady_state_exists() {
+    let pb = heated_block();
+    match pb.solve(0.0, 1, &opts(Method::Lemke)) {
+        Err(Error::Lcp { increment: 1, .. }) => {}
+        other => panic!("lemke: {:?}", other.map(|_| ())),
+    }
+    match pb.solve(0.0, 1, &opts(Method::Staggered)) {
+        Err(Error::StatusOscillation { increment: 1, .. }) => {}
+        other => panic!("staggered: {:?}", other.map(|_| ())),
+    }
+    match pb.solve(0.0, 1, &opts(Method::Penalty)) {
+        Err(Error::NewtonDivergence { increment: 1, .. }) => {}
+        other => panic!("penalty: {:?}", other.map(|_| ())),
+    }
+}
+
+#[test]
+fn soft_penalty_penetration_is_reported_and_bounded() {
+    let e1 = common::example1(10.0, 8, 7, ElementKind::Q8);
+    let soft =
+        SolveOptions { method: Method::Penalty, penalty: PenaltyOptions { factor: 10.0, ..Default::default() }, ..Default::default() };
+    let s = e1.solve(0.0, 10, &soft).unwrap();
+    let pen = s.increments.last().unwrap().penetration;
+    assert!(pen > 1e-5, "a soft penalty penetrates: {pen}");
+    let strict = SolveOptions { penalty: PenaltyOptions { factor: 10.0, penetration_tol: Some(pen / 2.0), ..Default::default() }, ..soft };
+    assert!(matches!(e1.solve(0.0, 10, &strict), Err(Error::Penetration { increment: 5 | 6, .. })), "penetration grows with the load");
+    let stiff = e1.solve(0.0, 10, &opts(Method::Penalty)).unwrap();
+    let lemke = e1.solve(0.0, 10, &opts(Method::Lemke)).unwrap();
+    let (a, b) = (stiff.increments.last().unwrap(), lemke.increments.last().unwrap());
+    assert!(a.status.iter().zip(&b.status).all(|(x, y)| x == y || *y == Status::Stick));
+}

@@ -1,0 +1,64 @@
+"""The short soak (issue 6, item 4): 50 random scenes end to end, no defects.
+
+The full soak is ``python benchmarks/soak.py`` (1000 scenes, report in
+docs/robustness.md); this runs the same generator and checks in-process on a
+fixed range of seeds. A defect is a crash, an untyped exception, the base
+ThermocontactError of a caught panic, or a violated invariant of a solved
+scene (residual, Coulomb, stick/slip/open consistency, thermal continuity,
+equilibrium); a typed error is an accepted outcome.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import time
+
+import pytest
+
+from conftest import ROOT
+
+SEEDS = range(10_000, 10_050)
+
+
+def _load_soak():
+    spec = importlib.util.spec_from_file_location("soak", ROOT / "benchmarks" / "soak.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def cases():
+    soak = _load_soak()
+    t0 = time.perf_counter()
+    out = [soak.run_case(s) for s in SEEDS]
+    return out, time.perf_counter() - t0
+
+
+def test_short_soak_has_no_defects(cases):
+    out, seconds = cases
+    defects = [c for c in out if c["outcome"] == "defect"]
+    report = "\n".join(f"seed {c['seed']} ({c['scene']}): {c.get('defect')} "
+                       f"{c.get('error_class', '')} {c.get('message', '')} "
+                       f"{c.get('violations', [''])[:3]}" for c in defects)
+    assert not defects, f"{len(defects)} defects (re-run one: python benchmarks/soak.py --case SEED):\n{report}"
+    solved = sum(c["outcome"] == "solved" for c in out)
+    assert solved >= len(out) // 2, f"only {solved} of {len(out)} scenes solved"
+    assert seconds < 60.0
+
+
+def test_short_soak_outcomes_are_classified(cases):
+    out, _ = cases
+    assert all(c["outcome"] in ("solved", "typed error", "defect") for c in out)
+    for c in out:
+        if c["outcome"] == "typed error":
+            assert c["error_class"] != "ThermocontactError" and c["message"]
+
+
+@pytest.mark.xfail(strict=False, reason="core defect: VerificationError on solvable scenes whose "
+                   "LCP r has round-off entries (see crates/tc-core/tests/fuzz.rs "
+                   "lcp_tiny_negative_r_entry_is_rejected)")
+def test_short_soak_has_no_false_verification_alarms(cases):
+    out, _ = cases
+    fa = [c["seed"] for c in out if c.get("false_alarm")]
+    assert not fa, f"VerificationError rejected a valid solution at seeds {fa}"
