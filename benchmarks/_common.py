@@ -74,6 +74,7 @@ def machine() -> dict:
         "platform": platform.platform(),
         "thermocontact": thermocontact.__version__,
         "git": git_state(),
+        "core": core_fingerprint(),
     }
 
 
@@ -86,6 +87,7 @@ def header_lines(title: str, info: dict) -> list[str]:
         f"- date: {info['date']}",
         f"- python {info['python']} on {info['platform']}; thermocontact {info['thermocontact']} "
         f"(git {info['git']})",
+        f"- extension: {info['core']}",
     ]
 
 
@@ -162,8 +164,26 @@ def run_child(cmd: list[str], timeout: float, poll: float = 0.5,
                 "timed_out": timed_out, "disturbed": sorted(seen), "wall_s": wall}
 
 
-def run_guarded(cmd: list[str], timeout: float, attempts: int = 3, log=print) -> dict:
+ATTEMPTS = 5
+
+
+def core_fingerprint() -> str:
+    """sha256 prefix and mtime of the compiled extension (to detect a rebuild mid-run)."""
+    import hashlib
+    import importlib.util
+
+    spec = importlib.util.find_spec("thermocontact._core")
+    if not spec or not spec.origin:
+        return "unknown"
+    p = Path(spec.origin)
+    h = hashlib.sha256(p.read_bytes()).hexdigest()[:12]
+    mt = _dt.datetime.fromtimestamp(p.stat().st_mtime).astimezone().isoformat(timespec="seconds")
+    return f"{p.name} sha256 {h}, built {mt}"
+
+
+def run_guarded(cmd: list[str], timeout: float, attempts: int | None = None, log=print) -> dict:
     """run_child, waiting for build processes first and re-running a run that one disturbed."""
+    attempts = attempts or ATTEMPTS
     for k in range(attempts):
         waited = wait_for_builds(log=log)
         r = run_child(cmd, timeout)

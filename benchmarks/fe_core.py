@@ -47,6 +47,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _common  # noqa: E402
 from _common import (fmt, header_lines, machine, mem_available_bytes, peak_rss_mb,  # noqa: E402
                      run_guarded, write_results)
 
@@ -295,13 +296,20 @@ def ratio(a, b):
     return a / b if (a is not None and b) else None
 
 
+DAGGER = " †"  # measured while a cargo/rustc/maturin build was running (after all retries)
+
+
+def mark(d: dict | None) -> str:
+    return DAGGER if d and d.get("disturbed_by_builds") else ""
+
+
 def stage_cell(d: dict | None, key: str = "factor_s") -> str:
     if d is None:
         return "n/a"
     if d.get("ok"):
-        return fmt(d[key])
+        return fmt(d[key]) + mark(d)
     if d["status"] == "timeout":
-        return f"> {d['timeout_s']:.0f} (timeout)"
+        return f"> {d['timeout_s']:.0f} (timeout){mark(d)}"
     if d["status"] == "skipped":
         return "skipped"
     return d["status"]
@@ -318,6 +326,9 @@ def main() -> int:
                     help="seconds allowed to one SuperLU factorisation child (default 150)")
     ap.add_argument("--condense-limit", type=float, default=60.0,
                     help="run Problem.setup only while condensation is predicted below this (s)")
+    ap.add_argument("--attempts", type=int, default=5,
+                    help="runs of a stage disturbed by a cargo/rustc/maturin build are retried up to "
+                         "this many times in all (default 5)")
     ap.add_argument("--no-write", action="store_true", help="do not write benchmarks/results/")
     ap.add_argument("--worker", choices=sorted(WORKERS), help=argparse.SUPPRESS)
     ap.add_argument("--n", type=int, help=argparse.SUPPRESS)
@@ -333,6 +344,7 @@ def main() -> int:
     if args.quick:
         sizes = [n for n in sizes if dofs(n) <= QUICK_MAX_DOFS]
     sizes = sorted(set(sizes))
+    _common.ATTEMPTS = max(1, args.attempts)
     info = machine()
     have_scipy, scipy_note = scipy_available()
     have_chol, chol_note = cholmod_available()
@@ -408,10 +420,18 @@ def main() -> int:
             row["faer_over_cholmod"] = ratio(f["factorization_s"], row.get("cholmod", {}).get("factor_s"))
         rows.append(row)
     total = time.perf_counter() - t_start
+    measured = sum(r[k]["child_wall_s"] for r in rows for k in ("faer", "superlu", "cholmod", "setup")
+                   if isinstance(r.get(k), dict) and "child_wall_s" in r[k])
+    core_end = _common.core_fingerprint()
+    if core_end != info["core"]:
+        info["core_at_end"] = core_end
+        head.append(f"- WARNING: the extension changed during the run (now {core_end}): "
+                    "sizes/cases measured before and after may differ")
     info["cholmod_blas"] = blas
 
     md = head + ([f"- CHOLMOD's BLAS/LAPACK: {blas}"] if blas else []) + [
-        f"- total benchmark wall time: {total:.0f} s", "",
+        f"- total wall time: {total:.0f} s, of which {measured:.0f} s in the measured child processes "
+        "(the rest waiting for builds / re-running disturbed stages)", "",
         "## Factorisation of K_uu: faer (core) vs SuperLU vs CHOLMOD", "",
         "All times in seconds: one run each, best of 3 (per column) for a stage under 1 s. faer = `Body.solve` timings of the plate without its",
         "temperature condition (so only K_uu is factorised); its *factorisation* time includes building",
@@ -436,8 +456,8 @@ def main() -> int:
         else:
             fs_txt = fmt(fs)
         md.append(
-            f"| {r['n']} | {r['dofs']:,} ({f['n_free']:,}) | {f['nnz_full']:,} | {fmt(f['assembly_s'])} "
-            f"| {fmt(f['factorization_s'])} | {stage_cell(s)} | {stage_cell(c)} | {fs_txt} "
+            f"| {r['n']} | {r['dofs']:,} ({f['n_free']:,}) | {f['nnz_full']:,} | {fmt(f['assembly_s'])}{mark(f)} "
+            f"| {fmt(f['factorization_s'])}{mark(f)} | {stage_cell(s)} | {stage_cell(c)} | {fs_txt} "
             f"| {fmt(r.get('faer_over_cholmod'))} | {f['peak_mb']:.0f} "
             f"| {mb(s)} | {mb(c)} |")
     md += ["", "## Problem.setup of the thermo-mechanical plate with rigid top pairs", "",
@@ -450,14 +470,18 @@ def main() -> int:
     for r in rows:
         st = r.get("setup") or {}
         if st.get("ok"):
-            md.append(f"| {r['n']} | {r['dofs']:,} | {st['pairs']} | {fmt(st['assembly_s'])} "
-                      f"| {fmt(st['factorization_s'])} | {fmt(st['condensation_s'])} "
+            md.append(f"| {r['n']} | {r['dofs']:,} | {st['pairs']} | {fmt(st['assembly_s'])}{mark(st)} "
+                      f"| {fmt(st['factorization_s'])}{mark(st)} | {fmt(st['condensation_s'])}{mark(st)} "
                       f"| {fmt(st['setup_wall_s'])} | {st['peak_mb']:.0f} |")
         else:
             why = st.get("reason") or st.get("error") or ""
             md.append(f"| {r['n']} | {r['dofs']:,} | - | - | - | {st.get('status', 'n/a')}"
                       f"{' (' + why + ')' if why else ''} | - | - |")
 
+    if any(mark(r.get(k)) for r in rows for k in ("faer", "superlu", "cholmod", "setup")):
+        md += ["", "† measured while cargo/rustc/maturin processes were running, after all attempts to "
+               "find a quiet moment: the number is suspect (too slow); a timeout marked † is no valid "
+               "lower bound."]
     # targets (stated, not asserted)
     big = [r for r in rows if r["faer"]["ok"]]
     last = big[-1] if big else None
@@ -482,11 +506,13 @@ def main() -> int:
                       f"SuperLU/faer = {1 / fs:.2f} -> {'met' if 1 / fs >= 3 else 'NOT met'}")
         elif s.get("status") == "timeout":
             lb = s["timeout_s"] / last["faer"]["factorization_s"]
+            valid = not mark(s) and not mark(last["faer"])
             tg["faer_ge_3x_faster_than_superlu"] = {"size": last["dofs"], "speedup_lower_bound": lb,
-                                                    "met": True if lb >= 3 else None}
+                                                    "met": True if (lb >= 3 and valid) else None}
             md.append(f"- faer factorisation >= 3x faster than SuperLU at 10^6 DOFs: at {lbl}{note} SuperLU "
                       f"did not finish within {s['timeout_s']:.0f} s, so SuperLU/faer > {lb:.1f}"
-                      + (" -> met" if lb >= 3 else " (inconclusive)"))
+                      + ((" -> met" if lb >= 3 else " (inconclusive)") if valid
+                         else " (inconclusive: disturbed by a build)"))
         else:
             tg["faer_ge_3x_faster_than_superlu"] = {"size": last["dofs"], "met": None}
             md.append(f"- faer factorisation >= 3x faster than SuperLU at 10^6 DOFs: at {lbl}{note} "
@@ -506,7 +532,7 @@ def main() -> int:
         data = {"benchmark": "fe_core", "machine": info,
                 "args": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()
                          if k not in ("worker", "n", "tmp")},
-                "sizes": rows, "targets": tg, "total_wall_s": total}
+                "sizes": rows, "targets": tg, "total_wall_s": total, "measured_wall_s": measured}
         mdp, jsp = write_results("fe_core", text, data)
         print(f"wrote {mdp} and {jsp}")
     return 0

@@ -37,6 +37,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _common  # noqa: E402
 from _common import fmt, header_lines, machine, peak_rss_mb, run_guarded, write_results  # noqa: E402
 
 MU = 0.3
@@ -210,10 +211,14 @@ def main() -> int:
     ap.add_argument("--case-timeout", type=float, default=300.0,
                     help="seconds allowed to one case (setup + warm + cold solve; default 300)")
     ap.add_argument("--budget", type=float, default=330.0,
-                    help="seconds for the whole run (default 330): a refined case predicted not to "
+                    help="seconds for the measured part of the run (default 330; waits for builds "
+                         "and disturbed re-runs not counted): a refined case predicted not to "
                          "fit runs as a single-increment probe, a cold run predicted not to fit is skipped")
     ap.add_argument("--memory-limit-mb", type=float, default=8192.0,
                     help="Problem memory limit for the refined meshes (default 8192)")
+    ap.add_argument("--attempts", type=int, default=5,
+                    help="runs of a stage disturbed by a cargo/rustc/maturin build are retried up to "
+                         "this many times in all (default 5)")
     ap.add_argument("--no-write", action="store_true", help="do not write benchmarks/results/")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -224,6 +229,7 @@ def main() -> int:
     nxs = sorted(set(args.nx or REFINED_NX))
     if args.quick:
         nxs = [n for n in nxs if 2 * n + 1 <= QUICK_MAX_PAIRS]
+    _common.ATTEMPTS = max(1, args.attempts)
     info = machine()
     cmd = "python benchmarks/lcp.py" + (" --quick" if args.quick else "") + \
         (f" --nx {' '.join(map(str, args.nx))}" if args.nx else "")
@@ -254,12 +260,13 @@ def main() -> int:
         e = math.log(t2 / t1) / math.log(n2 / n1) if t1 > 0 and t2 > 0 and n2 != n1 else 3.0
         return t2 * (pairs / n2) ** e
 
+    used = 0.0  # seconds of the accepted (undisturbed or last) child runs
     for label, spec in cases:
         if stopped and spec["kind"] == "refined":
             results.append({"label": label, "spec": spec, "skipped": stopped})
             print(f"{label}: skipped ({stopped})", flush=True)
             continue
-        left = args.budget - (time.perf_counter() - t_start)
+        left = args.budget - used
         spec = dict(spec, budget_s=max(left - 5.0, 1.0))
         pred = predict(2 * spec["nx"] + 1) if spec["kind"] == "refined" else None
         if pred is not None:
@@ -273,6 +280,7 @@ def main() -> int:
             print(f"{label}: skipped (time budget used up)", flush=True)
             continue
         r = run_case(spec, min(args.case_timeout, max(left, 30.0)))
+        used += r["child_wall_s"]
         r["label"] = label
         results.append(r)
         s, w, c, pr = r.get("setup"), r.get("warm"), r.get("cold"), r.get("probe")
@@ -304,8 +312,15 @@ def main() -> int:
                     stopped = f"nx = {spec['nx']} could only be probed ({spec['probe_reason']})"
                 r["stop_reason"] = stopped
     total = time.perf_counter() - t_start
+    core_end = _common.core_fingerprint()
+    if core_end != info["core"]:
+        info["core_at_end"] = core_end
+        head.append(f"- WARNING: the extension changed during the run (now {core_end}): "
+                    "sizes/cases measured before and after may differ")
 
-    md = head + [f"- total benchmark wall time: {total:.0f} s", "",
+    md = head + [f"- total wall time: {total:.0f} s, of which {used:.0f} s in the measured child "
+                 f"processes (the rest waiting for builds / re-running disturbed cases); budget "
+                 f"{args.budget:.0f} s for the measured part", "",
                  "## Time and pivots per increment, warm vs cold start", "",
                  "Times are the core's `lcp_seconds` (Lemke alone) per increment, in ms. 'first w/c' is",
                  "increment 1 of the warm / the cold run, which starts cold in both. A case whose warm + cold",
@@ -340,6 +355,8 @@ def main() -> int:
                f"| {cell(w, 'mean_s', ms)} | {cell(w, 'max_s', ms)} | {cc('mean_s', ms)} "
                f"| {cc('max_s', ms)} | {cell(w, 'first_s', ms)}/{cc('first_s', ms)} "
                f"| {cell(w, 'first_call_s', ms)} | {fmt(s['setup_wall_s']) if s else '-'} |")
+        if r.get("disturbed_by_builds"):
+            row += " †"
         if "error" in r:
             row += f" {r['error']}"
         md.append(row)
@@ -348,6 +365,9 @@ def main() -> int:
             md.append(f"\n{r['label']}: cold run skipped: {r['cold_skipped']['reason']}.")
         if r.get("probe"):
             md.append(f"\n{r['label']}: only probed ({r['spec']['probe_reason']}).")
+    if any(r.get("disturbed_by_builds") for r in results):
+        md += ["", "† measured while cargo/rustc/maturin processes were running, after all attempts to "
+               "find a quiet moment: the times are suspect (too slow)."]
     md += ["", "Per-increment detail (ms / pivots), increments 1..10:", ""]
     for r in results:
         for mode in ("warm", "cold"):
@@ -409,7 +429,8 @@ def main() -> int:
     if not args.no_write:
         data = {"benchmark": "lcp", "machine": info, "mu": MU, "increments": INCREMENTS,
                 "args": {k: v for k, v in vars(args).items() if k != "worker"},
-                "cases": results, "stopped": stopped, "targets": tg, "total_wall_s": total}
+                "cases": results, "stopped": stopped, "targets": tg, "total_wall_s": total,
+                "measured_wall_s": used}
         mdp, jsp = write_results("lcp", text, data)
         print(f"wrote {mdp} and {jsp}")
     return 0

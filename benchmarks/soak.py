@@ -335,6 +335,7 @@ def run_case(seed: int, write_every: int = 29) -> dict:
             if write_every and seed % write_every == 0:
                 tmp = Path(tempfile.mkdtemp(prefix="tc-soak-"))
                 out = tmp / "out"
+                info["writes_output"] = True
             results = tc.run_scene(scene, out=out, progress=False, figures=False, fields=False)
         except ThermocontactError as e:
             info["seconds"] = time.perf_counter() - t0
@@ -428,6 +429,7 @@ def _brief(m: dict) -> str:
 # the soak: a worker process that is replaced when it dies
 # --------------------------------------------------------------------------
 def _worker(conn) -> None:
+    run_case(0, write_every=0)  # warm-up (imports, thread pools): not timed as a case
     while True:
         seed = conn.recv()
         if seed is None:
@@ -609,10 +611,17 @@ def markdown(summary: dict, args, machine: dict) -> str:
         "the solver's feasibility test is absolute in the equilibrated units while `verify` is "
         "relative per row, so an r with round-off entries (the tangential rows of open pairs) "
         "is accepted unpivoted and then rejected.")
-    lines += ["", "`CyclingError` and `LcpRayTermination` are not proven defects: a frictional or "
-              "paired (thermal) LCP need not have a solution, and the core attributes thermal "
-              "cycling to Barber's paradox. All frictionless, non-thermal problems of "
-              "`contact_fuzz.rs` (200 seeds) solve.", ""]
+    nray = summary["typed_errors"].get("LcpRayTermination", 0)
+    lines += ["", f"The {nray} `LcpRayTermination`s include solver failures too: a frictional LCP "
+              "is not copositive-plus, so Lemke's method may stop on a ray although a solution "
+              "exists, and it does: `contact_fuzz.rs` `contact_fuzz_ray_termination_on_a_solvable_lcp` "
+              "enumerates the 2^15 complementary bases of such a case (a block pressed on a rigid "
+              "plane with friction) and finds exactly one solution, every pair closed and sticking "
+              "(another, n = 21, likewise). Which of the soak's rays are such failures is not "
+              "decided here (the LCPs are too large to enumerate). `CyclingError` occurs in thermal "
+              "scenes only; the core attributes it to Barber's paradox (no contact status "
+              "consistent with its thermal field), which this soak does not check. All "
+              "frictionless, non-thermal problems of `contact_fuzz.rs` (200 seeds) solve.", ""]
     lines += ["## One example per typed error class", ""]
     seen = set()
     for c in [c for c in cases if c["outcome"] == "typed error"]:
@@ -625,6 +634,7 @@ def markdown(summary: dict, args, machine: dict) -> str:
               "|---:|---|---|---:|---:|---:|---:|"]
     for c in summary["slowest"]:
         out = c["outcome"] + (f" ({c['error_class']})" if c["outcome"] != "solved" and "error_class" in c else "")
+        out += ", output folders written" if c.get("writes_output") else ""
         lines.append(f"| {c['seed']} | {c.get('scene', '')} | {out} | "
                      f"{c.get('seconds', 0.0):.3f} | {c.get('pairs', '-')} | {c.get('lcp_size', '-')} | "
                      f"{c.get('pivots', '-')} |")

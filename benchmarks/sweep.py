@@ -219,6 +219,11 @@ def main() -> None:
         "",
         f"* cluster start-up ({W} processes): {t_start:.2f} s, plus {t_warm:.2f} s to "
         "import the package and matplotlib on the workers (not in the walls above);",
+        "* dask's CPU overhead (worker + client/scheduler CPU − sequential CPU) / points: "
+        + ", ".join(f"{1e3 * (r['cpu_dask'] + r['cpu_client'] - r['cpu_seq']) / n:.1f} ms "
+                    f"({r['config']})" for r in results)
+        + " per task (process start-up excluded; CPU times too grow when other jobs compete "
+        "for the cores and caches);",
         f"* empty task, submit + result one at a time: {1e3 * latency:.2f} ms per round trip; "
         f"1000 empty tasks at once: {1e3 * batch:.3f} ms per task;",
         "* `full` = the scene's output (VTU fields per increment and PNG figures), `light` = "

@@ -120,8 +120,6 @@ def test_scene_material_names_the_key(field, value, words):
     scene_error(d, f"materials.steel.{field}", words)
 
 
-@pytest.mark.xfail(strict=False, reason="core/bindings defect: Material() reports its errors as "
-                   "belonging to a body named 'material' (tc-py passes that name to validate)")
 def test_core_material_message_does_not_invent_a_body():
     with pytest.raises(MaterialError) as e:
         c.Material(**{**STEEL_CORE, "nu": 0.5})
@@ -231,9 +229,6 @@ def test_core_memory_limit_must_be_a_positive_number():
         c.Problem([core_plate()], memory_limit_mb=math.nan)
 
 
-@pytest.mark.xfail(strict=False, reason="bindings defect: a NaN or negative verify_tol is accepted "
-                   "and every increment then fails with a misleading VerificationError "
-                   "('relative residual 0.000e0') instead of an InputError naming the option")
 @pytest.mark.parametrize("tol", [math.nan, -1.0, 0.0])
 def test_core_bad_verify_tol_is_an_input_error(tol):
     with pytest.raises(InputError, match="verify_tol"):
@@ -251,16 +246,11 @@ def test_scene_increments_above_the_limit(n):
     scene_error({**block(), "load": {"increments": n}}, "load.increments", f"<= {MAX_INCREMENTS}")
 
 
-@pytest.mark.xfail(strict=False, reason="core defect: Problem.solve preallocates one Increment per "
-                   "load increment (Vec::with_capacity): 2**62 increments panic with 'capacity "
-                   "overflow' (reported as the base ThermocontactError 'internal error')")
 def test_core_absurd_increment_count_is_a_typed_error():
     with pytest.raises((InputError, MemoryLimitError)):
         core_problem().solve(0.1, 2**62)
 
 
-@pytest.mark.xfail(strict=False, reason="core defect: 10**9 increments abort the Python process "
-                   "('memory allocation of 408000000000 bytes failed', SIGABRT) before solving")
 def test_core_huge_increment_count_does_not_abort_the_process():
     code = textwrap.dedent("""
         import numpy as np

@@ -285,6 +285,25 @@ pub fn lcp_rhs(lay: &Layout, pairs: &[Pair], lt: &LoadTerms, dt_prev: &[f64]) ->
     for (j, &i) in lay.therm.iter().enumerate() {
         r[lay.q(j)] = lt.c_theta[i];
     }
+    // Entries at the round-off level of their block are zero in exact arithmetic
+    // (e.g. the tangential row of an open pair at rest): left as ±1e-19 they
+    // would be data for the LCP, whose solution is then judged relative to them.
+    let amax = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, |a, x| a.max(x.abs()));
+    let dscale = amax(&mut lt.c.iter().copied().chain(pairs.iter().map(|q| q.gap0)).chain(dt_prev.iter().copied()));
+    let tscale = amax(&mut lt.c_theta.iter().copied());
+    let hscale = amax(&mut lt.h.iter().copied());
+    for (i, v) in r.iter_mut().enumerate() {
+        let scale = if i < p + 2 * f {
+            dscale
+        } else if i < p + 2 * f + 2 * nm {
+            hscale
+        } else {
+            tscale
+        };
+        if v.abs() <= 1e-13 * scale {
+            *v = 0.0;
+        }
+    }
     r
 }
 

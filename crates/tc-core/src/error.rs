@@ -64,7 +64,10 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::Material { body, field, value, expected } => {
-                write!(f, "body '{body}': material {field} = {value} is invalid (expected {expected})")
+                if !body.is_empty() {
+                    write!(f, "body '{body}': ")?;
+                }
+                write!(f, "material {field} = {value} is invalid (expected {expected})")
             }
             Error::NonFinite { what, index } => write!(f, "{what}: non-finite value at index {index}"),
             Error::Mesh { reason } => write!(f, "mesh: {reason}"),

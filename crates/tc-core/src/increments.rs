@@ -198,6 +198,7 @@ pub struct Problem {
     ops: Operators,
     tractions: Vec<TractionRecovery>,
     pub setup_timings: Timings,
+    memory_limit_mb: f64,
 }
 
 impl Problem {
@@ -273,7 +274,7 @@ impl Problem {
         timings.condensation = t0.elapsed().as_secs_f64();
         let tractions = traction_recovery(&bodies, &pairs)?;
         let modes = free_modes(&bodies);
-        Ok(Problem { bodies, pairs, thermal, modes, local, flex, ops, tractions, setup_timings: timings })
+        Ok(Problem { bodies, pairs, thermal, modes, local, flex, ops, tractions, setup_timings: timings, memory_limit_mb })
     }
 
     /// Solves increments 1..=n at λ = k/n.
@@ -283,6 +284,19 @@ impl Problem {
         }
         if n == 0 {
             return Err(Error::Input { what: "the number of increments must be >= 1".into() });
+        }
+        // every increment keeps its fields: bound the results before running
+        let nodes: usize = self.bodies.iter().map(|b| b.n_nodes()).sum();
+        let per_increment = 8.0 * (3 * nodes + 12 * self.pairs.len()) as f64;
+        if n as f64 * per_increment / 1e6 > self.memory_limit_mb {
+            return Err(Error::MemoryLimit { needed_mb: n as f64 * per_increment / 1e6, limit_mb: self.memory_limit_mb });
+        }
+        let vt = opt.lcp.verify_tol;
+        if !(vt > 0.0 && vt.is_finite()) {
+            return Err(Error::Input { what: format!("verify_tol = {vt} must be finite and > 0") });
+        }
+        if opt.method == Method::Penalty && !(opt.penalty.factor > 0.0 && opt.penalty.factor.is_finite()) {
+            return Err(Error::Input { what: format!("penalty factor = {} must be finite and > 0", opt.penalty.factor) });
         }
         let mut timings = self.setup_timings.clone();
         let t0 = Instant::now();
@@ -297,7 +311,7 @@ impl Problem {
         let staggered = (opt.method == Method::Staggered).then(|| Staggered::new(&m, &lay));
         let mut friction = vec![false; p];
         lay.fric.iter().for_each(|&i| friction[i] = true);
-        let mut out = Vec::with_capacity(n);
+        let mut out = Vec::with_capacity(n.min(4096)); // n comes from the user: no blind preallocation
         for k in 1..=n {
             let lam = k as f64 / n as f64;
             let t1 = Instant::now();

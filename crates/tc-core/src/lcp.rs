@@ -170,6 +170,8 @@ struct State {
     pivots: usize,
     since_refactor: usize,
     refactor_every: usize,
+    /// Which covering vector the next phase uses (see `phase`).
+    covering: u32,
 }
 
 enum Step {
@@ -243,7 +245,7 @@ impl State {
 
     /// Re-factorises only when the basic solution has drifted: ‖B x − r‖ is
     /// O(n·|non-slack columns|), a dense re-factorisation O(n³).
-    fn check_drift(&mut self) {
+    fn check_drift(&mut self) -> bool {
         self.since_refactor = 0;
         let mut res = self.r.clone();
         for (k, &v) in self.basic.iter().enumerate() {
@@ -269,29 +271,44 @@ impl State {
         let scale = self.r.iter().fold(self.scale_x(), |a, v| a.max(v.abs()));
         if res.iter().any(|v| v.abs() > 1e-11 * scale) {
             self.refactor();
+            return true;
         }
+        false
     }
 
     fn pivot(&mut self, row: usize, alpha: &[f64], entering: Var) {
+        self.pivot_fused(row, alpha, entering, None);
+    }
+
+    /// Pivots on (row, entering) with column α = B⁻¹a. When the next entering
+    /// column `a_next` is known (it is the complement of the leaving variable),
+    /// B⁻¹_old·a_next is accumulated in the same pass over B⁻¹ and returned as
+    /// the next α = E·(B⁻¹_old a_next): one sweep of the n×n inverse per pivot
+    /// instead of two (the solver is memory-bound).
+    fn pivot_fused(&mut self, row: usize, alpha: &[f64], entering: Var, a_next: Option<&[f64]>) -> Option<Vec<f64>> {
         let n = self.n;
         let p = alpha[row];
         let xr = self.x[row] / p;
-        for k in 0..n {
-            if k == row {
-                continue;
-            }
-            self.x[k] -= alpha[k] * xr;
+        for (xk, ak) in self.x.iter_mut().zip(alpha) {
+            *xk -= ak * xr;
         }
         self.x[row] = xr;
+        let mut y = a_next.map(|_| vec![0.0; n]);
         for c in 0..n {
-            let mut col = self.binv.col_mut(c);
+            let col = self.binv.col_mut(c).try_as_col_major_mut().expect("contiguous columns").as_slice_mut();
+            if let (Some(a), Some(y)) = (a_next, y.as_mut()) {
+                let ac = a[c];
+                if ac != 0.0 {
+                    for (yk, bk) in y.iter_mut().zip(col.iter()) {
+                        *yk += bk * ac;
+                    }
+                }
+            }
             let br = col[row] / p;
             if br != 0.0 {
-                for k in 0..n {
-                    if k != row {
-                        let v = col[k] - alpha[k] * br;
-                        col[k] = v;
-                    }
+                // alpha[row] = p, so the row itself becomes 0 before it is set to br
+                for (bk, ak) in col.iter_mut().zip(alpha) {
+                    *bk -= ak * br;
                 }
             }
             col[row] = br;
@@ -299,6 +316,14 @@ impl State {
         self.basic[row] = entering;
         self.pivots += 1;
         self.since_refactor += 1;
+        y.map(|mut y| {
+            let yr = y[row] / p;
+            for (yk, ak) in y.iter_mut().zip(alpha) {
+                *yk -= ak * yr;
+            }
+            y[row] = yr;
+            y
+        })
     }
 
     fn scale_x(&self) -> f64 {
@@ -350,9 +375,17 @@ impl State {
         Some(r)
     }
 
+    /// Every non-follower basic value is ≥ 0 up to its own round-off level
+    /// Σ_j |B⁻¹_kj r_j| (a tolerance relative to the row, like [`verify`]'s, so
+    /// that a tiny but genuine negative entry of r is pivoted on, at any scale).
     fn feasible(&self) -> bool {
-        let tol = 1e-9 * self.scale_x();
-        (0..self.n).all(|k| self.is_follower_row(k) || self.x[k] >= -tol)
+        (0..self.n).all(|k| {
+            if self.x[k] >= 0.0 || self.is_follower_row(k) {
+                return true;
+            }
+            let err: f64 = (0..self.n).map(|j| (self.binv[(k, j)] * self.r[j]).abs()).sum();
+            self.x[k] >= -1e-11 * err
+        })
     }
 
     fn complement(v: Var) -> Var {
@@ -382,11 +415,23 @@ impl State {
         if self.feasible() {
             return Ok(Step::Solved);
         }
-        // covering vector: d̃ = 1 on non-follower rows in basis coordinates, d = B·d̃
+        // covering vector: d̃ > 0 on non-follower rows in basis coordinates, d = B·d̃;
+        // d̃ = 1 first, other positive vectors when a cold start retries after a ray
+        let xmax = self.scale_x();
         let mut dt = vec![0.0; self.n];
         for (k, v) in dt.iter_mut().enumerate() {
             if !self.is_follower_row(k) {
-                *v = 1.0;
+                *v = match self.covering {
+                    0 => 1.0,
+                    1 => 1.0 + (-self.x[k]).max(0.0) / xmax,
+                    c => {
+                        // deterministic pseudo-random weights in [0.5, 1.5)
+                        let h = (k as u64 + 1)
+                            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                            .wrapping_add(u64::from(c).wrapping_mul(0xBF58_476D_1CE4_E5B9));
+                        0.5 + ((h >> 11) as f64) / ((1u64 << 53) as f64)
+                    }
+                };
             }
         }
         let mut d = vec![0.0; self.n];
@@ -407,12 +452,13 @@ impl State {
             }
             row = match row {
                 None => Some(k),
-                Some(r) => Some(if self.lex_less(k, 1.0, r, 1.0) { k } else { r }),
+                Some(r) => Some(if self.lex_less(k, dt[k], r, dt[r]) { k } else { r }),
             };
         }
         let row = row.expect("an infeasible non-follower row exists");
         let mut leaving = self.basic[row];
         self.pivot(row, &alpha, Var::Z0);
+        let mut next_alpha: Option<Vec<f64>> = None;
         loop {
             if self.pivots >= max_pivots {
                 return Err(LcpFailure::PivotLimit { pivots: self.pivots });
@@ -431,15 +477,26 @@ impl State {
                 }
             }
             let entering = Self::complement(leaving);
-            if self.since_refactor >= self.refactor_every {
-                self.check_drift();
+            if self.since_refactor >= self.refactor_every && self.check_drift() {
+                next_alpha = None;
             }
-            let alpha = self.ftran(&self.col(entering));
+            let alpha = match next_alpha.take() {
+                Some(a) => a,
+                None => self.ftran(&self.col(entering)),
+            };
             let Some(row) = self.ratio_test(&alpha) else {
                 return Err(LcpFailure::RayTermination { entering, pivots: self.pivots });
             };
             leaving = self.basic[row];
-            self.pivot(row, &alpha, entering);
+            // fuse the next entering column's transformation into this pivot, unless
+            // the solve ends here or a pairing swap comes first
+            let swap_next = matches!(leaving, Var::W(i) | Var::Z(i) if self.leader_group[i].is_some());
+            if leaving == Var::Z0 || swap_next {
+                self.pivot(row, &alpha, entering);
+            } else {
+                let a_next = self.col(Self::complement(leaving));
+                next_alpha = self.pivot_fused(row, &alpha, entering, Some(&a_next));
+            }
             if leaving == Var::Z0 {
                 return Ok(Step::Solved);
             }
@@ -623,7 +680,12 @@ fn solve_impl(lcp: &Lcp<'_>, start: Option<Warm<'_>>, opt: &LcpOptions) -> Resul
             ms[(i, j)] = dr[i] * lcp.m[(i, j)] * dc[j];
         }
     }
+    // the LCP is homogeneous in (w, z, r): solving with r/‖r‖∞ makes every
+    // tolerance relative to O(1) values whatever the scale of the loads
     let rs: Vec<f64> = lcp.r.iter().zip(&dr).map(|(a, b)| a * b).collect();
+    let rnorm = rs.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let rnorm = if rnorm > 0.0 { rnorm } else { 1.0 };
+    let rs: Vec<f64> = rs.iter().map(|v| v / rnorm).collect();
     let max_pivots = opt.max_pivots.unwrap_or(50 * n + 100);
     let max_restarts = opt.max_restarts.unwrap_or(4 * lcp.groups.len() + 10);
     let mut st = State {
@@ -640,6 +702,7 @@ fn solve_impl(lcp: &Lcp<'_>, start: Option<Warm<'_>>, opt: &LcpOptions) -> Resul
         pivots: 0,
         since_refactor: 0,
         refactor_every: opt.refactor_every.max(1),
+        covering: 0,
     };
     let finish = |st: &mut State, restarts: usize, start: StartKind| -> Result<LcpSolution, LcpFailure> {
         let mut best = None;
@@ -648,7 +711,7 @@ fn solve_impl(lcp: &Lcp<'_>, start: Option<Warm<'_>>, opt: &LcpOptions) -> Resul
                 break;
             }
             let (ws, _) = st.values();
-            let w: Vec<f64> = ws.iter().zip(&dc).map(|(a, b)| a * b).collect();
+            let w: Vec<f64> = ws.iter().zip(&dc).map(|(a, b)| a * b * rnorm).collect();
             let (res, z, viol) = verify(lcp.m, lcp.r, &w, &follower);
             if res <= opt.verify_tol {
                 return Ok(LcpSolution {
@@ -723,10 +786,23 @@ fn solve_impl(lcp: &Lcp<'_>, start: Option<Warm<'_>>, opt: &LcpOptions) -> Resul
             }
         }
     }
+    // Friction makes M non-copositive, so a ray does not prove that no solution
+    // exists: a cold start retries with other covering vectors before giving up.
     let cold = vec![false; n];
-    st.set_basis(&cold);
-    run(&mut st, StartKind::Cold)
+    let mut last = None;
+    for covering in 0..COLD_ATTEMPTS {
+        st.covering = covering;
+        st.set_basis(&cold);
+        match run(&mut st, StartKind::Cold) {
+            Err(e @ LcpFailure::RayTermination { .. }) => last = Some(e),
+            other => return other,
+        }
+    }
+    Err(last.expect("at least one attempt"))
 }
+
+/// Covering vectors a cold start tries before reporting a ray termination.
+const COLD_ATTEMPTS: u32 = 4;
 
 #[cfg(test)]
 mod tests;

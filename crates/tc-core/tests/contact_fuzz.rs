@@ -208,3 +208,83 @@ fn contact_fuzz_frictional_and_thermal_survey() {
         }
     }
 }
+
+/// Writes the increment-1 LCP (M, r, groups) of the seeds in `TC_DUMP_SEEDS`
+/// (comma-separated, frictional non-thermal scenes) to `TC_DUMP_DIR/lcp_<seed>.txt`
+/// for an independent check (benchmarks/lcp_milp.py solves them as a MILP):
+/// `TC_DUMP_SEEDS=6,22 cargo test -p tc-core --test contact_fuzz dump_lcps -- --ignored`.
+#[test]
+#[ignore = "tool: dumps LCPs for an independent solver"]
+fn dump_lcps() {
+    let dir = std::env::var("TC_DUMP_DIR").unwrap_or_else(|_| "/tmp".into());
+    let thermal = std::env::var("TC_DUMP_THERMAL").is_ok_and(|v| v == "1");
+    for seed in std::env::var("TC_DUMP_SEEDS").unwrap_or_default().split(',').filter(|s| !s.is_empty()) {
+        let seed: u64 = seed.trim().parse().expect("a seed");
+        let s = scene(seed, false, thermal);
+        let pb = problem(&s);
+        let (m, r, groups) = first_lcp(&pb, &s);
+        let n = r.len();
+        let mut text = format!("{n} {}\n", groups.len());
+        for i in 0..n {
+            text += &(0..n).map(|j| format!("{:e}", m[(i, j)])).collect::<Vec<_>>().join(" ");
+            text += "\n";
+        }
+        text += &r.iter().map(|v| format!("{v:e}")).collect::<Vec<_>>().join(" ");
+        text += "\n";
+        for (a, b) in groups {
+            text += &format!("{a} {b}\n");
+        }
+        std::fs::write(format!("{dir}/lcp_{seed}.txt"), text).unwrap();
+    }
+}
+
+/// All solutions of a small LCP by enumerating its 2^n complementary bases
+/// (residual relative to the problem's scale): the independent check.
+fn brute_force(m: &Mat<f64>, r: &[f64]) -> Vec<Vec<f64>> {
+    let n = r.len();
+    assert!(n <= 20, "2^{n} bases is too many");
+    let scale = r.iter().fold(1e-300f64, |a, v| a.max(v.abs()));
+    let mut out = Vec::new();
+    for mask in 0u32..(1 << n) {
+        let idx: Vec<usize> = (0..n).filter(|i| mask & (1 << i) != 0).collect();
+        let mut w = vec![0.0; n];
+        if !idx.is_empty() {
+            let k = idx.len();
+            let a = nalgebra::DMatrix::from_fn(k, k, |i, j| m[(idx[i], idx[j])]);
+            let b = nalgebra::DVector::from_fn(k, |i, _| -r[idx[i]]);
+            let Some(x) = a.lu().solve(&b) else { continue };
+            for (i, &ii) in idx.iter().enumerate() {
+                w[ii] = x[i];
+            }
+        }
+        let ok = (0..n).all(|i| {
+            let z: f64 = r[i] + (0..n).map(|j| m[(i, j)] * w[j]).sum::<f64>();
+            w[i] >= -1e-10 * scale && z >= -1e-10 * scale && (w[i] * z).abs() <= 1e-10 * scale * scale
+        });
+        if ok {
+            out.push(w);
+        }
+    }
+    out
+}
+
+/// Core defect: Lemke's method ends on a ray ("no solution found") for a
+/// frictional contact LCP that has a solution. Seed 6 (Q4 mesh, friction, not
+/// thermal, increment 1, 5 pairs, n = 15): enumerating the 2^15 complementary
+/// bases finds exactly one solution, every pair closed and sticking. Seed 50
+/// (n = 21) is the same case (brute force in benchmarks/lcp_milp.py's dumps:
+/// one solution, all 7 pairs closed and sticking); so are 22 and 161 as far as
+/// a MILP search can tell. Frictional LCPs are not copositive-plus, so Lemke's
+/// method may legitimately stop on a ray, but the error then claims more than
+/// is known.
+#[test]
+#[ignore = "core defect: LcpRayTermination on solvable frictional contact LCPs (seed 6)"]
+fn contact_fuzz_ray_termination_on_a_solvable_lcp() {
+    let s = scene(6, false, false);
+    let pb = problem(&s);
+    let (m, r, groups) = first_lcp(&pb, &s);
+    let sols = brute_force(&m, &r);
+    assert_eq!(sols.len(), 1, "brute force: one solution");
+    let out = lcp::solve(&Lcp { m: &m, r: &r, groups: &groups }, None, &LcpOptions::default());
+    assert!(out.is_ok(), "seed 6: {:?}; the solution is w = {:?}", out.err(), sols[0]);
+}

@@ -744,3 +744,50 @@ fn lcp_negative_r_entry_at_moderate_ratio_is_solved() {
     let sol = must_solve(&m, &[1.0, -1e-6]).unwrap();
     assert!((sol.w[1] - 1e-6).abs() < 1e-18);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// The load path's warm start: solve r1, then r2 with the same M from r1's
+    /// basis factor (what `Problem::solve` does between increments): verified
+    /// or typed, never a panic.
+    #[test]
+    fn lcp_warm_factor_with_a_new_r_ends_verified_or_typed(
+        fam in family(), n in 1usize..11, seed in any::<u64>(), mscale in -6i32..=6, n_groups in 0usize..3,
+    ) {
+        let c1 = make_case(fam, n, seed, mscale, mscale / 2, false, 0.3, n_groups);
+        let Ok(Some(sol)) = run_lcp(&Case { start: None, ..c1 }) else { return Ok(()) };
+        let Some(factor) = sol.factor.clone() else { return Ok(()) };
+        let c1 = make_case(fam, n, seed, mscale, mscale / 2, false, 0.3, n_groups);
+        let mut g = Rng::new(seed ^ 0x9e37_79b9_7f4a_7c15);
+        let r2: Vec<f64> = c1.r.iter().map(|v| v + 0.5 * g.f() * 10f64.powi(mscale / 2)).collect();
+        let c2 = Case { r: r2, start: None, ..c1 };
+        let out = catch_unwind(AssertUnwindSafe(|| lcp::solve_warm(&Lcp { m: &c2.m, r: &c2.r, groups: &c2.groups }, &factor, &c2.opt)));
+        match out {
+            Err(_) => prop_assert!(false, "panic in solve_warm: {c2:?}"),
+            Ok(Ok(s2)) => {
+                let followers: Vec<bool> = (0..n).map(|i| c2.groups.iter().any(|g| g.1 == i)).collect();
+                let (res, _, _) = lcp::verify(&c2.m, &c2.r, &s2.w, &followers);
+                prop_assert!(res <= c2.opt.verify_tol, "warm solution residual {res:e}");
+                for &(a, b) in &c2.groups {
+                    prop_assert_eq!(s2.basis[a], s2.basis[b]);
+                }
+            }
+            Ok(Err(LcpFailure::Input { reason })) => prop_assert!(false, "valid warm start rejected: {reason}"),
+            Ok(Err(_)) => {}
+        }
+    }
+}
+
+/// A factor of another size is an input error, not a panic.
+#[test]
+fn lcp_warm_factor_of_another_size_is_typed() {
+    let m2 = Mat::from_fn(2, 2, |i, j| if i == j { 2.0 } else { 0.5 });
+    let sol = solve(&Lcp { m: &m2, r: &[-1.0, -1.0], groups: &[] }, None, &LcpOptions::default()).unwrap();
+    let Some(f) = sol.factor else { return };
+    let m3 = Mat::from_fn(3, 3, |i, j| if i == j { 2.0 } else { 0.5 });
+    let out = catch_unwind(AssertUnwindSafe(|| {
+        lcp::solve_warm(&Lcp { m: &m3, r: &[-1.0, -1.0, -1.0], groups: &[] }, &f, &LcpOptions::default())
+    }));
+    assert!(matches!(out, Ok(Err(LcpFailure::Input { .. }))), "{out:?}");
+}

@@ -200,7 +200,7 @@ impl Material {
     #[allow(non_snake_case)]
     fn new(E: f64, nu: f64, k: f64, alpha: f64) -> PyResult<Self> {
         let inner = CoreMaterial { e: E, nu, k, alpha };
-        inner.validate("material").map_err(to_py)?;
+        inner.validate("").map_err(to_py)?;
         Ok(Material { inner })
     }
     #[getter(E)]

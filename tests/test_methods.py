@@ -1,0 +1,199 @@
+"""The three solution methods through Python: agreement, the output contract, and
+every failure mode the methods study (docs/stability.md) reports, each as its
+documented exception on a small case."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from thermocontact import _core as c
+from thermocontact.build import build
+from thermocontact.cli import main
+from thermocontact.scene import load_scene
+
+from conftest import SCENES
+
+METHODS = ("lemke", "staggered", "penalty")
+STEEL = c.Material(206e3, 0.3, 0.052, 1.7e-5)
+
+
+def scene_problem(name: str, **values):
+    sc = load_scene(SCENES / f"{name}.toml")
+    if values:
+        sc = sc.with_values(values)
+    b = build(sc)
+    b.problem.setup()
+    return b.problem
+
+
+@pytest.fixture(scope="module")
+def example1():
+    return scene_problem("example1")
+
+
+@pytest.fixture(scope="module")
+def example2():
+    return scene_problem("example2")
+
+
+def barber_block(nx: int = 2):
+    """tests/test_thermal_existence.py's block: heated on top, pressed on a rigid floor at
+    0 degC, held only by its contact (free mode ty)."""
+    m = c.Mesh.rectangle(0, 10, 0, 5, nx, 2)
+    b = c.Body("block", m, STEEL)
+    b.fix("left", "x")
+    b.free_modes(["ty"])
+    b.pressure("top", 5.0)
+    b.temperature("top", 100.0)
+    bot = m.boundary_nodes("bottom")
+    pb = c.Problem([b])
+    pb.add_pairs(0, bot, None, None, np.tile([0.0, -1.0], (len(bot), 1)), np.zeros(len(bot)),
+                 rigid_temperature=0.0)
+    return pb
+
+
+# ---------------------------------------------------------------- agreement
+def test_three_methods_agree_on_example1_mu_03(example1):
+    """Paper mesh (8 x 7 Q8), mu = 0.3, 10 increments; penalty at its default factor (1e4)."""
+    res = {m: example1.solve(0.3, 10, {"method": m}) for m in METHODS}
+    ref = res["lemke"]
+    F = ref["P"][-1].sum()
+    st = ref["status"][-1]
+    # the stick/slip zone boundary: nodes next to a change of Lemke's status
+    x = ref["pair_x"]
+    order = np.argsort(x)
+    change = np.flatnonzero(np.diff(st[order]) != 0)
+    boundary = set(order[change]) | set(order[change + 1])
+    for m in ("staggered", "penalty"):
+        r = res[m]
+        assert r["method"] == m
+        assert abs(r["P"][-1].sum() - F) <= 0.01 * F, m
+        differ = np.flatnonzero(r["status"][-1] != st)
+        assert len(differ) <= 1 and set(differ) <= boundary, (m, r["status"][-1], st)
+    assert (res["staggered"]["iterations"] >= 1).all() and (res["lemke"]["iterations"] == 1).all()
+    pen = res["penalty"]
+    # the penalty's own errors are reported, and at the default factor they are small
+    assert 0 < pen["penetration"].max() < 1e-5 and pen["elastic_slip"].max() < 1e-6
+    assert (ref["penetration"] == 0).all() and (ref["elastic_slip"] == 0).all()
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_summary_contract_via_cli(method, tmp_path, capsys):
+    out = tmp_path / method
+    code = main(["run", str(SCENES / "example1.toml"), "--mu", "0.3", "--method", method,
+                 "--out", str(out), "--no-figures"])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    s = json.loads((out / "mu_0.3" / "summary.json").read_text())
+    assert s["method"] == method
+    for k in ("iterations", "penetration", "elastic_slip"):
+        assert isinstance(s[k], list) and len(s[k]) == s["increments"] == 10, k
+    assert all(i >= 1 for i in s["iterations"])
+    if method == "penalty":
+        assert max(s["penetration"]) > 0
+    else:
+        assert max(s["penetration"]) == 0 and max(s["elastic_slip"]) == 0
+
+
+# ---------------------------------------------------------------- failure modes
+def test_lemke_guarantee_ends_as_mu_grows(example1):
+    """Example 1 in one increment: at mu = 1 every pair sticks, so that state is a solution
+    for every larger mu, yet the mechanical LCP (staggered) ends on a ray at mu = 2 and the
+    paired one stops too: M is not copositive-plus with that much friction."""
+    one = example1.solve(1.0, 1)
+    assert (one["status"][-1] == 1).all()
+    with pytest.raises(c.LcpRayTermination, match="increment 1"):
+        example1.solve(2.0, 1, {"method": "staggered"})
+    with pytest.raises((c.LcpRayTermination, c.CyclingError), match="increment 1"):
+        example1.solve(2.0, 1)
+    pen = example1.solve(2.0, 1, {"method": "penalty"})       # the state exists
+    assert (pen["status"][-1] == 1).all()
+    assert np.isclose(pen["P"][-1].sum(), one["P"][-1].sum(), rtol=1e-4)
+
+
+def test_barber_block_each_method_fails_with_its_error():
+    pb = barber_block(2)
+    with pytest.raises(c.CyclingError, match="Barber"):
+        pb.solve(0.0, 1)
+    with pytest.raises(c.StatusOscillation, match="increment 1: staggered method: the contact status oscillates"):
+        pb.solve(0.0, 1, {"method": "staggered"})
+    with pytest.raises(c.NewtonDivergence, match="increment 1"):
+        pb.solve(0.0, 1, {"method": "penalty"})
+
+
+def test_barber_block_has_a_state_with_enough_friction():
+    """With mu = 2 the corner pair alone, slipping at |S| = mu P, is consistent with its own
+    temperature field (docs/stability.md enumerates it): Lemke and staggered find it."""
+    pb = barber_block(2)
+    for m in ("lemke", "staggered"):
+        r = pb.solve(2.0, 1, {"method": m})
+        assert r["status"][-1].tolist() == [0, 0, 0, 0, 2], m
+        assert np.isclose(r["P"][-1].sum(), 50.0) and np.isclose(abs(r["S_T"][-1].sum()), 100.0)
+
+
+def test_penalty_cannot_start_a_body_held_only_by_contact():
+    """Known limitation: the first Newton iterate has every pair open, so a free rigid mode
+    makes the system singular (the Hertz scene and the Barber block fail the same way)."""
+    pb = scene_problem("hertz", **{"bodies.block.mesh.nx": 12, "bodies.block.mesh.ny": 6})
+    assert np.isclose(pb.solve(0.0, 2)["P"][-1].sum(), 200.0)
+    with pytest.raises(c.NewtonDivergence, match="increment 1: .*singular penalty system"):
+        pb.solve(0.0, 2, {"method": "penalty"})
+
+
+def test_penalty_active_set_oscillates_after_first_contact(example2):
+    """Example 2 with friction: the semi-smooth Newton iteration flips the slip direction of
+    pairs that should stick, in the increment after the gap closes, at any factor."""
+    lem = example2.solve(0.3, 10)
+    first = int(np.flatnonzero((lem["status"] > 0).any(axis=1))[0]) + 1
+    for f in (1.0, 1e4):
+        with pytest.raises(c.NewtonDivergence, match=f"increment {first + 1}: .*oscillates"):
+            example2.solve(0.3, 10, {"method": "penalty", "penalty_factor": f})
+    ok = example2.solve(0.0, 10, {"method": "penalty"})      # frictionless: converges
+    assert np.isclose(ok["P"][-1].sum(), example2.solve(0.0, 10)["P"][-1].sum(), rtol=1e-4)
+
+
+def test_penalty_penetration_above_tolerance(example1):
+    """factor 1: penetration ~ the contact's own deflection, far above 1 % of the peak
+    displacement (about 2e-4 mm here)."""
+    with pytest.raises(c.PenetrationError, match="increment 1"):
+        example1.solve(0.3, 10, {"method": "penalty", "penalty_factor": 1.0, "penetration_tol": 2e-4})
+    r = example1.solve(0.3, 10, {"method": "penalty", "penalty_factor": 100.0, "penetration_tol": 2e-4})
+    assert r["penetration"].max() < 2e-4
+
+
+def test_penalty_error_falls_as_one_over_factor_until_round_off(example1):
+    ref = example1.solve(0.0, 10)["P"][-1].sum()
+    err = {}
+    for f in (1e2, 1e4, 1e6):
+        r = example1.solve(0.0, 10, {"method": "penalty", "penalty_factor": f})
+        err[f] = abs(r["P"][-1].sum() - ref) / ref
+    assert 80 < err[1e2] / err[1e4] < 120 and 80 < err[1e4] / err[1e6] < 120
+    # far beyond, the penetration (~1e-17 mm) is below the round-off of the gap and the
+    # active set is decided by round-off: it oscillates or runs into the iteration limit
+    with pytest.raises(c.NewtonDivergence, match="increment 1: penalty method"):
+        example1.solve(0.0, 10, {"method": "penalty", "penalty_factor": 1e16})
+
+
+def test_friction_path_dependence_under_large_increments(example1, example2):
+    """Example 1 is closed from the first increment and loads proportionally: the final
+    state does not depend on the increments. Example 2 closes its gap on the way: the
+    increment that closes it counts the whole increment's tangential motion as slip, so the
+    final tangential force depends on the increment size (even its sign, 1 vs 50)."""
+    a, b = example1.solve(0.3, 1), example1.solve(0.3, 50)
+    assert np.isclose(a["S_T"][-1].sum(), b["S_T"][-1].sum(), rtol=1e-9)
+    a, b = example2.solve(0.3, 1), example2.solve(0.3, 50)
+    s1, s50 = a["S_T"][-1].sum(), b["S_T"][-1].sum()
+    assert s1 < 0 < s50
+    assert abs(a["P"][-1].sum() - b["P"][-1].sum()) > 0.01 * b["P"][-1].sum()
+
+
+@pytest.mark.xfail(raises=c.VerificationError, strict=True,
+                   reason="core defect: Lemke's solution on Example 2 at mu = 2 (5 increments) fails "
+                          "its own verification at increment 4 (relative residual ~9e-7); the "
+                          "staggered method converges there (docs/stability.md, section 1)")
+def test_example2_large_mu_verification(example2):
+    r = example2.solve(2.0, 5)
+    assert r["residual"].max() <= 1e-9
