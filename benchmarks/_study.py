@@ -33,6 +33,8 @@ STAGES = ("assembly", "factorization", "condensation", "lcp_build", "lcp", "reco
 BASE = {"example1": {"plate": (8, 7)}, "example2": {"body1": (10, 5), "body2": (15, 5)}}
 #: p(x) is compared on this many points over the contact span
 GRID_POINTS = 200
+#: the interior L2 measure leaves out the last 20 % of the span (the singular contact edge)
+INTERIOR = 0.8
 
 
 def scene(example: str, r: int = 1, element: str = "Q8", mu: float = 0.3,
@@ -141,15 +143,19 @@ def measures(data: dict[str, Any]) -> dict[str, float | None]:
 def errors(data: dict[str, Any], ref: dict[str, Any]) -> dict[str, float | None]:
     """Errors against the reference solution (final increment):
     force, peak: relative; l2: ||p - p_ref|| / ||p_ref|| on the common grid;
+    l2_interior: the same over the first 80 % of the span (away from the contact's end);
     stick: |extent - extent_ref| in mm (a missing stick zone counts as extent 0)."""
     a, b = measures(data), measures(ref)
     x = np.asarray(ref["pair_x"], float)
     x0, x1 = float(x.min()), float(x.max())
     pa, pb = pressure_on_grid(data, x0, x1), pressure_on_grid(ref, x0, x1)
+    xi = x0 + INTERIOR * (x1 - x0)
+    qa, qb = pressure_on_grid(data, x0, xi), pressure_on_grid(ref, x0, xi)
     return {
         "force": abs(a["force"] - b["force"]) / abs(b["force"]),
         "peak": abs(a["peak"] - b["peak"]) / abs(b["peak"]),
         "l2": float(np.linalg.norm(pa - pb) / np.linalg.norm(pb)),
+        "l2_interior": float(np.linalg.norm(qa - qb) / np.linalg.norm(qb)),
         "stick": abs((a["stick"] or 0.0) - (b["stick"] or 0.0)),
     }
 

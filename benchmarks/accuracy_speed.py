@@ -1,7 +1,7 @@
 """Accuracy against speed of the three solution methods (issue 5, item 3).
 
     python benchmarks/accuracy_speed.py            # full run: docs/benchmarks.md, docs/img/*.png
-    python benchmarks/accuracy_speed.py --quick    # r = 1, 2 only, 1 repeat, into benchmarks/results/quick/
+    python benchmarks/accuracy_speed.py --quick    # r = 1, 2 only, 1 repeat, into $TMPDIR/thermocontact_quick/ (not the repository)
 
 Examples 1 and 2 at mu = 0.3 (10 increments, the scenes' load path), meshes
 refined uniformly by r = 1, 2, 4 (elements x1, x4, x16; Example 1 nx = 8r,
@@ -32,6 +32,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _study as S  # noqa: E402
 from _common import RESULTS, ROOT, machine  # noqa: E402
 
+import tempfile  # noqa: E402
+
+QUICK = Path(tempfile.gettempdir()) / "thermocontact_quick"
+
 EXAMPLES = ("example1", "example2")
 MU = 0.3
 INCREMENTS = 10
@@ -41,7 +45,8 @@ MARK = {"Q8": "o", "Q4": "s"}
 STAGE_COLORS = {"assembly": "tab:purple", "factorization": "tab:brown", "condensation": "tab:red",
                 "lcp_build": "tab:gray", "lcp": "tab:blue", "recovery": "tab:olive"}
 ERR_LABEL = {"force": "total normal force, relative", "peak": "peak pressure, relative",
-             "l2": "L2 of p(x), relative", "stick": "stick-zone extent, mm"}
+             "l2": "L2 of p(x), relative", "l2_interior": "L2 of p(x) on the first 80 %, relative",
+             "stick": "stick-zone extent, mm"}
 
 
 def run_all(levels, ref_level, repeat, log=print) -> dict:
@@ -57,18 +62,23 @@ def run_all(levels, ref_level, repeat, log=print) -> dict:
             for r in levels:
                 # methods interleaved repeat by repeat, so drifts of the machine hit all alike
                 runs: dict[str, S.Run | None] = {m: None for m in S.METHODS}
+                stage_min: dict[str, dict[str, float]] = {m: {} for m in S.METHODS}
                 for _ in range(repeat):
                     for m in S.METHODS:
                         if runs[m] is not None and not runs[m].ok:
                             continue
                         x = S.timed_run(S.scene(ex, r, el, MU, INCREMENTS, m))
+                        for k, v in x.stages.items():
+                            stage_min[m][k] = min(v, stage_min[m].get(k, v))
+                        stage_min[m]["build"] = min(x.build_s, stage_min[m].get("build", x.build_s))
                         if runs[m] is None or (x.ok and x.wall < runs[m].wall):
                             runs[m] = x
                 for m in S.METHODS:
                     x = runs[m]
                     row = {"example": ex, "element": el, "r": r, "method": m, **x.size,
                            "ok": x.ok, "error": x.error, "message": x.message,
-                           "wall_s": x.wall, "build_s": x.build_s, "stages": x.stages}
+                           "wall_s": x.wall, "build_s": stage_min[m].pop("build"),
+                           "stages": stage_min[m], "stages_of_fastest": x.stages}
                     if x.ok:
                         d = x.data
                         row.update(S.measures(d))
@@ -101,9 +111,11 @@ def charts(data: dict, img: Path, stem: str) -> dict[str, Path]:
     cases = data["cases"]
     floor = 1e-7
     # 1. error against time
-    fig, axes = plt.subplots(2, 4, figsize=(17, 8), squeeze=False)
+    from matplotlib.ticker import NullFormatter
+
+    fig, axes = plt.subplots(2, 5, figsize=(21, 8), squeeze=False)
     for i, ex in enumerate(EXAMPLES):
-        for j, e in enumerate(("force", "peak", "l2", "stick")):
+        for j, e in enumerate(("force", "peak", "l2", "l2_interior", "stick")):
             ax = axes[i][j]
             any_zero = False
             for m in S.METHODS:
@@ -135,6 +147,8 @@ def charts(data: dict, img: Path, stem: str) -> dict[str, Path]:
                 ax.text(0.02, 0.95, "failed: " + ", ".join(failed), transform=ax.transAxes,
                         fontsize=7, color="tab:red", va="top")
             ax.grid(True, which="both", lw=0.3, alpha=0.5)
+            ax.xaxis.set_minor_formatter(NullFormatter())
+            ax.yaxis.set_minor_formatter(NullFormatter())
     axes[0][0].legend(fontsize=7, loc="lower left")
     fig.suptitle(f"Error against time, mu = {MU}, {INCREMENTS} increments; reference: Q8 Lemke "
                  f"r = {data['reference']['example1']['r']}; points r = 1, 2, 4 (left to right)")
@@ -143,37 +157,55 @@ def charts(data: dict, img: Path, stem: str) -> dict[str, Path]:
     fig.savefig(files["error_time"], dpi=110)
     plt.close(fig)
 
-    # 2./3. time against DOFs and against contact pairs, stage by stage
+    # 2./3. time against DOFs and against contact pairs, stage by stage (per-stage minima)
     for xkey, xlabel in (("dofs", "DOFs (u_x, u_y, T per node, all bodies)"),
                          ("pairs", "contact pairs")):
         fig, axes = plt.subplots(2, 3, figsize=(16, 8.5), squeeze=False, sharey="row")
         for i, ex in enumerate(EXAMPLES):
             for j, m in enumerate(S.METHODS):
                 ax = axes[i][j]
+                ticks = set()
                 for el in S.ELEMENTS:
                     rows = sorted((c for c in cases if c["example"] == ex and c["method"] == m
-                                   and c["element"] == el and c["ok"]), key=lambda c: c[xkey])
+                                   and c["element"] == el), key=lambda c: c[xkey])
                     if not rows:
                         continue
                     x = [c[xkey] for c in rows]
+                    ticks.update(x)
                     for st in S.STAGES:
-                        y = [max(c["stages"][st], 1e-6) for c in rows]
-                        ax.loglog(x, y, STYLE[el], marker=MARK[el], ms=3, color=STAGE_COLORS[st],
-                                  label=f"{st}" if el == "Q8" else None)
-                    ax.loglog(x, [c["wall_s"] for c in rows], STYLE[el], marker=MARK[el],
-                              color="k", lw=1.8, label="total (wall)" if el == "Q8" else None)
+                        pts = [(c[xkey], max(c["stages"][st], 1e-6)) for c in rows if st in c["stages"]]
+                        if pts:
+                            ax.loglog(*zip(*pts), STYLE[el], marker=MARK[el], ms=3, color=STAGE_COLORS[st],
+                                      label=f"{st}" if el == "Q8" else None)
+                    ok = [c for c in rows if c["ok"]]
+                    if ok:
+                        ax.loglog([c[xkey] for c in ok], [max(c["build_s"], 1e-6) for c in ok], STYLE[el],
+                                  marker=MARK[el], ms=3, color="tab:cyan",
+                                  label="build (Python)" if el == "Q8" else None)
+                        other = [max(c["wall_s"] - c["build_s"] - sum(c["stages"].values()), 1e-6) for c in ok]
+                        ax.loglog([c[xkey] for c in ok], other, STYLE[el], marker=MARK[el], ms=3,
+                                  color="tab:pink", label="other (wall − build − stages)" if el == "Q8" else None)
+                        ax.loglog([c[xkey] for c in ok], [c["wall_s"] for c in ok], STYLE[el],
+                                  marker=MARK[el], color="k", lw=1.8,
+                                  label="total (wall)" if el == "Q8" else None)
                 fails = [c for c in cases if c["example"] == ex and c["method"] == m and not c["ok"]]
                 if fails:
-                    ax.text(0.03, 0.95, f"failed on every mesh: {fails[0]['error']}",
-                            transform=ax.transAxes, color="tab:red", fontsize=8, va="top")
+                    ax.text(0.03, 0.95, f"failed on every mesh in the contact stage ({fails[0]['error']}):"
+                            "\nonly the set-up stages are drawn", transform=ax.transAxes,
+                            color="tab:red", fontsize=8, va="top")
+                if ticks:
+                    ax.set_xticks(sorted(ticks), [str(t) for t in sorted(ticks)], fontsize=7,
+                                  rotation=45 if xkey == "dofs" else 0)
                 ax.set_title(f"{ex}, {m} (solid Q8, dashed Q4)", fontsize=9)
                 ax.set_xlabel(xlabel)
                 ax.set_ylabel("time (s)")
                 ax.grid(True, which="both", lw=0.3, alpha=0.5)
-        axes[0][0].legend(fontsize=7, loc="upper left")
+                ax.xaxis.set_minor_formatter(NullFormatter())
+        h, lab = axes[0][0].get_legend_handles_labels()
+        fig.legend(h, lab, loc="lower center", ncol=len(lab), fontsize=8)
         fig.suptitle(f"Time per stage against {xlabel.split(' (')[0]}, mu = {MU}, "
-                     f"{INCREMENTS} increments (fastest of the repeats)")
-        fig.tight_layout()
+                     f"{INCREMENTS} increments (each stage: minimum over the repeats; total: fastest repeat)")
+        fig.tight_layout(rect=(0, 0.04, 1, 1))
         files[f"time_{xkey}"] = img / f"{stem}_time_vs_{xkey}.png"
         fig.savefig(files[f"time_{xkey}"], dpi=110)
         plt.close(fig)
@@ -233,22 +265,23 @@ def tables(data: dict) -> list[str]:
               f"x ≤ {f3(ref['stick'])} mm, total tangential force {ref['tangential']:.3f} N/mm.", "",
               "Accuracy (final increment) and work:", "",
               "| element | r | elements | DOFs | pairs | method | F (N/mm) | err F | err p_max | "
-              "err L2 p(x) | stick zone (mm) | err stick (mm) | pivots | iterations | "
-              "penetration (mm) | elastic slip (mm) |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "err L2 p(x) | err L2, first 80 % | stick zone (mm) | err stick (mm) | pivots | "
+              "iterations | penetration (mm) | elastic slip (mm) |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for c in data["cases"]:
             if c["example"] != ex:
                 continue
             head = (f"| {c['element']} | {c['r']} | {c['elements']} | {c['dofs']} | {c['pairs']} | "
                     f"{c['method']} |")
             if not c["ok"]:
-                L.append(head + f" **{c['error']}** | – | – | – | – | – | – | – | – | – |")
+                L.append(head + f" **{c['error']}** | – | – | – | – | – | – | – | – | – | – |")
                 continue
             e = c["err"]
             L.append(head + f" {c['force']:.3f} | {f3(e['force'])} | {f3(e['peak'])} | "
-                     f"{f3(e['l2'])} | {f3(c['stick'])} | {f3(e['stick'])} | {c['pivots']} | "
+                     f"{f3(e['l2'])} | {f3(e['l2_interior'])} | {f3(c['stick'])} | {f3(e['stick'])} | {c['pivots']} | "
                      f"{c['iterations']} | {f3(c['penetration'])} | {f3(c['elastic_slip'])} |")
-        L += ["", "Time (ms; fastest of the repeats; stages as reported by the core, "
+        L += ["", "Time (ms; each stage the minimum over the repeats, total the fastest repeat's wall "
+              "time of build + set-up + solve; stages as reported by the core, "
               "'lcp' is the contact solve of each method: Lemke, status iterations + mechanical "
               "LCP, or Newton):", "",
               "| element | r | pairs | method | build (Python) | assembly | factorization | "
@@ -316,10 +349,13 @@ def reading(data: dict) -> list[str]:
 def report(data: dict, files: dict[str, Path], doc: Path, cmd: str) -> str:
     info = data["machine"]
     q = data["quiet"]
-    busy = ("no other heavy job was running" if not q["busy_at_start"] else
+    during = data.get("during") or []
+    busy = ("no other heavy job was running at the start" if not q["busy_at_start"] else
             f"other jobs were running at the start ({'; '.join(q['commands'].values())}); waited "
             f"{q['waited_s']:.0f} s" + (", then timed anyway while they still ran"
                                          if q["still_busy"] else " until they ended"))
+    busy += (f"; other jobs were running when it ended (pids {', '.join(during)})" if during
+             else "; none was running when it ended")
     L = [
         "# Accuracy against speed: Lemke, staggered, penalty; Q8 and Q4",
         "",
@@ -328,7 +364,7 @@ def report(data: dict, files: dict[str, Path], doc: Path, cmd: str) -> str:
         f"- date: {info['date']}; python {info['python']}; thermocontact {info['thermocontact']} "
         f"(git {info['git']})",
         f"- regenerate: `{cmd}` (about {data['elapsed_s'] / 60:.0f} min; `--quick` for a smoke run)",
-        f"- data: `benchmarks/results/accuracy_speed.json`",
+        f"- data: `benchmarks/results/{data.get('stem', 'accuracy_speed')}.json`",
         "",
         f"Examples 1 and 2 at μ = {MU}, {INCREMENTS} increments (the scenes' load path), meshes "
         "refined uniformly by r = 1, 2, 4 (×1, ×4, ×16 elements; Example 1 nx = 8r, ny = 7r; "
@@ -337,11 +373,15 @@ def report(data: dict, files: dict[str, Path], doc: Path, cmd: str) -> str:
         "1e4). Errors are of the final increment against the Q8 Lemke solution at "
         f"r = {data['reference']['example1']['r']}: total normal force and peak pressure "
         "(relative), L2 of p(x) (relative, p interpolated linearly onto 200 points over the "
-        "contact span), and the stick-zone extent (mm; `Results.stick_extent`: the last sticking "
-        "node of the zone at x = 0, so it moves in steps of the node spacing). Times are wall "
-        f"times of build + set-up + solve from scratch, the fastest of {data['repeat']} runs, "
-        "the methods interleaved in the same process; the stage times are the core's own "
-        "(`timings`). The reference measures discretisation error only: every case uses the "
+        "contact span; also over the first 80 % of the span only, away from the singular end of "
+        "the contact), and the stick-zone extent (mm; `Results.stick_extent`: the last sticking "
+        "node of the zone at x = 0, so it moves in steps of the node spacing). Each case is run "
+        f"{data['repeat']} times from scratch (build + set-up + solve), the three methods "
+        "interleaved in the same process; the total is the fastest run's wall time, each stage "
+        "the minimum over the runs of the core's own stage time (`timings`), 'build' the Python "
+        "scene-to-problem step, 'other' the rest of the wall time (the part of `solve` outside "
+        "its timed stages — handing the result fields to Python — and interpreter overhead). "
+        "The reference measures discretisation error only: every case uses the "
         "same 10 increments (see the path dependence in [stability.md](stability.md)).",
         "",
         "## Charts",
@@ -394,42 +434,54 @@ What the run above shows — every figure quoted is in the tables, all measured 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="r = 1, 2; reference r = 4; 1 repeat")
-    ap.add_argument("--repeat", type=int, default=None, help="runs per case (default 3, quick 1)")
+    ap.add_argument("--repeat", type=int, default=None, help="runs per case (default 5, quick 1)")
     ap.add_argument("--ref-level", type=int, default=None, help="reference r (default 6, quick 4)")
     ap.add_argument("--no-wait", action="store_true", help="do not wait for other jobs")
+    ap.add_argument("--from-json", type=Path, default=None,
+                    help="redraw the charts and the report from a saved run (no solving)")
     a = ap.parse_args()
     levels = (1, 2) if a.quick else (1, 2, 4)
     ref_level = a.ref_level or (4 if a.quick else 6)
-    repeat = a.repeat or (1 if a.quick else 3)
+    repeat = a.repeat or (1 if a.quick else 5)
     if a.quick:
-        doc = RESULTS / "quick" / "benchmarks.md"
-        img = RESULTS / "quick" / "img"
+        doc = QUICK / "benchmarks.md"
+        img = QUICK / "img"
     else:
         doc = ROOT / "docs" / "benchmarks.md"
         img = ROOT / "docs" / "img"
-    quiet = {"waited_s": 0.0, "busy_at_start": [], "still_busy": [], "commands": {}}
-    if not a.no_wait:
-        quiet = S.wait_quiet()
-    t0 = time.perf_counter()
-    data = run_all(levels, ref_level, repeat)
-    data["elapsed_s"] = time.perf_counter() - t0
-    data["machine"] = machine()
-    data["quiet"] = quiet
-    data["repeat"] = repeat
-    data["levels"] = list(levels)
-    # the reference profiles, for the chart
-    for ex in EXAMPLES:
-        ref = S.timed_run(S.scene(ex, ref_level, "Q8", MU, INCREMENTS, "lemke"))
-        data["reference_pressure"][ex] = {"r": ref_level, "x": np.asarray(ref.data["pair_x"]).tolist(),
-                                          "p": np.asarray(ref.data["pressure"][-1]).tolist()}
     stem = "accuracy_speed" + ("_quick" if a.quick else "")
+    if a.from_json:
+        data = json.loads(a.from_json.read_text())
+    else:
+        if a.no_wait:
+            jobs = S.other_jobs()
+            quiet = {"waited_s": 0.0, "busy_at_start": jobs, "still_busy": jobs,
+                     "commands": {p: S._cmdline(p) for p in jobs}}
+        else:
+            quiet = S.wait_quiet()
+        t0 = time.perf_counter()
+        data = run_all(levels, ref_level, repeat)
+        data["elapsed_s"] = time.perf_counter() - t0
+        data["machine"] = machine()
+        data["quiet"] = quiet
+        data["during"] = S.other_jobs()
+        data["repeat"] = repeat
+        data["levels"] = list(levels)
+        data["stem"] = stem
+        # the reference profiles, for the chart
+        for ex in EXAMPLES:
+            ref = S.timed_run(S.scene(ex, ref_level, "Q8", MU, INCREMENTS, "lemke"))
+            data["reference_pressure"][ex] = {"r": ref_level, "x": np.asarray(ref.data["pair_x"]).tolist(),
+                                              "p": np.asarray(ref.data["pressure"][-1]).tolist()}
     files = charts(data, img, "benchmarks")
     cmd = "python benchmarks/accuracy_speed.py" + (" --quick" if a.quick else "")
     doc.parent.mkdir(parents=True, exist_ok=True)
     doc.write_text(report(data, files, doc, cmd))
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / f"{stem}.json").write_text(json.dumps(data, indent=1, default=float) + "\n")
-    print(f"wrote {doc}, {', '.join(str(f) for f in files.values())}, {RESULTS / (stem + '.json')}")
+    out_json = (QUICK if a.quick else RESULTS) / f"{stem}.json"
+    out_json.parent.mkdir(parents=True, exist_ok=True)
+    if not a.from_json:
+        out_json.write_text(json.dumps(data, indent=1, default=float) + "\n")
+    print(f"wrote {doc}, {', '.join(str(f) for f in files.values())}, {out_json}")
     print(f"elapsed {data['elapsed_s']:.1f} s, {dt.datetime.now():%Y-%m-%d %H:%M}")
 
 

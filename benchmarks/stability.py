@@ -1,7 +1,7 @@
 """Where each solution method fails, and how (issue 5, item 4).
 
     python benchmarks/stability.py            # full grid: docs/stability.md, docs/img/stability_*.png
-    python benchmarks/stability.py --quick    # a corner of the grid, into benchmarks/results/quick/
+    python benchmarks/stability.py --quick    # a corner of the grid, into $TMPDIR/thermocontact_quick/ (not the repository)
 
 Grid: Example 1, Example 2 (scenes, refined by r) and the Barber block
 (tests/test_thermal_existence.py's heated block, nx = 4r) at mesh levels
@@ -36,6 +36,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _study as S  # noqa: E402
 from _common import RESULTS, ROOT, machine  # noqa: E402
+
+import tempfile  # noqa: E402
+
+QUICK = Path(tempfile.gettempdir()) / "thermocontact_quick"
 
 from thermocontact import _core  # noqa: E402
 from thermocontact.build import build  # noqa: E402
@@ -443,7 +447,14 @@ def report(data: dict, files: dict[str, Path], doc: Path, cmd: str) -> str:
         "penalty_e1_table": "\n".join(cell_table(rows, "penalty", "example1", 1, DEFAULT_FACTOR)),
         "penalty_e2_table": "\n".join(cell_table(rows, "penalty", "example2", 1, DEFAULT_FACTOR)),
     })
-    return TEXT.format(**ctx)
+    return TEXT.format_map(_Missing(ctx))
+
+
+class _Missing(dict):
+    """Numbers a reduced (--quick) run does not have print as 'n/a'."""
+
+    def __missing__(self, key):
+        return "n/a"
 
 
 def mu_scan_table(rows) -> list[str]:
@@ -575,13 +586,22 @@ def derived(data: dict) -> dict:
     return c
 
 
+def write_json(path: Path, data: dict) -> None:
+    """Compact: one grid row per line, messages cut to 200 characters."""
+    rows = [{**r, "message": r["message"][:200]} if r.get("message") else r for r in data["grid"]]
+    rest = {k: v for k, v in data.items() if k != "grid"}
+    body = json.dumps(rest, indent=1, default=float)
+    grid = ",\n".join(json.dumps(r, default=float) for r in rows)
+    path.write_text(body[:-2] + ',\n "grid": [\n' + grid + "\n ]\n}\n")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="r = 1, mu 0/0.3/2, increments 1/10, 4 factors")
     a = ap.parse_args()
     if a.quick:
         levels, mus, incs, factors = (1,), (0.0, 0.3, 2.0), (1, 10), (1.0, 1e4, 1e8, 1e15)
-        doc, img = RESULTS / "quick" / "stability.md", RESULTS / "quick" / "img"
+        doc, img = QUICK / "stability.md", QUICK / "img"
     else:
         levels, mus, incs, factors = LEVELS, MUS, INCS, FACTORS
         doc, img = ROOT / "docs" / "stability.md", ROOT / "docs" / "img"
@@ -605,9 +625,10 @@ def main() -> None:
     doc.parent.mkdir(parents=True, exist_ok=True)
     doc.write_text(report(data, files, doc, cmd))
     stem = "stability" + ("_quick" if a.quick else "")
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / f"{stem}.json").write_text(json.dumps(data, indent=1, default=float) + "\n")
-    print(f"wrote {doc}, {', '.join(str(f) for f in files.values())}, {RESULTS / (stem + '.json')}")
+    out_json = (QUICK if a.quick else RESULTS) / f"{stem}.json"
+    out_json.parent.mkdir(parents=True, exist_ok=True)
+    write_json(out_json, data)
+    print(f"wrote {doc}, {', '.join(str(f) for f in files.values())}, {out_json}")
     print(f"elapsed {data['elapsed_s']:.1f} s, {dt.datetime.now():%Y-%m-%d %H:%M}")
 
 

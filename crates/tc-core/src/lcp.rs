@@ -245,8 +245,8 @@ impl State {
 
     /// Re-factorises only when the basic solution has drifted: ‖B x − r‖ is
     /// O(n·|non-slack columns|), a dense re-factorisation O(n³).
-    fn check_drift(&mut self) -> bool {
-        self.since_refactor = 0;
+    /// r − B x for the current basis: O(n·|non-slack columns|).
+    fn basis_residual(&self) -> Vec<f64> {
         let mut res = self.r.clone();
         for (k, &v) in self.basic.iter().enumerate() {
             let xk = self.x[k];
@@ -268,12 +268,30 @@ impl State {
                 }
             }
         }
+        res
+    }
+
+    /// Re-factorises only when the basic solution has drifted: ‖r − B x‖ costs
+    /// O(n·|non-slack columns|), a dense re-factorisation O(n³).
+    fn check_drift(&mut self) -> bool {
+        self.since_refactor = 0;
+        let res = self.basis_residual();
         let scale = self.r.iter().fold(self.scale_x(), |a, v| a.max(v.abs()));
         if res.iter().any(|v| v.abs() > 1e-11 * scale) {
             self.refactor();
             return true;
         }
         false
+    }
+
+    /// One step of iterative refinement of the basic solution, x += B⁻¹(r − B x):
+    /// O(n²), it recovers the digits the product-form updates lost.
+    fn refine(&mut self) {
+        let res = self.basis_residual();
+        let dx = self.ftran(&res);
+        for (x, d) in self.x.iter_mut().zip(dx) {
+            *x += d;
+        }
     }
 
     fn pivot(&mut self, row: usize, alpha: &[f64], entering: Var) {
@@ -707,7 +725,9 @@ fn solve_impl(lcp: &Lcp<'_>, start: Option<Warm<'_>>, opt: &LcpOptions) -> Resul
     let finish = |st: &mut State, restarts: usize, start: StartKind| -> Result<LcpSolution, LcpFailure> {
         let mut best = None;
         for attempt in 0..2 {
-            if attempt == 1 && !st.refactor() {
+            if attempt == 0 {
+                st.refine();
+            } else if !st.refactor() {
                 break;
             }
             let (ws, _) = st.values();
@@ -734,7 +754,7 @@ fn solve_impl(lcp: &Lcp<'_>, start: Option<Warm<'_>>, opt: &LcpOptions) -> Resul
         let mut restarts = 0;
         let mut seen: HashSet<Vec<bool>> = HashSet::new();
         let mut kind = kind;
-        let limit = st.pivots + max_pivots;
+        let limit = max_pivots; // one budget for the warm attempt and every cold retry
         loop {
             let before = st.pivots;
             match st.phase(limit)? {

@@ -667,7 +667,6 @@ proptest! {
     /// The same with r below 1e-8 of sqrt(|M|): a solvable LCP rejected with a
     /// Verification failure. See `lcp_tiny_negative_r_entry_is_rejected`.
     #[test]
-    #[ignore = "core defect: VerificationError when r is small relative to M (see lcp_tiny_negative_r_entry_is_rejected)"]
     fn lcp_p_matrices_with_small_r_solve(n in 1usize..11, seed in any::<u64>(), mscale in -12i32..=12, rrel in -14i32..=-8) {
         p_matrix_case(n, seed, mscale, mscale / 2 + rrel)?;
     }
@@ -710,7 +709,7 @@ proptest! {
     }
 }
 
-/// Core defect (reproduction): the 1×1 LCP z = w − 1e-10 has the unique
+/// Fixed defect (regression test): the 1×1 LCP z = w − 1e-10 has the unique
 /// solution w = 1e-10, and with M = I, r = (1, −1e-12) the solution is
 /// w = (0, 1e-12). `State::feasible` accepts the starting basis because its
 /// tolerance is absolute in the equilibrated units (x = r >= −1e-9·max(1, |x|)),
@@ -721,7 +720,6 @@ proptest! {
 /// of displacement-driven scenes whose pairs are still open: a tangential
 /// row's r is a tiny negative number there.
 #[test]
-#[ignore = "core defect: absolute feasibility tolerance vs relative verification"]
 fn lcp_tiny_negative_r_entry_is_rejected() {
     let one = Mat::from_fn(1, 1, |_, _| 1.0);
     let sol = must_solve(&one, &[-1e-10]).expect("w = 1e-10 solves it");
