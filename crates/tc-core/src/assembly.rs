@@ -2,7 +2,7 @@
 //! K_uu (2n×2n, eq 25), K_uθ (2n×n, eq 26), K_θθ (n×n, eq 27 without the
 //! convection term, which the boundary conditions add).
 
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
 use nalgebra::SVector;
 
 use crate::element::{element_matrices, stress_flux, Shape, Q4, Q8};
@@ -29,33 +29,87 @@ fn gather<const N: usize>(mesh: &Mesh, e: usize) -> [[f64; 2]; N] {
     std::array::from_fn(|a| mesh.coords()[el[a]])
 }
 
+/// CSC pattern of a node-block matrix: `dr` rows per node, `dc` columns per
+/// node, a block wherever two nodes share an element. Built once from the node
+/// adjacency, so assembly scatters straight into the values (no triplet sort).
+struct Pattern {
+    /// sorted neighbours of each node (itself included)
+    adj: Vec<Vec<usize>>,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    dr: usize,
+    dc: usize,
+}
+
+impl Pattern {
+    fn new(mesh: &Mesh, dr: usize, dc: usize) -> Self {
+        let n = mesh.n_nodes();
+        let mut adj: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for e in 0..mesh.n_elements() {
+            let el = mesh.element(e);
+            for &b in el {
+                adj[b].extend_from_slice(el);
+            }
+        }
+        for a in adj.iter_mut() {
+            a.sort_unstable();
+            a.dedup();
+        }
+        let mut col_ptr = Vec::with_capacity(n * dc + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0);
+        for (_b, nb) in adj.iter().enumerate() {
+            for _cb in 0..dc {
+                for &a in nb {
+                    for ca in 0..dr {
+                        row_idx.push(dr * a + ca);
+                    }
+                }
+                col_ptr.push(row_idx.len());
+            }
+        }
+        Pattern { adj, col_ptr, row_idx, dr, dc }
+    }
+
+    /// Offset of row DOF (a, ca) in column DOF (b, cb).
+    fn offset(&self, a: usize, ca: usize, b: usize, cb: usize) -> usize {
+        let k = self.adj[b].binary_search(&a).expect("nodes of one element are adjacent");
+        self.col_ptr[self.dc * b + cb] + self.dr * k + ca
+    }
+
+    fn into_sparse(self, nrows: usize, val: Vec<f64>) -> Sparse {
+        let ncols = self.col_ptr.len() - 1;
+        SparseColMat::new(SymbolicSparseColMat::new_checked(nrows, ncols, self.col_ptr, None, self.row_idx), val)
+    }
+}
+
 fn assemble_kind<S: Shape<N>, const N: usize, const M: usize>(body: &str, mesh: &Mesh, mat: &Material, order: usize) -> Result<Global> {
     let n = mesh.n_nodes();
-    let ne = mesh.n_elements();
-    let mut tu = Vec::with_capacity(ne * M * M);
-    let mut tc = Vec::with_capacity(ne * M * N);
-    let mut tt = Vec::with_capacity(ne * N * N);
-    for e in 0..ne {
+    let (pu, pc, pt) = (Pattern::new(mesh, 2, 2), Pattern::new(mesh, 2, 1), Pattern::new(mesh, 1, 1));
+    let (mut vu, mut vc, mut vt) = (vec![0.0; pu.row_idx.len()], vec![0.0; pc.row_idx.len()], vec![0.0; pt.row_idx.len()]);
+    for e in 0..mesh.n_elements() {
         let x = gather::<N>(mesh, e);
         let em =
             element_matrices::<S, N, M>(&x, mat, order).map_err(|det_j| Error::BadElement { body: body.to_string(), element: e, det_j })?;
         let el = mesh.element(e);
-        let dof = |i: usize| 2 * el[i / 2] + i % 2;
-        for j in 0..M {
-            for i in 0..M {
-                tu.push(Triplet::new(dof(i), dof(j), em.kuu[(i, j)]));
-            }
-            for b in 0..N {
-                tc.push(Triplet::new(dof(j), el[b], em.kut[(j, b)]));
-            }
-        }
         for b in 0..N {
             for a in 0..N {
-                tt.push(Triplet::new(el[a], el[b], em.ktt[(a, b)]));
+                // one adjacency search per node pair, shared by its DOF components
+                let (ou, oc, ot) = (pu.offset(el[a], 0, el[b], 0), pc.offset(el[a], 0, el[b], 0), pt.offset(el[a], 0, el[b], 0));
+                let du = pu.col_ptr[2 * el[b] + 1] - pu.col_ptr[2 * el[b]];
+                for cb in 0..2 {
+                    for ca in 0..2 {
+                        vu[ou + cb * du + ca] += em.kuu[(2 * a + ca, 2 * b + cb)];
+                    }
+                }
+                for ca in 0..2 {
+                    vc[oc + ca] += em.kut[(2 * a + ca, b)];
+                }
+                vt[ot] += em.ktt[(a, b)];
             }
         }
     }
-    Ok(Global { kuu: sparse(2 * n, 2 * n, &tu), kut: sparse(2 * n, n, &tc), ktt: sparse(n, n, &tt) })
+    Ok(Global { kuu: pu.into_sparse(2 * n, vu), kut: pc.into_sparse(2 * n, vc), ktt: pt.into_sparse(n, vt) })
 }
 
 /// Assembles K_uu, K_uθ, K_θθ with `order`×`order` Gauss points.

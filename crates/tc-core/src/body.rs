@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-use faer::sparse::Triplet;
+use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
 use faer::{Mat, Side};
 
 use crate::assembly::{assemble, recover, sparse, Sparse};
@@ -163,25 +163,26 @@ impl Constrained {
                 n_free += 1;
             }
         }
-        let mut pidx = vec![usize::MAX; n];
-        for (j, (d, _, _)) in pres.iter().enumerate() {
-            pidx[*d] = j;
-        }
-        let (mut tff, mut tfp) = (Vec::new(), Vec::new());
+        // K's columns hold sorted rows and the free numbering is monotonic, so the
+        // free-free and free-prescribed blocks are read off in CSC order directly
         let sym = k.symbolic();
         let vals = k.val();
+        let (mut ff_ptr, mut ff_row, mut ff_val) = (vec![0usize], Vec::new(), Vec::new());
+        let (mut fp_ptr, mut fp_row, mut fp_val) = (vec![0usize], Vec::new(), Vec::new());
         for c in 0..n {
             let range = sym.col_range(c);
+            let (ptr, row, val) =
+                if free[c] != usize::MAX { (&mut ff_ptr, &mut ff_row, &mut ff_val) } else { (&mut fp_ptr, &mut fp_row, &mut fp_val) };
             for (r, v) in sym.row_idx()[range.clone()].iter().zip(&vals[range]) {
-                match (free[*r], free[c]) {
-                    (fr, fc) if fr != usize::MAX && fc != usize::MAX => tff.push(Triplet::new(fr, fc, *v)),
-                    (fr, _) if fr != usize::MAX => tfp.push(Triplet::new(fr, pidx[c], *v)),
-                    _ => {}
+                if free[*r] != usize::MAX {
+                    row.push(free[*r]);
+                    val.push(*v);
                 }
             }
+            ptr.push(row.len());
         }
-        let kff = sparse(n_free, n_free, &tff);
-        let k_fp = sparse(n_free, pres.len(), &tfp);
+        let kff = SparseColMat::new(SymbolicSparseColMat::new_checked(n_free, n_free, ff_ptr, None, ff_row), ff_val);
+        let k_fp = SparseColMat::new(SymbolicSparseColMat::new_checked(n_free, pres.len(), fp_ptr, None, fp_row), fp_val);
         let fail = |detail: String| Error::Factorization { body: body.to_string(), matrix: what, detail };
         let symbolic = SymbolicLlt::try_new(kff.symbolic(), Side::Lower).map_err(|e| fail(format!("{e:?}")))?;
         let factor = Llt::try_new_with_symbolic(symbolic, kff.as_ref(), Side::Lower)
