@@ -132,15 +132,38 @@ def wait_for_builds(poll: float = 5.0, log=print) -> float:
     return time.perf_counter() - t0
 
 
+def _cpu_busy_s() -> float | None:
+    """Busy CPU seconds of the whole machine so far, all cores (from /proc/stat)."""
+    try:
+        f = Path("/proc/stat").read_text().splitlines()[0].split()
+        v = [int(x) for x in f[1:]]
+        # user nice system idle iowait irq softirq steal ...
+        busy = v[0] + v[1] + v[2] + v[5] + v[6] + (v[7] if len(v) > 7 else 0)
+        return busy / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+#: a stage counts as disturbed when other processes used more than this share of
+#: the machine's CPU capacity while it ran (or a build process was seen)
+FOREIGN_CPU_LIMIT = 0.15
+
+
 def run_child(cmd: list[str], timeout: float, poll: float = 0.5,
               check_every: float = 2.0) -> dict:
-    """Run cmd; watch for build processes while it runs.
+    """Run cmd; watch for build processes and for other CPU load while it runs.
 
-    Returns {stdout, stderr, returncode, timed_out, disturbed, wall_s}; ``disturbed``
-    lists build PIDs seen during the run (its timings are then suspect)."""
+    Returns {stdout, stderr, returncode, timed_out, disturbed, foreign_cpu_share, wall_s};
+    ``disturbed`` lists build PIDs seen during the run; ``foreign_cpu_share`` is the
+    CPU time of all other processes during the run over (wall time x cores)."""
+    import resource
     import tempfile
 
+    ncpu = os.cpu_count() or 1
     with tempfile.TemporaryFile("w+") as fo, tempfile.TemporaryFile("w+") as fe:
+        ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        self0 = resource.getrusage(resource.RUSAGE_SELF)
+        busy0 = _cpu_busy_s()
         t0 = time.perf_counter()
         p = subprocess.Popen(cmd, stdout=fo, stderr=fe, text=True)
         seen: set[str] = set()
@@ -158,10 +181,19 @@ def run_child(cmd: list[str], timeout: float, poll: float = 0.5,
                 seen.update(build_processes())
                 last_check = now
         wall = time.perf_counter() - t0
+        busy1 = _cpu_busy_s()
+        ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        self1 = resource.getrusage(resource.RUSAGE_SELF)
+        own = ((ru1.ru_utime + ru1.ru_stime) - (ru0.ru_utime + ru0.ru_stime)
+               + (self1.ru_utime + self1.ru_stime) - (self0.ru_utime + self0.ru_stime))
+        foreign = None
+        if busy0 is not None and busy1 is not None and wall > 0:
+            foreign = max(0.0, (busy1 - busy0) - own) / (wall * ncpu)
         fo.seek(0)
         fe.seek(0)
         return {"stdout": fo.read(), "stderr": fe.read(), "returncode": p.returncode,
-                "timed_out": timed_out, "disturbed": sorted(seen), "wall_s": wall}
+                "timed_out": timed_out, "disturbed": sorted(seen), "foreign_cpu_share": foreign,
+                "child_cpu_s": own, "wall_s": wall}
 
 
 ATTEMPTS = 5
@@ -189,9 +221,15 @@ def run_guarded(cmd: list[str], timeout: float, attempts: int | None = None, log
         r = run_child(cmd, timeout)
         r["waited_for_builds_s"] = waited
         r["attempt"] = k + 1
+        share = r["foreign_cpu_share"]
+        # very short runs: /proc/stat ticks are too coarse to judge the share
+        if share is not None and share > FOREIGN_CPU_LIMIT and r["wall_s"] >= 1.0:
+            r["disturbed"] = r["disturbed"] + [f"other processes used {share:.0%} of the CPUs"]
         if not r["disturbed"]:
             return r
-        log(f"  (build processes {', '.join(r['disturbed'])} ran during this stage: re-running it)")
+        log(f"  (disturbed: {', '.join(r['disturbed'][-6:])}: re-running it)")
+        if k + 1 < attempts:
+            time.sleep(10.0)  # let a burst of other work pass
     return r
 
 

@@ -192,15 +192,17 @@ def wait_quiet(max_wait: float = 600.0, poll: float = 10.0, log=print) -> dict[s
     if first:
         log(f"  waiting for other jobs to finish before timing: {', '.join(first)}")
     jobs = first
+    cmds = {p: _cmdline(p) for p in first}
     while jobs and time.perf_counter() - t0 < max_wait:
         time.sleep(poll)
         jobs = other_jobs()
         seen.update(jobs)
+        cmds.update({p: _cmdline(p) for p in jobs if p not in cmds})
     waited = time.perf_counter() - t0
     if jobs:
         log(f"  other jobs still running after {waited:.0f} s: timing anyway ({', '.join(jobs)})")
     return {"waited_s": round(waited, 1), "busy_at_start": first, "still_busy": jobs,
-            "commands": {p: _cmdline(p) for p in sorted(seen)}}
+            "commands": {p: cmds.get(p, "(ended)") for p in sorted(seen)}}
 
 
 def _cmdline(pid: str) -> str:

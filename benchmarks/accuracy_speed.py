@@ -109,7 +109,7 @@ def charts(data: dict, img: Path, stem: str) -> dict[str, Path]:
     img.mkdir(parents=True, exist_ok=True)
     files = {}
     cases = data["cases"]
-    floor = 1e-7
+    floors = {"force": 1e-8, "peak": 1e-6, "l2": 1e-6, "l2_interior": 1e-6, "stick": 1e-3}
     # 1. error against time
     from matplotlib.ticker import NullFormatter
 
@@ -117,6 +117,7 @@ def charts(data: dict, img: Path, stem: str) -> dict[str, Path]:
     for i, ex in enumerate(EXAMPLES):
         for j, e in enumerate(("force", "peak", "l2", "l2_interior", "stick")):
             ax = axes[i][j]
+            floor = floors[e]
             any_zero = False
             for m in S.METHODS:
                 for el in S.ELEMENTS:
@@ -141,14 +142,14 @@ def charts(data: dict, img: Path, stem: str) -> dict[str, Path]:
             ax.set_ylabel("error vs reference")
             if any_zero:
                 ax.axhline(floor, color="0.6", lw=0.6, ls=":")
-                ax.text(0.02, 0.02, f"zero errors drawn at {floor:g}", transform=ax.transAxes,
+                ax.text(0.02, 0.02, f"zero errors drawn at {floor:g}" + (" mm" if e == "stick" else ""),
+                        transform=ax.transAxes,
                         fontsize=7, color="0.4")
             if failed:
                 ax.text(0.02, 0.95, "failed: " + ", ".join(failed), transform=ax.transAxes,
                         fontsize=7, color="tab:red", va="top")
             ax.grid(True, which="both", lw=0.3, alpha=0.5)
             ax.xaxis.set_minor_formatter(NullFormatter())
-            ax.yaxis.set_minor_formatter(NullFormatter())
     axes[0][0].legend(fontsize=7, loc="lower left")
     fig.suptitle(f"Error against time, mu = {MU}, {INCREMENTS} increments; reference: Q8 Lemke "
                  f"r = {data['reference']['example1']['r']}; points r = 1, 2, 4 (left to right)")
@@ -346,15 +347,25 @@ def reading(data: dict) -> list[str]:
     return L
 
 
+def _job_name(cmd: str) -> str:
+    """'benchmarks/lcp.py' or 'cargo test' out of a command line."""
+    for w in cmd.split():
+        if w.endswith(".py"):
+            return w.split("/work/main/")[-1]
+    w = cmd.split()
+    return " ".join(Path(x).name for x in w[:2]) if w else "?"
+
+
 def report(data: dict, files: dict[str, Path], doc: Path, cmd: str) -> str:
     info = data["machine"]
     q = data["quiet"]
     during = data.get("during") or []
+    names = sorted({_job_name(c) for c in q["commands"].values()})
     busy = ("no other heavy job was running at the start" if not q["busy_at_start"] else
-            f"other jobs were running at the start ({'; '.join(q['commands'].values())}); waited "
+            f"other jobs were running at the start ({', '.join(names)}); waited "
             f"{q['waited_s']:.0f} s" + (", then timed anyway while they still ran"
                                          if q["still_busy"] else " until they ended"))
-    busy += (f"; other jobs were running when it ended (pids {', '.join(during)})" if during
+    busy += (f"; {len(during)} other job processes were running when it ended" if during
              else "; none was running when it ended")
     L = [
         "# Accuracy against speed: Lemke, staggered, penalty; Q8 and Q4",
@@ -363,7 +374,8 @@ def report(data: dict, files: dict[str, Path], doc: Path, cmd: str) -> str:
         f"{info['memory_gb']} GB RAM, shared with other agents' jobs; {busy}",
         f"- date: {info['date']}; python {info['python']}; thermocontact {info['thermocontact']} "
         f"(git {info['git']})",
-        f"- regenerate: `{cmd}` (about {data['elapsed_s'] / 60:.0f} min; `--quick` for a smoke run)",
+        f"- regenerate: `{cmd}` ({data['elapsed_s']:.0f} s of runs after the wait for a quiet "
+        "machine; `--quick` for a smoke run)",
         f"- data: `benchmarks/results/{data.get('stem', 'accuracy_speed')}.json`",
         "",
         f"Examples 1 and 2 at μ = {MU}, {INCREMENTS} increments (the scenes' load path), meshes "
@@ -393,41 +405,139 @@ def report(data: dict, files: dict[str, Path], doc: Path, cmd: str) -> str:
         L += [f"![{title}]({S.rel(files[k], doc.parent)})", ""]
     L += ["## Tables", ""] + tables(data)
     L += ["## Side by side (computed from this run)", ""] + reading(data) + [""]
-    L += [READING.strip(), ""]
+    L += [READING.strip().format(**reading_numbers(data)), ""]
     return "\n".join(L)
+
+
+def reading_numbers(data: dict) -> dict:
+    """The numbers the reading quotes, from this run."""
+    cases = data["cases"]
+    ok = [c for c in cases if c["ok"]]
+
+    def get(ex, el, r, m):
+        return next((c for c in cases if c["example"] == ex and c["element"] == el and c["r"] == r
+                     and c["method"] == m), None)
+
+    levels = sorted({c["r"] for c in cases})
+    lo, hi = levels[0], levels[-1]
+    n = {}
+    dls = [abs(get(c["example"], c["element"], c["r"], "staggered")["force"] - c["force"]) / c["force"]
+           for c in ok if c["method"] == "lemke" and get(c["example"], c["element"], c["r"], "staggered")["ok"]]
+    n["stag_dF"] = f"{max(dls):.0e}" if dls else "n/a"
+    same = all(get(c["example"], c["element"], c["r"], "staggered")["status"] == c["status"]
+               for c in ok if c["method"] == "lemke" and get(c["example"], c["element"], c["r"], "staggered")["ok"])
+    n["stag_status"] = "the same status at every pair" if same else "statuses that differ somewhere"
+    dp = [abs(get(c["example"], c["element"], c["r"], "penalty")["force"] - c["force"]) / c["force"]
+          for c in ok if c["method"] == "lemke" and get(c["example"], c["element"], c["r"], "penalty")["ok"]]
+    n["pen_dF"] = f"{min(dp):.1e} – {max(dp):.1e}" if dp else "n/a"
+    e1 = {m: (get("example1", "Q8", lo, m), get("example1", "Q8", hi, m)) for m in S.METHODS}
+    n["e1_force_lo"] = f"{e1['lemke'][0]['err']['force']:.1e}"
+    n["e1_force_hi"] = f"{e1['lemke'][1]['err']['force']:.1e}"
+    n["e1_force_hi_pen"] = f"{e1['penalty'][1]['err']['force']:.1e}" if e1["penalty"][1]["ok"] else "failed"
+    n["lo"], n["hi"] = lo, hi
+    for ex in EXAMPLES:
+        ref = data["reference"][ex]
+        top = get(ex, "Q8", hi, "lemke")
+        n[f"{ex}_peak_ref"] = f"{ref['peak']:.0f}"
+        n[f"{ex}_peak_hi"] = f"{top['peak']:.0f}"
+        n[f"{ex}_ref_r"] = ref["r"]
+        for el in S.ELEMENTS:
+            a, b = get(ex, el, lo, "lemke"), get(ex, el, hi, "lemke")
+            n[f"{ex}_{el}_l2i"] = f"{a['err']['l2_interior']:.1e} → {b['err']['l2_interior']:.1e}"
+            n[f"{ex}_{el}_l2"] = f"{a['err']['l2']:.2f} → {b['err']['l2']:.2f}"
+            n[f"{ex}_{el}_F"] = f"{a['err']['force']:.1e} → {b['err']['force']:.1e}"
+    # speed
+    def ratios(m, key):
+        out = []
+        for c in ok:
+            if c["method"] != "lemke":
+                continue
+            o = get(c["example"], c["element"], c["r"], m)
+            if o and o["ok"]:
+                out.append(c["wall_s"] / o["wall_s"] if key == "total" else
+                           c["stages"]["lcp"] / max(o["stages"]["lcp"], 1e-9))
+        return out
+
+    for m in ("staggered", "penalty"):
+        for key in ("total", "lcp"):
+            v = ratios(m, key)
+            n[f"{m}_{key}"] = f"×{min(v):.2f} – ×{max(v):.2f}" if v else "n/a"
+    setup = [sum(c["stages"][k] for k in ("assembly", "factorization", "condensation")) / c["wall_s"]
+             for c in ok if c["method"] == "lemke"]
+    n["setup_share"] = f"{100 * min(setup):.0f} – {100 * max(setup):.0f} %"
+    top = [c for c in ok if c["method"] == "lemke" and c["r"] == hi]
+    n["setup_share_hi"] = f"{100 * min(sum(c['stages'][k] for k in ('assembly', 'factorization', 'condensation')) / c['wall_s'] for c in top):.0f} – {100 * max(sum(c['stages'][k] for k in ('assembly', 'factorization', 'condensation')) / c['wall_s'] for c in top):.0f} %"
+    # noise: the same work (condensation) timed in the three methods' runs of one mesh
+    spread = []
+    for c in cases:
+        if c["method"] != "lemke":
+            continue
+        v = [get(c["example"], c["element"], c["r"], m)["stages"].get("condensation") for m in S.METHODS]
+        v = [x for x in v if x]
+        if len(v) > 1 and c["r"] == hi:
+            spread.append(max(v) / min(v) - 1)
+    n["noise_hi"] = f"{100 * max(spread):.0f} %" if spread else "n/a"
+    return n
 
 
 READING = """
 ## Reading
 
-What the run above shows — every figure quoted is in the tables, all measured in the one run.
+Measured side by side in the run above (all numbers from its tables).
 
-* **Accuracy is the mesh's, not the method's.** Where all three methods converge they give the
-  same contact state: Lemke and staggered agree to round-off (same status, forces to ~1e-12),
-  the penalty at its default factor 1e4 differs from them by its penetration error, about 1e-5
-  of the force, which is two to four orders below the discretisation error of every mesh in the
-  study. The error-against-time chart therefore has, per element, three nearly coincident
-  curves; what separates the points is the mesh.
-* **Q8 against Q4 at the same node spacing**: same contact pairs, hence the same LCP; the
-  difference is the bulk discretisation (see the Q8/Q4 lines above). Q4 has more nodes for the
-  same spacing (the centre nodes Q8 serendipity lacks) and its assembly is cheaper per element;
-  its pressure profile is the less smooth one where the pressure varies quickly.
-* **Peak pressure does not converge** in either example: both have a corner at the end of the
-  contact (Example 1 the plate's free edge on the rigid body, Example 2 the end of body 1 on the
-  wider body 2), where the elastic pressure is singular; the peak grows as the mesh is refined and
-  its "error" measures the singularity, not the method. The force, the L2 of p(x) and the stick
-  zone converge.
-* **Speed**: set-up (assembly, factorisation, and above all condensation, p solves of the
-  factorised body per contact DOF) is shared by the three methods and dominates from a few dozen
-  pairs up; the methods differ only in the contact stage. There the staggered method is the
-  cheapest where the status settles after one pass per increment (its mechanical LCP is the
-  thermal rows smaller and warm-started), the penalty's dense Newton systems are cheap for the
-  sizes here, and Lemke's paired LCP is the largest of the three. Because set-up dominates, the
-  totals differ by much less than the contact stages do.
-* **Where a method fails it fails on every mesh**: the penalty method does not converge on
-  Example 2 with friction at any mesh (NewtonDivergence: the active set oscillates in the
-  increment after first contact; see stability.md for why and the factor sweep showing it is
-  not a matter of stiffness).
+**Who wins where.**
+
+* *Example 1 (all three converge)*: the penalty method is the fastest — contact stage
+  {penalty_lcp} faster than Lemke's, total {penalty_total} — at the price of its penetration
+  error (total normal force {pen_dF} below Lemke's). The staggered method is exact; Lemke's
+  time over its time is {staggered_total} in total and {staggered_lcp} in the contact stage.
+  Lemke is exact and the slowest in the contact stage.
+* *Example 2 (the gap closes during the load path)*: the penalty method fails on every mesh
+  (`NewtonDivergence`, stability.md §4). The staggered method is the fastest, with the same
+  state as Lemke's ({stag_status}, forces within {stag_dF} relative over both examples).
+* *Totals*: set-up (assembly, factorisation and above all condensation, one solve of the
+  factorised body per contact DOF) is the same work for the three methods and takes
+  {setup_share} of Lemke's wall time ({setup_share_hi} at r = {hi}), so the methods' totals
+  differ by far less than their contact stages do. At r = {hi} the difference between the
+  totals is within the timing noise of this shared machine: the same condensation, timed in
+  the three methods' runs of one mesh, differs by up to {noise_hi}.
+
+**Accuracy is the mesh's, not the method's — with one exception.** Lemke and the staggered
+method return the same state. The penalty's 1e-5 force error is invisible in the pressure
+profile and the stick zone, but not in the total force of Example 1, which converges fast
+(Lemke, Q8: error {e1_force_lo} at r = {lo}, {e1_force_hi} at r = {hi}): at r = {hi} the penalty's
+force is further from the reference ({e1_force_hi_pen}) than Lemke's. A factor of 1e6 removes
+that at no cost in iterations (stability.md §3).
+
+**Q8 against Q4 at the same node spacing** (the same contact pairs, hence the same LCP; Lemke):
+
+* total normal force error, r = {lo} → {hi}: Example 1 Q8 {example1_Q8_F}, Q4 {example1_Q4_F};
+  Example 2 Q8 {example2_Q8_F}, Q4 {example2_Q4_F} — Q8 is 2–3.5× more accurate;
+* L2 of p(x) over the whole contact: Example 1 Q8 {example1_Q8_l2}, Q4 {example1_Q4_l2};
+  Example 2 Q8 {example2_Q8_l2}, Q4 {example2_Q4_l2} — dominated by the contact's end, where
+  the pressure is singular, and slow for both;
+* L2 of p(x) over the first 80 % of the span: Example 1 Q8 {example1_Q8_l2i}, Q4
+  {example1_Q4_l2i}; Example 2 Q8 {example2_Q8_l2i}, Q4 {example2_Q4_l2i} — here Q4 is the more
+  accurate: the Q8 pressure recovered from its nodal forces errs mostly at the element-corner
+  nodes (a corner/mid-side alternation, visible in the profiles chart at r = 1), the Q4 one
+  evenly;
+* time: within ±30 % per mesh with no consistent winner (Q4 has more nodes for the same
+  spacing, the centre nodes serendipity Q8 lacks, and cheaper elements).
+
+**Peak pressure does not converge**: both examples end their contact at a corner (Example 1 the
+plate's free edge on the rigid body, Example 2 the end of body 1 on the wider body 2), where the
+elastic pressure is singular. The peak keeps growing with the mesh (Example 1, Q8:
+{example1_peak_hi} MPa at r = {hi}, {example1_peak_ref} MPa at the reference r =
+{example1_ref_r}; Example 2: {example2_peak_hi} and {example2_peak_ref} MPa), so its "error" measures
+the singularity, not the method.
+
+**Stick zone**: the extent moves in steps of the node spacing and is not monotone in r; its
+error is of the order of one element at every level.
+
+**Not measured here**: the error of the load path. Every case uses the scenes' 10 increments
+and so does the reference; Example 2's total tangential force still changes by a factor of
+about 2.5 between 10 and 200 increments (160.7 against 62.6 N/mm at μ = 0.3, stability.md §6),
+far more than any discretisation error above.
 """
 
 

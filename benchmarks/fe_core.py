@@ -248,7 +248,7 @@ def run_worker(stage: str, n: int, tmp: Path, timeout: float) -> dict:
            "--tmp", str(tmp)]
     p = run_guarded(cmd, timeout)
     meta = {"child_wall_s": p["wall_s"], "attempts": p["attempt"],
-            "disturbed_by_builds": p["disturbed"]}
+            "disturbed_by_builds": p["disturbed"], "foreign_cpu_share": p["foreign_cpu_share"], "child_cpu_s": p["child_cpu_s"]}
     if p["timed_out"]:
         return {"ok": False, "status": "timeout", "timeout_s": timeout, **meta}
     for line in reversed(p["stdout"].splitlines()):
@@ -479,7 +479,8 @@ def main() -> int:
                       f"{' (' + why + ')' if why else ''} | - | - |")
 
     if any(mark(r.get(k)) for r in rows for k in ("faer", "superlu", "cholmod", "setup")):
-        md += ["", "† measured while cargo/rustc/maturin processes were running, after all attempts to "
+        md += ["", "† measured while cargo/rustc/maturin builds or other processes (> 15 % of the CPUs) "
+               "were running, after all attempts to "
                "find a quiet moment: the number is suspect (too slow); a timeout marked † is no valid "
                "lower bound."]
     # targets (stated, not asserted)

@@ -174,7 +174,7 @@ def run_case(spec: dict, timeout: float) -> dict:
     p = run_guarded(cmd, timeout)
     res = {"spec": spec, "child_wall_s": p["wall_s"], "timed_out": p["timed_out"],
            "returncode": p["returncode"], "attempts": p["attempt"],
-           "disturbed_by_builds": p["disturbed"], "waited_for_builds_s": p["waited_for_builds_s"]}
+           "disturbed_by_builds": p["disturbed"], "foreign_cpu_share": p["foreign_cpu_share"], "child_cpu_s": p["child_cpu_s"], "waited_for_builds_s": p["waited_for_builds_s"]}
     for line in p["stdout"].splitlines():
         if line.startswith(MARK):
             d = json.loads(line[len(MARK):])
@@ -269,6 +269,14 @@ def main() -> int:
         left = args.budget - used
         spec = dict(spec, budget_s=max(left - 5.0, 1.0))
         pred = predict(2 * spec["nx"] + 1) if spec["kind"] == "refined" else None
+        if pred is not None and pred > left - 5.0:
+            stopped = (f"nx = {spec['nx']} ({2 * spec['nx'] + 1} pairs) not run: one cold increment is "
+                       f"predicted to take ~{pred:.0f} s (power law through the last two refined cases)"
+                       + (f", > {args.stop_after:.0f} s" if pred > args.stop_after else "")
+                       + f", more than the {left:.0f} s of budget left")
+            results.append({"label": label, "spec": spec, "skipped": stopped, "predicted_increment_s": pred})
+            print(f"{label}: {stopped}", flush=True)
+            continue
         if pred is not None:
             # warm run ~ 1.7 first increments, cold run ~ 10, plus set-up
             if 1.7 * pred > left:
@@ -366,7 +374,8 @@ def main() -> int:
         if r.get("probe"):
             md.append(f"\n{r['label']}: only probed ({r['spec']['probe_reason']}).")
     if any(r.get("disturbed_by_builds") for r in results):
-        md += ["", "† measured while cargo/rustc/maturin processes were running, after all attempts to "
+        md += ["", "† measured while cargo/rustc/maturin builds or other processes (> 15 % of the CPUs) "
+               "were running, after all attempts to "
                "find a quiet moment: the times are suspect (too slow)."]
     md += ["", "Per-increment detail (ms / pivots), increments 1..10:", ""]
     for r in results:

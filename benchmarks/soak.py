@@ -605,12 +605,14 @@ def markdown(summary: dict, args, machine: dict) -> str:
         "rejected satisfies every check. They are typed, so they are not counted as defects "
         "above, but they are solvable scenes the solver refuses. Seeds: "
         + (", ".join(str(c["seed"]) for c in fa[:40]) + (" ..." if len(fa) > 40 else "") if fa else "none")
-        + ". The cause is reproduced in `crates/tc-core/tests/fuzz.rs` "
-        "(`lcp_tiny_negative_r_entry_is_rejected`: the LCP z = w - 1e-10 is refused) and "
-        "`crates/tc-core/tests/contact_fuzz.rs` (`contact_fuzz_frictional_open_pairs_are_verified`): "
-        "the solver's feasibility test is absolute in the equilibrated units while `verify` is "
-        "relative per row, so an r with round-off entries (the tangential rows of open pairs) "
-        "is accepted unpivoted and then rejected.")
+        + ". The first cause found here (an absolute feasibility test against a relative "
+        "verification, so that r's round-off entries were accepted unpivoted) is fixed: "
+        "`crates/tc-core/tests/fuzz.rs` `lcp_tiny_negative_r_entry_is_rejected` is now a "
+        "regression test, and the solver normalises r, tests feasibility against each row's "
+        "round-off level, zeroes r's round-off entries per block and refines the basic solution "
+        "before verifying (135 VerificationErrors, 117 false alarms, before; the numbers above "
+        "after). The remaining ones are near-degenerate frictional rows at small mu, pinned by "
+        "`crates/tc-core/tests/contact_fuzz.rs` `contact_fuzz_frictional_open_pairs_are_verified`.")
     nray = summary["typed_errors"].get("LcpRayTermination", 0)
     lines += ["", f"The {nray} `LcpRayTermination`s include solver failures too: a frictional LCP "
               "is not copositive-plus, so Lemke's method may stop on a ray although a solution "

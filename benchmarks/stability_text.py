@@ -96,9 +96,12 @@ Staggered, Example 2, r = 1:
 
 {staggered_e2_table}
 
-The `VerificationError`s there are not false alarms by the 1e-9 standard: the rejected
-solutions have relative residuals of 3e-7 to 9e-7 (re-solved with `verify_tol = 1e300`), a
-drifting basis factorisation on an ill-conditioned unsymmetric basis.
+The `VerificationError`s there are correct rejections, not false alarms: re-solved with
+`verify_tol = 1e300`, the candidate Lemke returns has three slipping pairs whose friction force
+points along their slip (slips up to 2.3e-4 mm, S·Δδ_t > 0), every other condition holding to
+round-off — a relative residual of 3e-7 to 9e-7 against the tolerance 1e-9, unchanged by the
+iterative refinement. The staggered method converges on both cells, so a solution exists and
+Lemke's path missed it, as with the rays.
 
 ## 2. Degeneracy at zero initial gaps (Example 1) and the lexicographic rule
 
@@ -225,7 +228,7 @@ Final total normal force F and tangential force S, Lemke, r = 1:
 | failure (this study) | exception | test |
 |---|---|---|
 | Lemke / mechanical LCP beyond copositivity (Example 1, μ = 2, one increment; the state exists) | `LcpRayTermination` (staggered), `LcpRayTermination` or `CyclingError` (lemke) | `tests/test_methods.py::test_lemke_guarantee_ends_as_mu_grows` |
-| rejected Lemke solution on Example 2 at μ = 2, 5 increments | `VerificationError` | `tests/test_methods.py::test_example2_large_mu_verification` (xfail, strict: pins the defect) |
+| Lemke's wrong candidate rejected on Example 2 at μ = 2, 5 increments (a solution exists) | `VerificationError` | `tests/test_methods.py::test_lemke_rejects_a_wrong_candidate_on_example2_at_large_mu` |
 | Barber's paradox, paired LCP | `CyclingError` | `tests/test_methods.py::test_barber_block_each_method_fails_with_its_error`, `tests/test_thermal_existence.py` |
 | Barber's paradox, staggered passes | `StatusOscillation` | same; `crates/tc-core/tests/methods.rs::each_method_fails_loudly_where_no_steady_state_exists` |
 | Barber's block has a state at μ = 2 | — (converges) | `tests/test_methods.py::test_barber_block_has_a_state_with_enough_friction` |

@@ -190,10 +190,14 @@ def test_friction_path_dependence_under_large_increments(example1, example2):
     assert abs(a["P"][-1].sum() - b["P"][-1].sum()) > 0.01 * b["P"][-1].sum()
 
 
-@pytest.mark.xfail(raises=c.VerificationError, strict=True,
-                   reason="core defect: Lemke's solution on Example 2 at mu = 2 (5 increments) fails "
-                          "its own verification at increment 4 (relative residual ~9e-7); the "
-                          "staggered method converges there (docs/stability.md, section 1)")
-def test_example2_large_mu_verification(example2):
-    r = example2.solve(2.0, 5)
-    assert r["residual"].max() <= 1e-9
+def test_lemke_rejects_a_wrong_candidate_on_example2_at_large_mu(example2):
+    """Example 2, mu = 2, 5 increments: at increment 4 Lemke's path ends on a state where three
+    slipping pairs have their friction force along their slip; verification rejects it
+    (VerificationError), and the staggered method shows that a solution exists."""
+    with pytest.raises(c.VerificationError, match="increment 4: LCP solution failed verification"):
+        example2.solve(2.0, 5)
+    bad = example2.solve(2.0, 5, {"verify_tol": 1e300})
+    st, S, slip = bad["status"][3], bad["S_T"][3], bad["slip"][3]
+    assert ((st == 2) & (S * slip > 0)).any()
+    ok = example2.solve(2.0, 5, {"method": "staggered"})
+    assert ok["residual"].max() <= 1e-9
