@@ -365,7 +365,7 @@ def report(data: dict, files: dict[str, Path], doc: Path, cmd: str) -> str:
             f"other jobs were running at the start ({', '.join(names)}); waited "
             f"{q['waited_s']:.0f} s" + (", then timed anyway while they still ran"
                                          if q["still_busy"] else " until they ended"))
-    busy += (f"; {len(during)} other job processes were running when it ended" if during
+    busy += (f"; other job processes running when it ended: {len(during)}" if during
              else "; none was running when it ended")
     L = [
         "# Accuracy against speed: Lemke, staggered, penalty; Q8 and Q4",

@@ -74,7 +74,8 @@ surfaces either as a ray or as a restart that revisits a basis (`CyclingError`).
 
 A solution exists where Lemke fails: in one increment Example 1 sticks at every pair for μ ≥ 1,
 and a state admissible at μ = 1 (|S| ≤ μP) is admissible at every larger μ. The penalty method
-finds that all-stick state at every μ of the scan below; Lemke stops at μ = {scan_lemke_r1}
+finds that all-stick state at every μ > 1 of the scan below (at μ = 1 itself its active set
+oscillates, §4); Lemke stops at μ = {scan_lemke_r1}
 (r = 1) / {scan_lemke_r2} (r = 2), the staggered method's mechanical LCP at {scan_staggered_r1} /
 {scan_staggered_r2}. Example 1, one increment, μ from 1 to 2.5 (status string: 0 open, 1 stick,
 2 slip, from x = 0 to x = 10):

@@ -134,25 +134,26 @@ def test_barber_block_has_a_state_with_enough_friction():
         assert np.isclose(r["P"][-1].sum(), 50.0) and np.isclose(abs(r["S_T"][-1].sum()), 100.0)
 
 
-def test_penalty_cannot_start_a_body_held_only_by_contact():
-    """Known limitation: the first Newton iterate has every pair open, so a free rigid mode
-    makes the system singular (the Hertz scene and the Barber block fail the same way)."""
+def test_penalty_starts_a_body_held_only_by_contact():
+    """The first Newton iterate closes the pairs whose gap under the external load alone
+    is closed: with every pair open a free rigid mode would make the system singular."""
     pb = scene_problem("hertz", **{"bodies.block.mesh.nx": 12, "bodies.block.mesh.ny": 6})
-    assert np.isclose(pb.solve(0.0, 2)["P"][-1].sum(), 200.0)
-    with pytest.raises(c.NewtonDivergence, match="increment 1: .*singular penalty system"):
-        pb.solve(0.0, 2, {"method": "penalty"})
+    lem = pb.solve(0.0, 2)
+    pen = pb.solve(0.0, 2, {"method": "penalty"})
+    assert np.isclose(lem["P"][-1].sum(), 200.0) and np.isclose(pen["P"][-1].sum(), 200.0, rtol=1e-8)
+    assert np.array_equal(lem["status"][-1] > 0, pen["status"][-1] > 0)
 
 
-def test_penalty_active_set_oscillates_after_first_contact(example2):
-    """Example 2 with friction: the semi-smooth Newton iteration flips the slip direction of
-    pairs that should stick, in the increment after the gap closes, at any factor."""
+def test_penalty_converges_after_first_contact_with_friction(example2):
+    """Example 2 with friction: a slipping pair whose trial force reverses returns to
+    stick (flipping straight to the opposite slip made the active set oscillate)."""
     lem = example2.solve(0.3, 10)
-    first = int(np.flatnonzero((lem["status"] > 0).any(axis=1))[0]) + 1
-    for f in (1.0, 1e4):
-        with pytest.raises(c.NewtonDivergence, match=f"increment {first + 1}: .*oscillates"):
-            example2.solve(0.3, 10, {"method": "penalty", "penalty_factor": f})
-    ok = example2.solve(0.0, 10, {"method": "penalty"})      # frictionless: converges
-    assert np.isclose(ok["P"][-1].sum(), example2.solve(0.0, 10)["P"][-1].sum(), rtol=1e-4)
+    for f in (1e2, 1e4):
+        pen = example2.solve(0.3, 10, {"method": "penalty", "penalty_factor": f})
+        assert np.isclose(pen["P"][-1].sum(), lem["P"][-1].sum(), rtol=1e-2 if f < 1e3 else 1e-3)
+        assert (pen["iterations"] <= 20).all()
+    differ = np.count_nonzero(pen["status"][-1] != lem["status"][-1])
+    assert differ <= 1, (pen["status"][-1], lem["status"][-1])
 
 
 def test_penalty_penetration_above_tolerance(example1):

@@ -99,8 +99,9 @@ impl fmt::Display for Error {
                 if matches!(failure, LcpFailure::Cycling { .. } | LcpFailure::RestartLimit { .. }) {
                     write!(
                         f,
-                        "; no contact status is consistent with its own thermal field (with perfect conduction and \
-                         insulation a steady state need not exist: Barber's paradox, docs/stability.md)"
+                        "; the paired solver found no contact status consistent with its own thermal field: with \
+                         perfect conduction and insulation such a state need not exist (Barber's paradox, \
+                         docs/stability.md), or Lemke's method missed one (try the staggered method)"
                     )?;
                 }
                 if !pairs.is_empty() {

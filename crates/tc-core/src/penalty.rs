@@ -82,7 +82,15 @@ pub fn solve(st: &Step<'_>, opt: &PenaltyOptions) -> Result<ContactState> {
             c => ops.a[(r, c - 3 * p)],
         }
     };
-    let mut closed: Vec<bool> = (0..p).map(|i| st.prev.is_some_and(|s| s[i] != Status::Open)).collect();
+    // start from the previous status; at the first increment from the pairs whose
+    // gap under the external load alone is closed (a body held only by its
+    // contacts has no solvable system with every pair open)
+    let mut closed: Vec<bool> = (0..p)
+        .map(|i| match st.prev {
+            Some(s) => s[i] != Status::Open,
+            None => st.pairs[i].gap0 - st.lt.c[2 * i] <= 0.0,
+        })
+        .collect();
     let mut stick: Vec<bool> = (0..p).map(|i| st.prev.is_none_or(|s| s[i] != Status::Slip)).collect();
     let mut sign: Vec<f64> = (0..p).map(|i| if st.s_prev[i] > 0.0 { 1.0 } else { -1.0 }).collect();
     let mut seen = HashSet::new();
@@ -142,6 +150,11 @@ pub fn solve(st: &Step<'_>, opt: &PenaltyOptions) -> Result<ContactState> {
                 let trial = st.s_prev[i] - kt * (delta[2 * i + 1] - st.dt_prev[i]);
                 let pi = kn * (-gap[i]);
                 new_stick[i] = trial.abs() <= st.mu * pi;
+                // a slipping pair whose trial force reverses returns to stick first
+                // (flipping straight to the opposite slip makes the active set oscillate)
+                if closed[i] && !stick[i] && !new_stick[i] && trial.signum() != sign[i] {
+                    new_stick[i] = true;
+                }
                 if !new_stick[i] {
                     new_sign[i] = trial.signum();
                 }
@@ -205,11 +218,7 @@ pub fn solve(st: &Step<'_>, opt: &PenaltyOptions) -> Result<ContactState> {
         let key: Vec<u8> =
             (0..p).map(|i| u8::from(new_closed[i]) | (u8::from(new_stick[i]) << 1) | (u8::from(new_sign[i] > 0.0) << 2)).collect();
         if !seen.insert(key) {
-            return Err(Error::NewtonDivergence {
-                increment: st.increment,
-                iterations: it,
-                detail: "the active set oscillates (penalty stiffness too high for the increment?)".into(),
-            });
+            return Err(Error::NewtonDivergence { increment: st.increment, iterations: it, detail: "the active set oscillates".into() });
         }
         closed = new_closed;
         stick = new_stick;
