@@ -492,9 +492,12 @@ Measured side by side in the run above (all numbers from its tables).
   error (total normal force {pen_dF} below Lemke's). The staggered method is exact; Lemke's
   time over its time is {staggered_total} in total and {staggered_lcp} in the contact stage.
   Lemke is exact and the slowest in the contact stage.
-* *Example 2 (the gap closes during the load path)*: the penalty method fails on every mesh
-  (`NewtonDivergence`, stability.md §4). The staggered method is the fastest, with the same
-  state as Lemke's ({stag_status}, forces within {stag_dF} relative over both examples).
+* *Example 2 (the gap closes during the load path)*: all three converge. The staggered method
+  returns Lemke's state ({stag_status}, forces within {stag_dF} relative over both examples)
+  and its contact stage is cheaper than Lemke's; the penalty's contact stage is the cheapest
+  (no pivoting; see the stage table), with its penetration and elastic-slip errors in the
+  accuracy table. (Before the return-to-stick rule of stability.md §4 the penalty failed
+  here on every mesh.)
 * *Totals*: set-up (assembly, factorisation and above all condensation, one solve of the
   factorised body per contact DOF) is the same work for the three methods and takes
   {setup_share} of Lemke's wall time ({setup_share_hi} at r = {hi}), so the methods' totals

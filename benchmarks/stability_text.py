@@ -35,11 +35,11 @@ In short:
 * **staggered** fails at the same large μ on Example 1 (its mechanical LCP is Lemke's without
   the thermal rows) but is the most robust of the three on Example 2, and it oscillates on the
   Barber block (§5).
-* **penalty** fails on Example 2 with friction in the increment after the gap closes, at every
-  factor ({newton_e2_friction} of its {penalty_e2_friction} frictional Example 2 runs), on
-  Example 1 at μ = 0.5 and 1, beyond a factor of {factor_min_bad} (round-off), below ~1e2 by
-  penetration above the tolerance ({pen_errors} runs), and on the Barber block always — there
-  for a reason of its own: it cannot start a body held only by contact (§4).
+* **penalty** fails where the Newton (active-set) iteration does not settle — at large μ and
+  in large increments ({newton_e2_friction} of its {penalty_e2_friction} frictional Example 2
+  runs end in `NewtonDivergence`) — beyond a factor of {factor_min_bad} (round-off), below ~1e2 by
+  penetration above the tolerance ({pen_errors} runs), and on the Barber block where no steady
+  state exists (§4, §5).
 
 ## The maps
 
@@ -139,16 +139,17 @@ penetration exceeds 1 % of the peak displacement below a factor of ~1e2 (`Penetr
 ## 4. The penalty's active set: Newton divergence
 
 The semi-smooth Newton iteration takes full steps with no damping. For the regularised Coulomb
-law the update of a slipping pair uses the elastic trial S* = S_prev − k_t Δδ_t: when the
-computed slip of a pair that should stick comes out reversed, |S*| exceeds μP on the other
-side (for any k_t large enough that k_t |Δδ_t| > 2μP), so the pair is switched to slip in the
-opposite direction instead of to stick; the next iterate reverses it back — a two-cycle,
-detected as a repeated active set (`NewtonDivergence` after 3 iterations). This is what happens
-on Example 2 in the increment after first contact, when the pairs that slid while the contact
-closed must stick, and on Example 1 at μ = 0.5 and 1, where pairs sit at the stick/slip boundary.
-It is not a matter of stiffness: without a penetration tolerance it fails from factor 1 to 1e16
-alike (in the grid, with the tolerance, the factor-1 runs stop one increment earlier on their
-penetration).
+law the update of a slipping pair uses the elastic trial S* = S_prev − k_t Δδ_t. When the slip of
+a pair that should stick comes out reversed, |S*| exceeds μP on the other side (for any k_t with
+k_t |Δδ_t| > 2μP); switched straight to slip in the opposite direction, the next iterate reverses
+it back — a two-cycle. The core therefore returns such a pair to *stick* first (`penalty.rs`);
+before that rule the penalty failed on Example 2 in the increment after first contact at every
+factor. The iteration also starts, at the first increment, from the pairs closed under the
+external load alone, so that a body held only by its contacts (declared free rigid modes: the
+Hertz scene, the Barber block) has a solvable first system. What remains of the `NewtonDivergence`s
+are active sets that keep changing at large μ and in large increments, and the factors where
+round-off decides the active set (§3); a repeated active set is detected and reported, never
+returned.
 
 Penalty, Example 1, r = 1, factor 1e4 (res = residual of the last Newton system, pen =
 penetration in mm):
@@ -158,20 +159,6 @@ penetration in mm):
 Penalty, Example 2, r = 1, factor 1e4:
 
 {penalty_e2_table}
-
-A candidate fix, measured on a scratch build of the core and **not** in it: a slipping pair whose
-trial reverses sign is tried as sticking first. With that one rule the penalty converged on
-every Example 1 and Example 2 case tried (μ 0.1 … 2, 1 … 50 increments), with the same status as
-Lemke at every pair where Lemke converged, in at most 16 iterations — and on cells of Example 2
-at μ = 1 and 2 where the Lemke solver failed at the time, with the staggered method's state (F =
-2021.52 against 2021.55 N/mm at μ = 1, 10 increments).
-
-A second limitation: the iteration starts from every pair open at increment 1, so a body held
-only by its contacts (declared free rigid modes) gives a singular first system
-(`NewtonDivergence`: "singular penalty system") — the Hertz scene and the Barber block at every
-μ, factor and increment count. Starting from the pairs with a non-positive initial gap closed
-(also tried on the scratch build) solves the Hertz scene and the Barber block at μ = 2, and
-leaves the Barber block at μ ≤ 0.3 failing for the reason of §5.
 
 ## 5. Barber's paradox: no steady state
 
@@ -196,7 +183,7 @@ the solution closes exactly C. Extended here to friction:
 
 No closed set is consistent for μ ≤ 1.5, and every method stops there with its typed error:
 Lemke's restarts revisit a basis (`CyclingError`), the staggered passes alternate between closed
-sets (`StatusOscillation`), the penalty does not get that far (§4). With μ = 2 one state is
+sets (`StatusOscillation`), the penalty's active set keeps changing (`NewtonDivergence`). With μ = 2 one state is
 consistent — the corner pair alone, slipping at |S| = μP, friction carrying what the bending
 would otherwise open — and Lemke and the staggered method find exactly it.
 
@@ -233,8 +220,8 @@ Final total normal force F and tangential force S, Lemke, r = 1:
 | Barber's paradox, paired LCP | `CyclingError` | `tests/test_methods.py::test_barber_block_each_method_fails_with_its_error`, `tests/test_thermal_existence.py` |
 | Barber's paradox, staggered passes | `StatusOscillation` | same; `crates/tc-core/tests/methods.rs::each_method_fails_loudly_where_no_steady_state_exists` |
 | Barber's block has a state at μ = 2 | — (converges) | `tests/test_methods.py::test_barber_block_has_a_state_with_enough_friction` |
-| penalty: body held only by contact | `NewtonDivergence` (singular) | `tests/test_methods.py::test_penalty_cannot_start_a_body_held_only_by_contact` |
-| penalty: active set oscillates after first contact | `NewtonDivergence` (oscillates) | `tests/test_methods.py::test_penalty_active_set_oscillates_after_first_contact` |
+| penalty: body held only by contact (fixed: starts from the pairs closed under the load) | — (converges) | `tests/test_methods.py::test_penalty_starts_a_body_held_only_by_contact` |
+| penalty: active set oscillated after first contact (fixed: a reversing slip returns to stick) | — (converges) | `tests/test_methods.py::test_penalty_converges_after_first_contact_with_friction` |
 | penalty: factor beyond round-off | `NewtonDivergence` | `tests/test_methods.py::test_penalty_error_falls_as_one_over_factor_until_round_off` |
 | penalty: penetration above tolerance | `PenetrationError` | `tests/test_methods.py::test_penalty_penetration_above_tolerance`; `crates/tc-core/tests/methods.rs::soft_penalty_penetration_is_reported_and_bounded` |
 | path dependence (1 vs 50 increments) | — | `tests/test_methods.py::test_friction_path_dependence_under_large_increments` |
