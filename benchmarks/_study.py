@@ -51,10 +51,11 @@ def scene(example: str, r: int = 1, element: str = "Q8", mu: float = 0.3,
     return tc.load_scene(SCENES / f"{example}.toml").with_values(v)
 
 
-def barber_block(nx: int = 4, thermal_floor: bool = True) -> "_core.Problem":
+def barber_block(nx: int = 4, thermal_floor: bool = True, closed=None) -> "_core.Problem":
     """tests/test_thermal_existence.py's block: 10 x 5 mm, nx x 2 Q8, heated to
     100 degC on top, pressed by 5 MPa on a rigid floor at 0 degC, held only by
-    the contact (free mode ty), symmetric about x = 0."""
+    the contact (free mode ty), symmetric about x = 0. ``closed``: bottom-node
+    positions held at 0 degC (a contact status imposed for the enumeration)."""
     steel = _core.Material(206e3, 0.3, 0.052, 1.7e-5)
     m = _core.Mesh.rectangle(0, 10, 0, 5, nx, 2)
     b = _core.Body("block", m, steel)
@@ -63,6 +64,8 @@ def barber_block(nx: int = 4, thermal_floor: bool = True) -> "_core.Problem":
     b.pressure("top", 5.0)
     b.temperature("top", 100.0)
     bot = m.boundary_nodes("bottom")
+    if closed is not None and len(closed):
+        b.temperature_nodes(bot[list(closed)], 0.0, ramp=False)
     pb = _core.Problem([b])
     pb.add_pairs(0, bot, None, None, np.tile([0.0, -1.0], (len(bot), 1)), np.zeros(len(bot)),
                  rigid_temperature=0.0 if thermal_floor else None)

@@ -216,7 +216,7 @@ def barber_enumeration(nxs=(1, 2, 4), mus=(0.0, 0.3, 1.0, 1.5, 2.0), log=print) 
             found = []
             for k in range(1, p + 1):
                 for C in itertools.combinations(range(p), k):
-                    pb = barber_with_closed(nx, C)
+                    pb = S.barber_block(nx, thermal_floor=False, closed=C)
                     try:
                         d = pb.solve(mu, 1)
                     except _core.SolverError:
@@ -231,22 +231,6 @@ def barber_enumeration(nxs=(1, 2, 4), mus=(0.0, 0.3, 1.0, 1.5, 2.0), log=print) 
                            for m, o in says.items()}})
     log(f"  Barber enumeration: {len(out)} rows")
     return out
-
-
-def barber_with_closed(nx: int, closed) -> "_core.Problem":
-    steel = _core.Material(206e3, 0.3, 0.052, 1.7e-5)
-    m = _core.Mesh.rectangle(0, 10, 0, 5, nx, 2)
-    b = _core.Body("block", m, steel)
-    b.fix("left", "x")
-    b.free_modes(["ty"])
-    b.pressure("top", 5.0)
-    b.temperature("top", 100.0)
-    bot = m.boundary_nodes("bottom")
-    if len(closed):
-        b.temperature_nodes(bot[list(closed)], 0.0, ramp=False)
-    pb = _core.Problem([b])
-    pb.add_pairs(0, bot, None, None, np.tile([0.0, -1.0], (len(bot), 1)), np.zeros(len(bot)))
-    return pb
 
 
 # ------------------------------------------------------------------ charts

@@ -42,17 +42,9 @@ def example2():
 def barber_block(nx: int = 2):
     """tests/test_thermal_existence.py's block: heated on top, pressed on a rigid floor at
     0 degC, held only by its contact (free mode ty)."""
-    m = c.Mesh.rectangle(0, 10, 0, 5, nx, 2)
-    b = c.Body("block", m, STEEL)
-    b.fix("left", "x")
-    b.free_modes(["ty"])
-    b.pressure("top", 5.0)
-    b.temperature("top", 100.0)
-    bot = m.boundary_nodes("bottom")
-    pb = c.Problem([b])
-    pb.add_pairs(0, bot, None, None, np.tile([0.0, -1.0], (len(bot), 1)), np.zeros(len(bot)),
-                 rigid_temperature=0.0)
-    return pb
+    from test_thermal_existence import problem
+
+    return problem(nx)[0]
 
 
 # ---------------------------------------------------------------- agreement
