@@ -142,6 +142,7 @@ fn manufactured_solution_converges_at_third_order() {
         errs.push(e2.sqrt());
     }
     let rates: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    eprintln!("L2 errors {errs:?}, rates {rates:?}");
     assert!(rates.iter().all(|&r| r >= 2.8), "L2 rates {rates:?} (errors {errs:?})");
 }
 
