@@ -143,3 +143,17 @@ def test_example1_contact_invariants_and_equilibrium():
     assert np.allclose(r["T1"][st > 0], 0.0, atol=1e-8)
     # the support at y = 0 carries what the contact carries
     assert np.allclose(r["bodies"][0]["reaction"][:, 1], P.sum(axis=1), rtol=1e-8)
+
+
+def test_add_pairs_accepts_array_likes_and_broadcasts():
+    b = plate()
+    b.temperature("bottom", 100.0)
+    pb = c.Problem([b])
+    top = b.mesh.boundary_nodes("top")
+    pb.add_pairs(0, list(top), None, None, [0, 1], 0, rigid_temperature=0.0)  # lists, ints, one normal
+    ref = heated_plate()
+    assert np.allclose(pb.solve(0.3, 10)["P"], ref.solve(0.3, 10)["P"], rtol=1e-12, atol=1e-9)
+    with pytest.raises(c.ContactError, match="nodes1 must hold integer node indices"):
+        pb.add_pairs(0, [1.5], None, None, [0, 1], 0)
+    with pytest.raises(c.ContactError, match="normals cannot be broadcast"):
+        pb.add_pairs(0, [1], None, None, [[0, 1, 2]], 0)

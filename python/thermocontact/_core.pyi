@@ -7,7 +7,7 @@ Every error raised by the core is a subclass of :class:`ThermocontactError`.
 from typing import Any, Literal, Sequence
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 __version__: str
 
@@ -118,16 +118,17 @@ class Problem:
     def add_pairs(
         self,
         body1: int,
-        nodes1: NDArray[np.int64],
+        nodes1: ArrayLike,
         body2: int | None,
-        nodes2: NDArray[np.int64] | None,
-        normals: NDArray[np.float64],
-        gaps: NDArray[np.float64],
+        nodes2: ArrayLike | None,
+        normals: ArrayLike,
+        gaps: ArrayLike,
         rigid_temperature: float | None = None,
         rigid_temperature_ramp: bool = False,
     ) -> None:
         """Pairs between body1's nodes and body2's (or a rigid fixed body when
-        body2 is None). normals (p,2): outward unit normal of body1 at each pair.
+        body2 is None). normals (p,2) or one (2,) for all: outward unit normal of
+        body1 at each pair; gaps (p,) or one value. Array-likes are accepted.
         Body 1 is the hot side: Q is the heat flowing from body 1 into body 2."""
     @property
     def n_pairs(self) -> int: ...

@@ -443,6 +443,33 @@ macro_rules! opt_get {
     }};
 }
 
+/// Integer node indices from any array-like (int64 copy).
+fn int_array(x: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<i64>> {
+    let np = x.py().import("numpy")?;
+    let a = np.call_method1("asarray", (x,))?;
+    let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+    if kind != "i" && kind != "u" {
+        return Err(ContactError::new_err(format!("add_pairs: {what} must hold integer node indices (got dtype kind '{kind}')")));
+    }
+    let a = np.call_method1("ascontiguousarray", (a.call_method1("astype", ("int64",))?.call_method0("ravel")?,))?;
+    let arr: PyReadonlyArray1<'_, i64> = a.extract()?;
+    Ok(arr.as_array().to_vec())
+}
+
+/// Floats from any array-like broadcast to `shape` (row-major copy).
+fn float_array(x: &Bound<'_, PyAny>, shape: &[usize], what: &str) -> PyResult<Vec<f64>> {
+    let py = x.py();
+    let np = py.import("numpy")?;
+    let a = np.call_method1("asarray", (x, "float64")).map_err(|e| ContactError::new_err(format!("add_pairs: {what}: {e}")))?;
+    let shp = pyo3::types::PyTuple::new(py, shape)?;
+    let b = np
+        .call_method1("broadcast_to", (a, shp))
+        .map_err(|e| ContactError::new_err(format!("add_pairs: {what} cannot be broadcast to shape {shape:?}: {e}")))?;
+    let c = np.call_method1("ascontiguousarray", (b.call_method0("ravel")?,))?;
+    let arr: PyReadonlyArray1<'_, f64> = c.extract()?;
+    Ok(arr.as_array().to_vec())
+}
+
 #[pymethods]
 impl Problem {
     #[new]
@@ -459,26 +486,21 @@ impl Problem {
     fn add_pairs(
         &mut self,
         body1: usize,
-        nodes1: PyReadonlyArray1<'_, i64>,
+        nodes1: &Bound<'_, PyAny>,
         body2: Option<usize>,
-        nodes2: Option<PyReadonlyArray1<'_, i64>>,
-        normals: PyReadonlyArray2<'_, f64>,
-        gaps: PyReadonlyArray1<'_, f64>,
+        nodes2: Option<&Bound<'_, PyAny>>,
+        normals: &Bound<'_, PyAny>,
+        gaps: &Bound<'_, PyAny>,
         rigid_temperature: Option<f64>,
         rigid_temperature_ramp: bool,
     ) -> PyResult<()> {
-        let n1 = nodes1.as_array();
-        let nr = normals.as_array();
-        let g = gaps.as_array();
+        let n1 = int_array(nodes1, "nodes1")?;
         let p = n1.len();
-        if nr.shape() != [p, 2] || g.len() != p {
-            return Err(ContactError::new_err(format!(
-                "add_pairs: nodes1 has {p} entries but normals is {:?} and gaps has {}",
-                nr.shape(),
-                g.len()
-            )));
-        }
-        let n2: Option<Vec<i64>> = nodes2.map(|a| a.as_array().to_vec());
+        // array-likes are accepted; a single normal or gap is broadcast to every pair
+        let nrv = float_array(normals, &[p, 2], "normals")?;
+        let g = float_array(gaps, &[p], "gaps")?;
+        let nr = |i: usize, j: usize| nrv[2 * i + j];
+        let n2: Option<Vec<i64>> = nodes2.map(|a| int_array(a, "nodes2")).transpose()?;
         if body2.is_some() != n2.is_some() || n2.as_ref().is_some_and(|v| v.len() != p) {
             return Err(ContactError::new_err("add_pairs: body2 and nodes2 must be given together, with one node per pair".to_string()));
         }
@@ -497,7 +519,7 @@ impl Problem {
                     (Some(b), Some(v)) => Some(NodeRef { body: *b, node: ix(v[i], i)? }),
                     _ => None,
                 },
-                normal: [nr[(i, 0)], nr[(i, 1)]],
+                normal: [nr(i, 0), nr(i, 1)],
                 gap0: g[i],
                 rigid_temperature: rigid_temperature.map(|t| Load::new(t, rigid_temperature_ramp)),
             });
