@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 import tempfile
@@ -25,18 +24,11 @@ from pathlib import Path
 import thermocontact as tc
 from thermocontact.build import build
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import cpu_model  # noqa: E402  (shared with the other benchmarks)
+
 HERE = Path(__file__).resolve().parent
 SCENES = Path(tc.__file__).resolve().parent / "scenes"
-
-
-def cpu() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def in_process(scene: str, mu: float, repeat: int) -> dict:
@@ -74,7 +66,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=20)
     a = ap.parse_args()
-    print(f"# speed — {cpu()}, {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}")
+    print(f"# speed — {cpu_model()}, {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}")
     rows = [in_process(s, 0.3, a.repeat) for s in ("example1.toml", "example2.toml")]
     print("| scene | mu | set-up (s) | solve wall, min (ms) | stages lcp_build+lcp+recovery (ms) | all stages incl. set-up (ms) | pivots |")
     print("|---|---|---|---|---|---|---|")
@@ -87,7 +79,7 @@ def main() -> None:
     print("target: one example (10 increments, one mu) < 10 ms in-process after import")
     out = HERE / "results"
     out.mkdir(exist_ok=True)
-    (out / "speed.json").write_text(json.dumps({"cpu": cpu(), "date": time.strftime("%Y-%m-%d"), "in_process": rows,
+    (out / "speed.json").write_text(json.dumps({"cpu": cpu_model(), "date": time.strftime("%Y-%m-%d"), "in_process": rows,
                                                  "paper_end_to_end_s": t_paper}, indent=2))
 
 

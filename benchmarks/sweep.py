@@ -23,9 +23,9 @@ markdown table and writes benchmarks/results/sweep.md.
 from __future__ import annotations
 
 import argparse
+import sys
 import logging
 import os
-import platform
 import resource
 import shutil
 import statistics
@@ -33,21 +33,14 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import cpu_model  # noqa: E402  (shared with the other benchmarks)
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 MU = [0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5]
 INCREMENTS = [5, 10, 15, 20, 30, 40, 60, 80]
 CONFIGS = {"full": {"figures": None, "fields": None}, "light": {"figures": False, "fields": False}}
-
-
-def cpu() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def noop(i: int) -> int:
@@ -195,7 +188,7 @@ def main() -> None:
     lines = [
         f"# sweep benchmark — {n} points (Example 1, {len(MU)} mu x {len(INCREMENTS)} increments)",
         "",
-        f"{cpu()}, {os.cpu_count()} cores; LocalCluster of {W} worker processes x 1 "
+        f"{cpu_model()}, {os.cpu_count()} cores; LocalCluster of {W} worker processes x 1 "
         f"thread; thermocontact {tc.__version__}, dask {dask.__version__}; "
         f"{time.strftime('%Y-%m-%d %H:%M')}.",
         "",
