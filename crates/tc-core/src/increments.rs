@@ -312,13 +312,27 @@ impl Problem {
         let mut friction = vec![false; p];
         lay.fric.iter().for_each(|&i| friction[i] = true);
         let mut out = Vec::with_capacity(n.min(4096)); // n comes from the user: no blind preallocation
+                                                       // every load is constant + ramped·λ, so ū, θ̄ (eq 35) are affine in λ: two
+                                                       // solves per body serve every increment
+        let t1 = Instant::now();
+        let contact_values = |lam: f64| -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+            let ext: Vec<Fields> = self.bodies.iter().map(|b| b.solve(lam, None, None)).collect();
+            let u =
+                ext.iter().zip(&self.flex).map(|(f, fl)| fl.nodes.iter().flat_map(|&v| [f.u[2 * v], f.u[2 * v + 1]]).collect()).collect();
+            let t = ext.iter().zip(&self.flex).map(|(f, fl)| fl.nodes.iter().map(|&v| f.t[v]).collect()).collect();
+            (u, t)
+        };
+        let (u0, th0) = contact_values(0.0);
+        let (u1, th1) = contact_values(1.0);
+        let at = |a: &[Vec<f64>], b: &[Vec<f64>], lam: f64| -> Vec<Vec<f64>> {
+            a.iter().zip(b).map(|(x, y)| x.iter().zip(y).map(|(p, q)| p + lam * (q - p)).collect()).collect()
+        };
+        timings.lcp_build += t1.elapsed().as_secs_f64();
         for k in 1..=n {
             let lam = k as f64 / n as f64;
             let t1 = Instant::now();
-            let ext: Vec<Fields> = self.bodies.iter().map(|b| b.solve(lam, None, None)).collect();
-            let ubar: Vec<Vec<f64>> =
-                ext.iter().zip(&self.flex).map(|(f, fl)| fl.nodes.iter().flat_map(|&v| [f.u[2 * v], f.u[2 * v + 1]]).collect()).collect();
-            let tbar: Vec<Vec<f64>> = ext.iter().zip(&self.flex).map(|(f, fl)| fl.nodes.iter().map(|&v| f.t[v]).collect()).collect();
+            let ubar = at(&u0, &u1, lam);
+            let tbar = at(&th0, &th1, lam);
             let h: Vec<f64> = self.bodies.iter().flat_map(|b| b.mode_loads(lam)).collect();
             let lt = load_terms(&self.pairs, &self.local, &ubar, &tbar, h, lam);
             let r = lcp_rhs(&lay, &self.pairs, &lt, &dt_prev);
