@@ -33,7 +33,7 @@ import numpy as np
 
 from .results import STATUS, Results, finite_or_none
 
-__all__ = ["CONTACT_HEADER", "case_dirname", "write_case", "write_contact_csv", "summary",
+__all__ = ["CONTACT_HEADER", "atomic_file", "case_dirname", "write_case", "write_contact_csv", "summary",
            "write_summary", "write_profile", "write_fields", "write_pvd", "atomic_dir",
            "profile_filename"]
 
@@ -41,6 +41,20 @@ CONTACT_HEADER = ("increment", "pair", "x", "y", "P", "S_T", "Q", "pressure", "s
                   "slip", "status", "T1", "T2")
 _UNSAFE = re.compile(r"[^A-Za-z0-9_.+-]")
 
+
+
+def atomic_file(path: Path, write, suffix: str = "") -> Path:
+    """Write ``path`` through ``write(tmp)`` into a temporary name beside it, then
+    rename: a reader never sees half a file, a failure leaves nothing behind."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}{suffix}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
 
 def _safe(s: str) -> str:
     return _UNSAFE.sub("_", s)

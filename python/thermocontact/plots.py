@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 from typing import Sequence
 
@@ -26,7 +25,7 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 from matplotlib.tri import Triangulation
 
-from .output import profile_filename
+from .output import atomic_file, profile_filename
 from .results import MeshInfo, Results
 
 __all__ = ["scene_figures", "case_figures", "plot_dir", "sweep_figures", "outcome_map", "triangles", "outline", "magnification"]
@@ -46,16 +45,8 @@ def _figure(**kw) -> Figure:
 
 
 def _save(fig: Figure, path: Path) -> Path:
-    """Save atomically (temporary name, then rename) so a reader never sees half a PNG."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}.png")
-    try:
-        fig.savefig(tmp, dpi=130)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+    """Save atomically so a reader never sees half a PNG."""
+    return atomic_file(path, lambda tmp: fig.savefig(tmp, dpi=130, format="png"), suffix=".png")
 
 
 def _mu(r: Results) -> str:

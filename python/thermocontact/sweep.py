@@ -608,14 +608,9 @@ def read_sweep(folder: str | Path) -> dict[str, Any]:
 
 
 def _atomic_write(path: Path, text: str) -> Path:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+    from .output import atomic_file
+
+    return atomic_file(path, lambda tmp: tmp.write_text(text))
 
 
 def _cell(v: Any) -> str:
