@@ -183,14 +183,22 @@ def test_friction_path_dependence_under_large_increments(example1, example2):
     assert abs(a["P"][-1].sum() - b["P"][-1].sum()) > 0.01 * b["P"][-1].sum()
 
 
-def test_lemke_rejects_a_wrong_candidate_on_example2_at_large_mu(example2):
-    """Example 2, mu = 2, 5 increments: at increment 4 Lemke's path ends on a state where three
-    slipping pairs have their friction force along their slip; verification rejects it
-    (VerificationError), and the staggered method shows that a solution exists."""
-    with pytest.raises(c.VerificationError, match="increment 4: LCP solution failed verification"):
-        example2.solve(2.0, 5)
-    bad = example2.solve(2.0, 5, {"verify_tol": 1e300})
-    st, S, slip = bad["status"][3], bad["S_T"][3], bad["slip"][3]
-    assert ((st == 2) & (S * slip > 0)).any()
-    ok = example2.solve(2.0, 5, {"method": "staggered"})
+def test_lemke_at_large_mu_on_example2_obeys_coulomb_or_is_rejected(example2):
+    """Example 2, mu = 2, 5 increments (beyond where M is copositive): Lemke's answer is
+    verified, and every pair obeys Coulomb's law (an earlier solver version ended there on
+    a candidate with the friction force along the slip, which verification rejected)."""
+    mu = 2.0
+    r = example2.solve(mu, 5)
+    assert r["residual"].max() <= 1e-9
+    P, S, slip, st = r["P"], r["S_T"], r["slip"], r["status"]
+    assert (np.abs(S) <= mu * P * (1 + 1e-9) + 1e-9).all()
+    sliding = st == 2
+    assert (S[sliding] * slip[sliding] <= 1e-12).all()
+    ok = example2.solve(mu, 5, {"method": "staggered"})
     assert ok["residual"].max() <= 1e-9
+
+
+def test_verification_rejects_what_misses_the_tolerance(example2):
+    """A candidate above verify_tol is an error naming the increment, never an answer."""
+    with pytest.raises(c.VerificationError, match="increment 8: LCP solution failed verification"):
+        example2.solve(0.3, 10, {"verify_tol": 1e-300})

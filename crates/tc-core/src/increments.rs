@@ -303,6 +303,8 @@ impl Problem {
         let lay = Layout::new(&self.ops, mu, self.modes.len());
         let m = lcp_matrix(&self.ops, &lay, mu);
         let groups = if opt.pairing { lay.groups() } else { Vec::new() };
+        // validated, equilibrated and split once: the increments change r only
+        let setup = (opt.method == Method::Lemke).then(|| lcp::Setup::new(&m, &groups));
         timings.lcp_build += t0.elapsed().as_secs_f64();
         let p = self.pairs.len();
         let mut dt_prev = vec![0.0; p];
@@ -343,13 +345,17 @@ impl Problem {
             let t2 = Instant::now();
             let state = match opt.method {
                 Method::Lemke => {
-                    let problem = Lcp { m: &m, r: &r, groups: &groups };
-                    let sol = match (&basis, opt.warm_start) {
-                        (Some(f), true) => lcp::solve_warm(&problem, f, &opt.lcp),
-                        _ => lcp::solve(&problem, None, &opt.lcp),
-                    }
-                    .map_err(|failure| self.lcp_error(k, &lay, failure, mu, &lt.h))?;
-                    basis = sol.factor.clone();
+                    let setup = match &setup {
+                        Some(Ok(s)) => s,
+                        Some(Err(failure)) => return Err(self.lcp_error(k, &lay, failure.clone(), mu, &lt.h)),
+                        None => unreachable!("set up for this method"),
+                    };
+                    let start = match (&basis, opt.warm_start) {
+                        (Some(f), true) => lcp::Start::Factor(f),
+                        _ => lcp::Start::Cold,
+                    };
+                    let mut sol = setup.solve(&r, start, &opt.lcp).map_err(|failure| self.lcp_error(k, &lay, failure, mu, &lt.h))?;
+                    basis = sol.factor.take();
                     self.lcp_state(mu, &lay, &sol, &lt, &dt_prev)
                 }
                 Method::Staggered => {
