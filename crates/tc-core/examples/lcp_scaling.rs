@@ -31,7 +31,6 @@ fn main() {
         let ts = t0.elapsed().as_secs_f64();
         let sol = pb.solve(0.3, 1, &SolveOptions { warm_start: false, ..Default::default() }).unwrap();
         let inc = &sol.increments[0];
-        tc_core::lcp::STATS.with(|c| eprintln!("stats {:?}", c.borrow()));
         println!(
             "pairs {np} n {} setup {ts:.2}s lcp {:.3}s pivots {} restarts {}",
             sol.lcp_size, inc.lcp_seconds, inc.pivots, inc.restarts

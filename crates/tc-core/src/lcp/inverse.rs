@@ -17,6 +17,46 @@ const NONE: usize = usize::MAX;
 /// below, a thread's start-up costs more than it saves.
 const PARALLEL_MIN: usize = 1 << 20;
 
+/// out += Σ c_j·x_j over the given (x_j, c_j): a multiversioned kernel, split
+/// over two threads (each with its own accumulator) when it is large.
+pub(super) fn gaxpy(out: &mut [f64], terms: &[(&[f64], f64)]) {
+    let n = out.len();
+    if n * terms.len() >= PARALLEL_MIN && terms.len() >= 2 {
+        let (lo, hi) = terms.split_at(terms.len() / 2);
+        let mut other = vec![0.0; n];
+        std::thread::scope(|sc| {
+            let h = sc.spawn(|| gaxpy_serial(&mut other, hi));
+            gaxpy_serial(out, lo);
+            h.join().expect("gaxpy thread");
+        });
+        out.iter_mut().zip(other).for_each(|(a, b)| *a += b);
+    } else {
+        gaxpy_serial(out, terms);
+    }
+}
+
+fn gaxpy_serial(out: &mut [f64], terms: &[(&[f64], f64)]) {
+    #[inline(always)]
+    fn body(out: &mut [f64], terms: &[(&[f64], f64)]) {
+        for &(x, c) in terms {
+            out.iter_mut().zip(x).for_each(|(o, v)| *o += v * c);
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn avx2(out: &mut [f64], terms: &[(&[f64], f64)]) {
+            body(out, terms);
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe { avx2(out, terms) };
+            return;
+        }
+    }
+    body(out, terms);
+}
+
 /// One pivot's pass over a run of stored columns: for each column b (slot s),
 /// y₁ += b·a1[s], y₂ += b·a2[s] with the old b, then b −= α·(b_p/piv), b_p = b_p/piv,
 /// in a single pass (the solver is memory-bound). Slot `skip` only accumulates.
@@ -127,11 +167,6 @@ impl SlackInverse {
         SlackInverse { n, slot: vec![NONE; n], pos: (0..n).collect(), row: Vec::new(), data: Vec::new() }
     }
 
-    /// Number of stored columns (non-slack basic variables).
-    pub fn stored(&self) -> usize {
-        self.row.len()
-    }
-
     fn col(&self, s: usize) -> &[f64] {
         &self.data[s * self.n..(s + 1) * self.n]
     }
@@ -144,14 +179,9 @@ impl SlackInverse {
                 out[self.pos[c]] += a[c];
             }
         }
-        for (s, &c) in self.row.iter().enumerate() {
-            let ac = a[c];
-            if ac != 0.0 {
-                for (o, b) in out.iter_mut().zip(self.col(s)) {
-                    *o += b * ac;
-                }
-            }
-        }
+        let terms: Vec<(&[f64], f64)> =
+            self.row.iter().enumerate().filter(|&(_, &c)| a[c] != 0.0).map(|(s, &c)| (self.col(s), a[c])).collect();
+        gaxpy(&mut out, &terms);
         out
     }
 
@@ -182,24 +212,6 @@ impl SlackInverse {
             s += self.get(i, c).abs() * b[c];
         }
         s
-    }
-
-    /// Adds f_k × row r0 to rows k of B⁻¹ for each (k, f_k) in `targets`
-    /// (k ≠ r0), then scales row r0 by σ: the inverse after the (non-slack)
-    /// basis column at r0 is replaced by one whose transformed column is
-    /// (e_r0 − Σ f_k e_k)/σ. O(k·|targets|).
-    pub fn add_row_multiples(&mut self, r0: usize, targets: &[(usize, f64)], sigma: f64) {
-        debug_assert!(self.slot.iter().zip(&self.pos).all(|(&s, &q)| s != NONE || q != r0), "r0 holds a slack");
-        let n = self.n;
-        for col in self.data.chunks_exact_mut(n) {
-            let v = col[r0];
-            if v != 0.0 {
-                for &(k, f) in targets {
-                    col[k] += f * v;
-                }
-                col[r0] = sigma * v;
-            }
-        }
     }
 
     /// Pivots on basis position `p` with α = B⁻¹a of the entering column
@@ -376,7 +388,8 @@ mod tests {
     #[test]
     fn pivots_match_a_dense_inverse() {
         let n = 6;
-        let dense_col = |j: usize| -> Vec<f64> { (0..n).map(|i| ((i * 7 + j * 3) % 5) as f64 - 1.7 + if i == j { 4.0 } else { 0.0 }).collect() };
+        let dense_col =
+            |j: usize| -> Vec<f64> { (0..n).map(|i| ((i * 7 + j * 3) % 5) as f64 - 1.7 + if i == j { 4.0 } else { 0.0 }).collect() };
         let mut cols: Vec<Column> = (0..n).map(Column::Slack).collect();
         let mut inv = SlackInverse::identity(n);
         // (position, entering): dense enters over a slack, slack enters over a dense, dense over dense, slack over slack

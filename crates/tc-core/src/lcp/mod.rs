@@ -26,12 +26,9 @@
 //! * lexicographic minimum-ratio rule on the mechanical rows (no cycling under
 //!   degeneracy), with Bullet's tie-break in favour of the artificial variable z0;
 //!   followers are left out of the ratio test and of the covering vector;
-//! * when a swap leaves the basis infeasible (ERRATA item 7), the solver changes
-//!   the covering vector so that the current almost-complementary basis is
-//!   feasible again and goes on (O(n·|infeasible rows|)); when z0 is degenerate it
-//!   restarts from the current complementary basis with a fresh covering vector.
-//!   Both are counted as restarts, and a repeated basis or `max_restarts` stops
-//!   it with a typed failure;
+//! * when a swap leaves the basis infeasible (ERRATA item 7), the solver restarts
+//!   from the current complementary basis with a fresh covering vector; restarts
+//!   are counted, and a repeated basis or `max_restarts` stops it with a typed failure;
 //! * every returned solution has been verified against the original data.
 
 use std::collections::HashSet;
@@ -379,7 +376,11 @@ impl<'a> Setup<'a> {
                         return finish(st, kind);
                     }
                     Step::Infeasible => {
+                        st.restarts += 1;
                         let restarts = st.restarts;
+                        if restarts > st.max_restarts {
+                            return Err(LcpFailure::RestartLimit { restarts, pivots: st.pivots });
+                        }
                         if !st.make_complementary() && !st.set_basis(&vec![false; n]) {
                             // fall back: restart from the all-z basis (it cannot be singular)
                             return Err(LcpFailure::SingularSwap { group: 0, pivots: st.pivots });
@@ -453,7 +454,7 @@ struct State<'s, 'a> {
     /// Covering vector on the mechanical rows.
     d: Vec<f64>,
     pivots: usize,
-    /// Recoveries after infeasible pairing swaps (covering-vector repairs and restarts).
+    /// Restarts after infeasible pairing swaps in the current run.
     restarts: usize,
     max_restarts: usize,
     since_refactor: usize,
@@ -509,13 +510,11 @@ impl State<'_, '_> {
     fn follower_load(&self) -> Vec<f64> {
         let s = self.s;
         let mut vc = vec![0.0; s.mf_rows.len()];
-        for (l, (&b, &x)) in self.f.basic.iter().zip(&self.f.x).enumerate() {
-            if matches!(b, Var::W(_)) && x != 0.0 {
-                for (vi, mi) in vc.iter_mut().zip(col_slice(&s.mf, l)) {
-                    *vi -= mi * x;
-                }
-            }
-        }
+        let terms: Vec<(&[f64], f64)> = (self.f.basic.iter().zip(&self.f.x).enumerate())
+            .filter(|&(_, (b, &x))| matches!(b, Var::W(_)) && x != 0.0)
+            .map(|(l, (_, &x))| (col_slice(&s.mf, l), -x))
+            .collect();
+        inverse::gaxpy(&mut vc, &terms);
         let mut v = vec![0.0; s.mech.len()];
         for (&i, x) in s.mf_rows.iter().zip(vc) {
             v[i] = x;
@@ -624,7 +623,6 @@ impl State<'_, '_> {
         }
         self.m.x[row] = xr;
         let ys = self.m.inv.pivot(row, alpha, out_slack, in_slack, acc);
-        STATS.with(|c| { let mut c = c.borrow_mut(); c[0] += 1; c[1] += self.m.inv.stored(); });
         self.m.basic[row] = entering;
         self.pivots += 1;
         self.since_refactor += 1;
@@ -656,7 +654,6 @@ impl State<'_, '_> {
         self.f.basic[l] = enter;
         self.pivots += 1;
         self.since_refactor += 1;
-        STATS.with(|c| { let mut c = c.borrow_mut(); c[2] += 1; c[3] += self.f.inv.stored(); c[4] += self.f.basic.iter().filter(|v| matches!(v, Var::W(_))).count(); });
         let v = self.follower_load();
         let dv = v.iter().zip(&self.v).map(|(a, b)| a - b).collect();
         self.v = v;
@@ -761,7 +758,8 @@ impl State<'_, '_> {
                 1 => 1.0 + (-self.m.x[k]).max(0.0) / xmax,
                 c => {
                     // deterministic pseudo-random weights in [0.5, 1.5)
-                    let h = (k as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(u64::from(c).wrapping_mul(0xBF58_476D_1CE4_E5B9));
+                    let h =
+                        (k as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(u64::from(c).wrapping_mul(0xBF58_476D_1CE4_E5B9));
                     0.5 + ((h >> 11) as f64) / ((1u64 << 53) as f64)
                 }
             })
@@ -807,13 +805,7 @@ impl State<'_, '_> {
                 return Ok(Step::Solved);
             }
             if dv.is_some() && !self.feasible() {
-                self.restarts += 1;
-                if self.restarts > self.max_restarts {
-                    return Err(LcpFailure::RestartLimit { restarts: self.restarts, pivots: self.pivots });
-                }
-                if !self.repair_covering() {
-                    return Ok(Step::Infeasible);
-                }
+                return Ok(Step::Infeasible);
             }
             if self.pivots >= max_pivots {
                 return Err(LcpFailure::PivotLimit { pivots: self.pivots });
@@ -829,48 +821,6 @@ impl State<'_, '_> {
             };
             row = r;
         }
-    }
-
-    /// After a pairing swap left some mechanical rows K negative (ERRATA item 7),
-    /// changes the covering vector instead of restarting. With z0 basic at
-    /// position r0 with value t ≠ 0, the new covering vector
-    /// d' = (d + Σ_K col_k·Δx_k/t)/σ, σ = sign t, makes the current
-    /// almost-complementary basis feasible with x'_k = −x_k on K and
-    /// x'_r0 = |t| (no degenerate row), and Lemke goes on with the same driving
-    /// variable. Only rows K and r0 of B⁻¹ change: row_k += (Δx_k/t)·row_r0,
-    /// row_r0 *= σ. False when z0 is not basic or |t| is at round-off level:
-    /// the caller then restarts.
-    fn repair_covering(&mut self) -> bool {
-        let Some(r0) = self.m.basic.iter().position(|&v| v == Var::Z0) else { return false };
-        let t = self.m.x[r0];
-        let scale = self.m.x.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-        if !(t.abs() > 1e-9 * scale) {
-            return false;
-        }
-        let b: Vec<f64> = self.rm.iter().zip(&self.v).map(|(a, v)| a.abs() + v.abs()).collect();
-        let bad: Vec<usize> =
-            (0..self.m.x.len()).filter(|&k| k != r0 && self.m.x[k] < 0.0 && self.m.x[k] < -1e-11 * self.m.inv.row_abs_dot(k, &b)).collect();
-        let sigma = t.signum();
-        if bad.is_empty() && sigma > 0.0 {
-            return true;
-        }
-        let targets: Vec<(usize, f64)> = bad.iter().map(|&k| (k, -2.0 * self.m.x[k] / t)).collect();
-        for &(k, f) in &targets {
-            match self.m.basic[k] {
-                Var::Z(i) => self.d[self.s.loc[i]] += f,
-                Var::W(i) => self.d.iter_mut().zip(col_slice(&self.s.mm, self.s.loc[i])).for_each(|(di, ai)| *di -= f * ai),
-                Var::Z0 => unreachable!(),
-            }
-        }
-        if sigma < 0.0 {
-            self.d.iter_mut().for_each(|v| *v = -*v);
-        }
-        self.m.inv.add_row_multiples(r0, &targets, sigma);
-        for &k in &bad {
-            self.m.x[k] = -self.m.x[k];
-        }
-        self.m.x[r0] = t.abs();
-        true
     }
 
     /// Drops z0 from the basis in favour of the driving variable, leaving a complementary basis.
@@ -1023,7 +973,6 @@ pub fn solve_warm(lcp: &Lcp<'_>, prev: &BasisFactor, opt: &LcpOptions) -> Result
     setup.solve(lcp.r, Start::Factor(prev), opt)
 }
 
-thread_local! { pub static STATS: std::cell::RefCell<[usize; 8]> = const { std::cell::RefCell::new([0; 8]) }; }
 /// Covering vectors a cold start tries before reporting a ray termination.
 const COLD_ATTEMPTS: u32 = 4;
 
