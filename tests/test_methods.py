@@ -202,3 +202,15 @@ def test_verification_rejects_what_misses_the_tolerance(example2):
     """A candidate above verify_tol is an error naming the increment, never an answer."""
     with pytest.raises(c.VerificationError, match="increment 8: LCP solution failed verification"):
         example2.solve(0.3, 10, {"verify_tol": 1e-300})
+
+
+def test_warm_start_predictor_on_example2(example2):
+    """The first contact (increment 8) starts from the all-open basis of increment 7; the
+    predictor closes the pairs whose gap the new load made negative in one block, so the
+    warm run needs at least 3x fewer pivots than cold starts, for the same states."""
+    w = example2.solve(0.3, 10)
+    cold = example2.solve(0.3, 10, {"warm_start": False})
+    assert cold["pivots"].sum() >= 3 * w["pivots"].sum()
+    assert w["pivots"][7] < cold["pivots"][7]
+    np.testing.assert_allclose(w["P"], cold["P"], rtol=1e-8, atol=1e-8 * np.abs(cold["P"]).max())
+    np.testing.assert_array_equal(w["status"], cold["status"])

@@ -55,10 +55,9 @@ def test_short_soak_outcomes_are_classified(cases):
             assert c["error_class"] != "ThermocontactError" and c["message"]
 
 
-@pytest.mark.xfail(strict=False, reason="core defect: VerificationError on solvable scenes whose "
-                   "LCP r has round-off entries (see crates/tc-core/tests/fuzz.rs "
-                   "lcp_tiny_negative_r_entry_is_rejected)")
 def test_short_soak_has_no_false_verification_alarms(cases):
+    """Once an xfail (VerificationError on solvable scenes with round-off entries in r);
+    passes since the block-triangular solver of lcp/."""
     out, _ = cases
     fa = [c["seed"] for c in out if c.get("false_alarm")]
     assert not fa, f"VerificationError rejected a valid solution at seeds {fa}"

@@ -67,6 +67,9 @@ pub enum StartKind {
     Warm,
     /// Lemke from the given (infeasible) basis with a fresh covering vector.
     WarmLemke,
+    /// Lemke from the previous basis with the slacks that the new r made
+    /// negative exchanged for their complements (see [`Setup::solve`]).
+    Predicted,
 }
 
 /// Why a solve failed.
@@ -405,7 +408,13 @@ impl<'a> Setup<'a> {
             }
         };
         if warm_ok {
-            let kind = if st.feasible() { StartKind::Warm } else { StartKind::WarmLemke };
+            let kind = if st.feasible() {
+                StartKind::Warm
+            } else if matches!(start, Start::Factor(_)) && st.predict() {
+                StartKind::Predicted
+            } else {
+                StartKind::WarmLemke
+            };
             match run(&mut st, kind) {
                 Ok(sol) => return Ok(sol),
                 Err(LcpFailure::Input { reason }) => return Err(LcpFailure::Input { reason }),
@@ -591,11 +600,28 @@ impl State<'_, '_> {
     fn check_drift(&mut self) -> bool {
         self.since_refactor = 0;
         let tol = 1e-11 * self.scale();
-        if self.residual_f().iter().chain(&self.residual_m()).any(|v| v.abs() > tol) {
+        if self.residual_f().iter().chain(&self.residual_m()).any(|v| v.abs() > tol) || self.inverse_drifted() {
             self.refactor();
             return true;
         }
         false
+    }
+
+    /// x can stay accurate while B_mm⁻¹ drifts (the ratio test then reads wrong
+    /// columns): B_mm⁻¹(B_mm p) = p is checked for a fixed probe p, O(n·k)
+    /// (measured: 3e-6 after 2300 pivots at 1001 pairs; 1e-5 triggers a re-factorisation).
+    fn inverse_drifted(&self) -> bool {
+        let nm = self.m.x.len();
+        let p: Vec<f64> = (0..nm).map(|k| 1.0 + ((k * 7919) % 13) as f64 / 13.0).collect();
+        let a = Self::residual(&self.m.basic, &p, &vec![0.0; nm], &self.s.loc, |v| match v {
+            Var::W(i) => Some(col_slice(&self.s.mm, self.s.loc[i])),
+            Var::Z0 => Some(&self.d),
+            Var::Z(_) => None,
+        });
+        // residual(·) returns 0 − B p
+        let q = self.m.inv.ftran(&a);
+        let err = q.iter().zip(&p).fold(0.0f64, |e, (qi, pi)| e.max((qi + pi).abs()));
+        err > 1e-5
     }
 
     /// One step of iterative refinement of the basic solution, x += B⁻¹(r − B x),
@@ -708,6 +734,37 @@ impl State<'_, '_> {
             }
         }
         Some(r)
+    }
+
+    /// Warm-start predictor: the slacks that the new r made negative (a gap
+    /// that closes, a friction reserve used up) are exchanged for their
+    /// complements in one block, pairing imposed — a principal pivot on those
+    /// indices, O(k³ + n·k²) once instead of a pivot each along Lemke's path
+    /// from the previous basis. Kept when that basis is non-singular; Lemke
+    /// then starts from it (covering vector d = B·1), so a wrong guess costs
+    /// pivots, not correctness.
+    fn predict(&mut self) -> bool {
+        let b: Vec<f64> = self.rm.iter().zip(&self.v).map(|(a, v)| a.abs() + v.abs()).collect();
+        let flips: Vec<usize> = (0..self.m.x.len())
+            .filter_map(|k| match self.m.basic[k] {
+                Var::Z(i) if self.m.x[k] < 0.0 && self.m.x[k] < -1e-11 * self.m.inv.row_abs_dot(k, &b) => Some(i),
+                _ => None,
+            })
+            .collect();
+        if flips.is_empty() {
+            return false;
+        }
+        let mut bits = self.basis_bits();
+        for i in flips {
+            bits[i] = true;
+        }
+        let saved = (self.m.basic.clone(), self.m.inv.clone(), self.f.basic.clone(), self.f.inv.clone());
+        if self.set_basis(&bits) {
+            return true;
+        }
+        (self.m.basic, self.m.inv, self.f.basic, self.f.inv) = saved;
+        self.solve_x();
+        false
     }
 
     /// Every mechanical basic value is ≥ 0 up to its own round-off level
