@@ -360,7 +360,7 @@ impl<'a> Setup<'a> {
                         follower_violations: viol,
                     });
                 }
-                best = Some(res);
+                best = Some(best.map_or(res, |b: f64| b.min(res)));
             }
             Err(LcpFailure::Verification { residual: best.unwrap_or(f64::INFINITY) })
         };
@@ -853,6 +853,11 @@ impl State<'_, '_> {
                 Some(g) => self.swap(g, matches!(out, Var::Z(_)))?,
                 None => None,
             };
+            if entering != Var::Z0 {
+                // the ratio test read this row as max(x, 0): a value carried within its
+                // round-off tolerance below 0 must not make the entering variable negative
+                self.m.x[row] = self.m.x[row].max(0.0);
+            }
             let a_next = if out == Var::Z0 { None } else { self.dense_w(Self::complement(out)) };
             let [y_next, y_dv] = self.pivot_m(row, &alpha, entering, [a_next.as_deref(), dv.as_deref()]);
             if let Some(y) = y_dv {
@@ -861,6 +866,10 @@ impl State<'_, '_> {
             if out == Var::Z0 {
                 return Ok(Step::Solved);
             }
+            // a swap can leave rows negative (ERRATA item 7): restart from a
+            // complementary basis (restarting after every pivot that leaves a row
+            // at round-off level below 0 was tried: it turned a soak scene into a
+            // false verification alarm)
             if dv.is_some() && !self.feasible() {
                 return Ok(Step::Infeasible);
             }
@@ -871,6 +880,12 @@ impl State<'_, '_> {
             let mut next = y_next;
             if self.since_refactor >= self.refactor_every && self.check_drift() {
                 next = None;
+                // the re-factorised values may show rows that the updates had
+                // carried as ≥ 0 (ill-conditioned bases): restart from there
+                // rather than go on with them clamped at 0
+                if !self.feasible() {
+                    return Ok(Step::Infeasible);
+                }
             }
             alpha = next.unwrap_or_else(|| self.alpha_m(entering));
             let Some(r) = self.ratio_test(&alpha) else {
