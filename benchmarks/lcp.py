@@ -182,8 +182,9 @@ def run_case(spec: dict, timeout: float) -> dict:
     if p["timed_out"]:
         res["error"] = f"case timed out after {timeout:.0f} s"
     elif "done" not in res:
-        lines = p["stderr"].strip().splitlines()
-        res["error"] = " | ".join(lines[-3:])[-600:]
+        lines = [ln.strip() for ln in p["stderr"].strip().splitlines() if ln.strip()]
+        # the exception line (its class and message), not the traceback
+        res["error"] = (lines[-1] if lines else f"exit code {p['returncode']}")[-600:]
     return res
 
 
@@ -366,8 +367,13 @@ def main() -> int:
         if r.get("disturbed_by_builds"):
             row += " †"
         if "error" in r:
-            row += f" {r['error']}"
+            row += " ‡"
         md.append(row)
+    failed = [r for r in results if "error" in r]
+    if failed:
+        md.append("")
+        for r in failed:
+            md.append(f"‡ {r['label']}: {r['error']}")
     for r in results:
         if "cold_skipped" in r:
             md.append(f"\n{r['label']}: cold run skipped: {r['cold_skipped']['reason']}.")

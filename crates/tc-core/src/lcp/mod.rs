@@ -267,16 +267,7 @@ impl<'a> Setup<'a> {
         let mf_rows: Vec<usize> = (0..mech.len()).filter(|&l| fol.iter().any(|&j| col_slice(m, j)[mech[l]] != 0.0)).collect();
         let loaded: Vec<usize> = mf_rows.iter().map(|&l| mech[l]).collect();
         let (mm, mf, ff) = (scaled(&mech, &mech), scaled(&loaded, &fol), scaled(&fol, &fol));
-        let kappa = (0..n)
-            .map(|j| {
-                let c = col_slice(m, j).iter().fold(0.0f64, |a, v| a.max(v.abs()));
-                if c > 0.0 {
-                    c
-                } else {
-                    1.0
-                }
-            })
-            .collect();
+        let kappa = column_scales(m);
         Ok(Setup { m, n, groups: groups.to_vec(), follower, leader_group, mech, fol, loc, dr, dc, mm, mf, mf_rows, ff, kappa })
     }
 
@@ -990,7 +981,12 @@ fn equilibrate(m: &Mat<f64>) -> (Vec<f64>, Vec<f64>) {
 
 /// Relative residual of a candidate solution on the original data, and the followers with negative values.
 pub fn verify(m: &Mat<f64>, r: &[f64], w: &[f64], followers: &[bool]) -> (f64, Vec<f64>, Vec<usize>) {
-    let kappa: Vec<f64> = (0..m.ncols())
+    verify_with(m, &column_scales(m), r, w, followers)
+}
+
+/// κ_j = max_i |M_ij|, 1 for a zero column: the scale of w_j in [`verify`].
+fn column_scales(m: &Mat<f64>) -> Vec<f64> {
+    (0..m.ncols())
         .map(|j| {
             let c = col_slice(m, j).iter().fold(0.0f64, |a, v| a.max(v.abs()));
             if c > 0.0 {
@@ -999,8 +995,7 @@ pub fn verify(m: &Mat<f64>, r: &[f64], w: &[f64], followers: &[bool]) -> (f64, V
                 1.0
             }
         })
-        .collect();
-    verify_with(m, &kappa, r, w, followers)
+        .collect()
 }
 
 /// [`verify`] with the column scales κ_j = max_i |M_ij| (1 for a zero column) given.
