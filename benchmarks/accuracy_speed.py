@@ -462,6 +462,20 @@ def reading_numbers(data: dict) -> dict:
         for key in ("total", "lcp"):
             v = ratios(m, key)
             n[f"{m}_{key}"] = f"×{min(v):.2f} – ×{max(v):.2f}" if v else "n/a"
+    # which contact stage is cheapest, counted over the cases where all three converged
+    wins = {m: 0 for m in S.METHODS}
+    for c in ok:
+        if c["method"] != "lemke":
+            continue
+        trio = [get(c["example"], c["element"], c["r"], m) for m in S.METHODS]
+        if all(t and t["ok"] for t in trio):
+            best = min(trio, key=lambda t: t["stages"]["lcp"])
+            wins[best["method"]] += 1
+    n["lcp_wins"] = ", ".join(f"{m} {k}" for m, k in sorted(wins.items(), key=lambda kv: -kv[1]))
+    top_m = max(wins, key=wins.get)
+    n["lcp_winner"] = {"lemke": "Lemke's contact stage is the cheapest",
+                       "staggered": "the staggered method's contact stage is the cheapest",
+                       "penalty": "the penalty's contact stage is the cheapest"}[top_m]
     setup = [sum(c["stages"][k] for k in ("assembly", "factorization", "condensation")) / c["wall_s"]
              for c in ok if c["method"] == "lemke"]
     n["setup_share"] = f"{100 * min(setup):.0f} – {100 * max(setup):.0f} %"
@@ -487,17 +501,17 @@ Measured side by side in the run above (all numbers from its tables).
 
 **Who wins where.**
 
-* *Example 1 (all three converge)*: the penalty method is the fastest — contact stage
-  {penalty_lcp} faster than Lemke's, total {penalty_total} — at the price of its penetration
-  error (total normal force {pen_dF} below Lemke's). The staggered method is exact; Lemke's
-  time over its time is {staggered_total} in total and {staggered_lcp} in the contact stage.
-  Lemke is exact and the slowest in the contact stage.
+* *Contact stage*: {lcp_winner} in most cases (cheapest per case: {lcp_wins}). Lemke's time
+  over the others' (>1: the other is faster): penalty {penalty_lcp} in the contact stage,
+  {penalty_total} in total, at the price of its penetration error (total normal force
+  {pen_dF} below Lemke's); staggered {staggered_lcp} in the contact stage, {staggered_total}
+  in total — it solves its mechanical LCP once per status iteration (two or more) and the
+  thermal block directly each time, while Lemke warm-starts one paired LCP per increment from
+  the previous basis and inverse (lcp/, docs/formulation.md §5).
 * *Example 2 (the gap closes during the load path)*: all three converge. The staggered method
-  returns Lemke's state ({stag_status}, forces within {stag_dF} relative over both examples)
-  and its contact stage is cheaper than Lemke's; the penalty's contact stage is the cheapest
-  (no pivoting; see the stage table), with its penetration and elastic-slip errors in the
-  accuracy table. (Before the return-to-stick rule of stability.md §4 the penalty failed
-  here on every mesh.)
+  returns Lemke's state ({stag_status}, forces within {stag_dF} relative over both examples);
+  the penalty's penetration and elastic-slip errors are in the accuracy table. (Before the
+  return-to-stick rule of stability.md §4 the penalty failed here on every mesh.)
 * *Totals*: set-up (assembly, factorisation and above all condensation, one solve of the
   factorised body per contact DOF) is the same work for the three methods and takes
   {setup_share} of Lemke's wall time ({setup_share_hi} at r = {hi}), so the methods' totals

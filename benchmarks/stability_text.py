@@ -29,9 +29,11 @@ have complementarity residuals ≤ 1e-9; the penalty's are reported with its pen
 
 In short:
 
-* **lemke** fails where friction is large (μ = 2 on Example 1 at every increment count; μ ≥ 1
-  at some increment counts on Example 2) — M is no longer copositive (§1) — and on the Barber
-  block for μ ≤ 1.5, where no steady state exists (§5).
+* **lemke** fails where friction is large (μ = 2 on Example 1 at every increment count) — M is
+  no longer copositive (§1) — and on the Barber block for μ ≤ 1.5, where no steady state
+  exists (§5). On Example 2 it now converges in as many runs as the staggered method (earlier
+  solver versions also failed at μ = 2 with 5 and 50 increments; the warm-start predictor
+  changed the path there, §1).
 * **staggered** fails at the same large μ on Example 1 (its mechanical LCP is Lemke's without
   the thermal rows) but is the most robust of the three on Example 2, and it oscillates on the
   Barber block (§5).
@@ -97,12 +99,15 @@ Staggered, Example 2, r = 1:
 
 {staggered_e2_table}
 
-The `VerificationError`s there are correct rejections, not false alarms: re-solved with
-`verify_tol = 1e300`, the candidate Lemke returns has three slipping pairs whose friction force
-points along their slip (slips up to 2.3e-4 mm, S·Δδ_t > 0), every other condition holding to
-round-off — a relative residual of 3e-7 to 9e-7 against the tolerance 1e-9, unchanged by the
-iterative refinement. The staggered method converges on both cells, so a solution exists and
-Lemke's path missed it, as with the rays.
+Up to commit 4e6354b (before the block-triangular solver of `lcp/`) Lemke failed two of these cells at μ = 2 (a
+`VerificationError` at 5 increments — a candidate with three slipping pairs whose friction force
+pointed along their slip, correctly rejected — and a `CyclingError` at 50). The warm start now
+exchanges in one block the slacks that the new load made negative (the pairs an increment
+closes, `lcp::State::predict`), which starts Lemke's path elsewhere: both cells converge, with
+Coulomb's law checked at every pair (`tests/test_methods.py::
+test_lemke_at_large_mu_on_example2_obeys_coulomb_or_is_rejected`). Past copositivity nothing
+guarantees either path; what stays guaranteed is that a candidate is verified before it is
+returned (`tests/test_methods.py::test_verification_rejects_what_misses_the_tolerance`).
 
 ## 2. Degeneracy at zero initial gaps (Example 1) and the lexicographic rule
 
@@ -216,7 +221,7 @@ Final total normal force F and tangential force S, Lemke, r = 1:
 | failure (this study) | exception | test |
 |---|---|---|
 | Lemke / mechanical LCP beyond copositivity (Example 1, μ = 2, one increment; the state exists) | `LcpRayTermination` (staggered), `LcpRayTermination` or `CyclingError` (lemke) | `tests/test_methods.py::test_lemke_guarantee_ends_as_mu_grows` |
-| Lemke's wrong candidate rejected on Example 2 at μ = 2, 5 increments (a solution exists) | `VerificationError` | `tests/test_methods.py::test_lemke_rejects_a_wrong_candidate_on_example2_at_large_mu` |
+| a candidate above `verify_tol` (once: Lemke's wrong candidate on Example 2 at μ = 2, 5 increments) | `VerificationError` | `tests/test_methods.py::test_verification_rejects_what_misses_the_tolerance`, `::test_lemke_at_large_mu_on_example2_obeys_coulomb_or_is_rejected` |
 | Barber's paradox, paired LCP | `CyclingError` | `tests/test_methods.py::test_barber_block_each_method_fails_with_its_error`, `tests/test_thermal_existence.py` |
 | Barber's paradox, staggered passes | `StatusOscillation` | same; `crates/tc-core/tests/methods.rs::each_method_fails_loudly_where_no_steady_state_exists` |
 | Barber's block has a state at μ = 2 | — (converges) | `tests/test_methods.py::test_barber_block_has_a_state_with_enough_friction` |
