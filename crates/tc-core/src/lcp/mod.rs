@@ -299,7 +299,7 @@ impl<'a> Setup<'a> {
         let rs: Vec<f64> = r.iter().zip(&self.dr).map(|(a, b)| a * b).collect();
         let rnorm = rs.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let rnorm = if rnorm > 0.0 { rnorm } else { 1.0 };
-        let (nm, nf) = (self.mech.len(), self.fol.len());
+        let nm = self.mech.len();
         let mut st = State {
             s: self,
             rm: self.mech.iter().map(|&i| rs[i] / rnorm).collect(),
@@ -315,7 +315,6 @@ impl<'a> Setup<'a> {
             refactor_every: opt.refactor_every.max(1),
             covering: 0,
         };
-        debug_assert_eq!(st.f.x.len(), nf);
         let max_pivots = opt.max_pivots.unwrap_or(50 * n + 100);
         let finish = |st: &mut State<'_, '_>, start: StartKind| -> Result<LcpSolution, LcpFailure> {
             let mut best = None;
