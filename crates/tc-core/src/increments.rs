@@ -363,7 +363,11 @@ impl Problem {
                     if !opt.warm_start {
                         basis = None;
                     }
-                    let stag = staggered.as_ref().expect("built for this method");
+                    let stag = match &staggered {
+                        Some(Ok(s)) => s,
+                        Some(Err(failure)) => return Err(self.lcp_error(k, &lay, failure.clone(), mu, &lt.h)),
+                        None => unreachable!("built for this method"),
+                    };
                     let (sol, it) = stag.solve(k, &m, &r, &lay, closed, &opt.lcp, opt.max_iterations, &mut basis)?;
                     let mut st = self.lcp_state(mu, &lay, &sol, &lt, &dt_prev);
                     st.iterations = it;

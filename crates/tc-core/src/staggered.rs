@@ -11,18 +11,19 @@ use faer::Mat;
 
 use crate::contact::Layout;
 use crate::error::{Error, Result};
-use crate::lcp::{self, BasisFactor, Lcp, LcpOptions, LcpSolution};
+use crate::lcp::{self, BasisFactor, LcpOptions, LcpSolution};
 
-/// The mechanical block of M, extracted once per solve.
+/// The mechanical block of M, extracted and set up for the LCP once per solve
+/// (every status iteration of every increment reuses it).
 pub struct Staggered {
     n_mech: usize,
-    m_mech: Mat<f64>,
+    setup: lcp::Setup<'static>,
 }
 
 impl Staggered {
-    pub fn new(m: &Mat<f64>, lay: &Layout) -> Self {
+    pub fn new(m: &Mat<f64>, lay: &Layout) -> std::result::Result<Self, lcp::LcpFailure> {
         let n_mech = lay.n() - lay.therm.len();
-        Staggered { n_mech, m_mech: Mat::from_fn(n_mech, n_mech, |i, j| m[(i, j)]) }
+        Ok(Staggered { n_mech, setup: lcp::Setup::owned(Mat::from_fn(n_mech, n_mech, |i, j| m[(i, j)]), &[])? })
     }
 
     /// One increment: `closed` is the starting status per pair (the previous
@@ -68,14 +69,10 @@ impl Staggered {
                     }
                 }
             }
-            let prob = Lcp { m: &self.m_mech, r: &rm, groups: &[] };
-            let sol = match warm.as_ref() {
-                Some(f) => lcp::solve_warm(&prob, f, opt),
-                None => lcp::solve(&prob, None, opt),
-            }
-            .map_err(|failure| Error::Lcp { increment, failure, pairs: Vec::new() })?;
+            let start = warm.as_ref().map_or(lcp::Start::Cold, lcp::Start::Factor);
+            let mut sol = self.setup.solve(&rm, start, opt).map_err(|failure| Error::Lcp { increment, failure, pairs: Vec::new() })?;
             pivots += sol.pivots;
-            *warm = sol.factor.clone();
+            *warm = sol.factor.take();
             let new: Vec<bool> = (0..lay.p).map(|i| sol.basis[i]).collect();
             let thermal_same = lay.therm.iter().all(|&i| new[i] == closed[i]);
             if thermal_same {
@@ -117,7 +114,6 @@ impl Staggered {
             }
             closed = new;
         }
-        let _ = &self.m_mech;
         Err(Error::StatusOscillation { increment, iterations: max_iter, pairs: Vec::new() })
     }
 }

@@ -31,6 +31,7 @@
 //!   are counted, and a repeated basis or `max_restarts` stops it with a typed failure;
 //! * every returned solution has been verified against the original data.
 
+use std::borrow::Cow;
 use std::collections::HashSet;
 use std::fmt;
 
@@ -67,7 +68,7 @@ pub enum StartKind {
     Warm,
     /// Lemke from the given (infeasible) basis with a fresh covering vector.
     WarmLemke,
-    /// Lemke from the previous basis with the slacks that the new r made
+    /// Lemke from the given (infeasible) basis with the slacks that the new r made
     /// negative exchanged for their complements (see [`Setup::solve`]).
     Predicted,
 }
@@ -184,8 +185,10 @@ pub enum Start<'a> {
 
 /// M and the groups, validated, equilibrated and split into the mechanical and
 /// follower blocks once for every right-hand side (O(n²) work and memory).
+/// M is borrowed ([`Setup::new`]) or owned ([`Setup::owned`]); verification
+/// always uses it unscaled.
 pub struct Setup<'a> {
-    m: &'a Mat<f64>,
+    m: Cow<'a, Mat<f64>>,
     n: usize,
     groups: Vec<(usize, usize)>,
     follower: Vec<bool>,
@@ -213,6 +216,11 @@ fn col_slice(m: &Mat<f64>, j: usize) -> &[f64] {
 
 impl<'a> Setup<'a> {
     pub fn new(m: &'a Mat<f64>, groups: &[(usize, usize)]) -> Result<Self, LcpFailure> {
+        Self::build(Cow::Borrowed(m), groups)
+    }
+
+    fn build(mc: Cow<'a, Mat<f64>>, groups: &[(usize, usize)]) -> Result<Self, LcpFailure> {
+        let m: &Mat<f64> = &mc;
         let n = m.nrows();
         if m.ncols() != n {
             return Err(LcpFailure::Input { reason: format!("M is {}×{}, not square", m.nrows(), m.ncols()) });
@@ -268,7 +276,12 @@ impl<'a> Setup<'a> {
         let loaded: Vec<usize> = mf_rows.iter().map(|&l| mech[l]).collect();
         let (mm, mf, ff) = (scaled(&mech, &mech), scaled(&loaded, &fol), scaled(&fol, &fol));
         let kappa = column_scales(m);
-        Ok(Setup { m, n, groups: groups.to_vec(), follower, leader_group, mech, fol, loc, dr, dc, mm, mf, mf_rows, ff, kappa })
+        Ok(Setup { m: mc, n, groups: groups.to_vec(), follower, leader_group, mech, fol, loc, dr, dc, mm, mf, mf_rows, ff, kappa })
+    }
+
+    /// The same, owning M (for a matrix built only for the solver, as the staggered method's block).
+    pub fn owned(m: Mat<f64>, groups: &[(usize, usize)]) -> Result<Setup<'static>, LcpFailure> {
+        Setup::build(Cow::Owned(m), groups)
     }
 
     /// LCP size n.
@@ -326,7 +339,7 @@ impl<'a> Setup<'a> {
                 }
                 let (ws, _) = st.values();
                 let w: Vec<f64> = ws.iter().zip(&self.dc).map(|(a, b)| a * b * rnorm).collect();
-                let (res, z, viol) = verify_with(self.m, &self.kappa, r, &w, &self.follower);
+                let (res, z, viol) = verify_with(&self.m, &self.kappa, r, &w, &self.follower);
                 if res <= opt.verify_tol {
                     let basis = st.basis_bits();
                     let n_m = st.m.basic.len();
@@ -400,7 +413,7 @@ impl<'a> Setup<'a> {
         if warm_ok {
             let kind = if st.feasible() {
                 StartKind::Warm
-            } else if matches!(start, Start::Factor(_)) && st.predict() {
+            } else if st.predict() {
                 StartKind::Predicted
             } else {
                 StartKind::WarmLemke
@@ -734,10 +747,10 @@ impl State<'_, '_> {
     /// then starts from it (covering vector d = B·1), so a wrong guess costs
     /// pivots, not correctness.
     fn predict(&mut self) -> bool {
-        let b: Vec<f64> = self.rm.iter().zip(&self.v).map(|(a, v)| a.abs() + v.abs()).collect();
+        let b = self.abs_rhs();
         let flips: Vec<usize> = (0..self.m.x.len())
             .filter_map(|k| match self.m.basic[k] {
-                Var::Z(i) if self.m.x[k] < 0.0 && self.m.x[k] < -1e-11 * self.m.inv.row_abs_dot(k, &b) => Some(i),
+                Var::Z(i) if self.m.x[k] < 0.0 && self.below_roundoff(k, &b) => Some(i),
                 _ => None,
             })
             .collect();
@@ -762,13 +775,17 @@ impl State<'_, '_> {
     /// [`verify`]'s, so that a tiny but genuine negative entry of r is pivoted on).
     fn feasible(&self) -> bool {
         let mut b: Option<Vec<f64>> = None;
-        (0..self.m.x.len()).all(|k| {
-            if self.m.x[k] >= 0.0 {
-                return true;
-            }
-            let b = b.get_or_insert_with(|| self.rm.iter().zip(&self.v).map(|(a, v)| a.abs() + v.abs()).collect());
-            self.m.x[k] >= -1e-11 * self.m.inv.row_abs_dot(k, b)
-        })
+        (0..self.m.x.len()).all(|k| self.m.x[k] >= 0.0 || !self.below_roundoff(k, b.get_or_insert_with(|| self.abs_rhs())))
+    }
+
+    /// |r_m| + |B_mf x_f|: the magnitude of the mechanical right-hand side.
+    fn abs_rhs(&self) -> Vec<f64> {
+        self.rm.iter().zip(&self.v).map(|(a, v)| a.abs() + v.abs()).collect()
+    }
+
+    /// x_k is negative beyond its round-off level 1e-11·Σ_j |B⁻¹_kj|·b_j (b = [`Self::abs_rhs`]).
+    fn below_roundoff(&self, k: usize, b: &[f64]) -> bool {
+        self.m.x[k] < -1e-11 * self.m.inv.row_abs_dot(k, b)
     }
 
     fn complement(v: Var) -> Var {

@@ -23,7 +23,12 @@ pub fn temp(spec: &mut BodySpec, b: &str, value: Load) {
 
 /// Example 1 (quarter plate between rigid bodies); `nx`×`ny` elements on [0, lx]×[0, 10].
 pub fn example1(lx: f64, nx: usize, ny: usize, kind: ElementKind) -> Problem {
-    let mesh = Mesh::rectangle(0.0, lx, 0.0, 10.0, nx, ny, 1.0, 1.0, kind).unwrap();
+    example1_graded(lx, nx, ny, 1.0, kind)
+}
+
+/// Example 1 with the rows of elements graded toward the contact edge (`grading_y` < 1).
+pub fn example1_graded(lx: f64, nx: usize, ny: usize, grading_y: f64, kind: ElementKind) -> Problem {
+    let mesh = Mesh::rectangle(0.0, lx, 0.0, 10.0, nx, ny, 1.0, grading_y, kind).unwrap();
     let mut s = BodySpec::new("plate", mesh, STEEL);
     fix(&mut s, "left", 0);
     fix(&mut s, "bottom", 1);
