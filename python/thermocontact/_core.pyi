@@ -10,6 +10,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __version__: str
+#: names of the exception classes below, in declaration order
+EXCEPTIONS: list[str]
+#: names of the solver options ``Problem.solve`` accepts
+OPTIONS: list[str]
+
+def check_options(options: dict[str, Any]) -> None:
+    """Checks solver options without solving: raises InputError naming the first bad one."""
 
 # --- exception hierarchy ---------------------------------------------------
 class ThermocontactError(Exception): ...
@@ -42,18 +49,22 @@ class Mesh:
 
     def __init__(
         self,
-        coords: NDArray[np.float64],
-        elements: NDArray[np.int64],
-        boundaries: dict[str, NDArray[np.int64]] | None = None,
+        coords: ArrayLike,
+        elements: ArrayLike,
+        boundaries: dict[str, ArrayLike] | None = None,
     ) -> None: ...
     @staticmethod
     def rectangle(
         x0: float, x1: float, y0: float, y1: float, nx: int, ny: int,
         grading_x: float = 1.0, grading_y: float = 1.0,
-        kind: Literal["Q8", "Q4"] = "Q8",
+        element: Literal["Q8", "Q4"] | None = None, *,
+        kind: Literal["Q8", "Q4"] | None = None,
+        memory_limit_mb: float = 2048.0,
     ) -> Mesh:
         """Structured mesh; boundaries 'bottom', 'right', 'top', 'left'.
-        ``grading_*`` is the ratio of consecutive element sizes (>1 grows along +axis)."""
+        ``grading_*`` is the ratio of consecutive element sizes (>1 grows along +axis);
+        ``element`` is "Q8" (default) or "Q4" (``kind`` is its older name). A mesh
+        above ``memory_limit_mb`` raises MemoryLimitError before anything is allocated."""
     @property
     def coords(self) -> NDArray[np.float64]: ...
     @property
@@ -68,16 +79,22 @@ class Mesh:
     def boundary_names(self) -> list[str]: ...
     def boundary_edges(self, name: str) -> NDArray[np.int64]: ...
     def boundary_nodes(self, name: str) -> NDArray[np.int64]:
-        """Unique nodes of a boundary, sorted by arc position along it."""
+        """Unique nodes of a boundary, ordered along it when its edges form a chain."""
     def boundary_normals(self, name: str) -> NDArray[np.float64]:
         """Averaged outward unit normals at the nodes of ``boundary_nodes(name)``, (n, 2)."""
 
 class Material:
+    """Isotropic thermo-elastic material; immutable."""
+
     def __init__(self, E: float, nu: float, k: float, alpha: float) -> None: ...
-    E: float
-    nu: float
-    k: float
-    alpha: float
+    @property
+    def E(self) -> float: ...
+    @property
+    def nu(self) -> float: ...
+    @property
+    def k(self) -> float: ...
+    @property
+    def alpha(self) -> float: ...
 
 class Body:
     """A deformable body: mesh, material, boundary conditions.
@@ -92,10 +109,15 @@ class Body:
     def name(self) -> str: ...
     @property
     def mesh(self) -> Mesh: ...
+    @property
+    def material(self) -> Material: ...
+    @property
+    def revision(self) -> int:
+        """Number of changes made to the body since it was created."""
     def fix(self, boundary: str, dof: Literal["x", "y"], value: float = 0.0, ramp: bool = False) -> None: ...
-    def fix_nodes(self, nodes: NDArray[np.int64], dof: Literal["x", "y"], value: float = 0.0, ramp: bool = False) -> None: ...
+    def fix_nodes(self, nodes: ArrayLike, dof: Literal["x", "y"], value: float = 0.0, ramp: bool = False) -> None: ...
     def temperature(self, boundary: str, value: float, ramp: bool = True) -> None: ...
-    def temperature_nodes(self, nodes: NDArray[np.int64], value: float, ramp: bool = True) -> None: ...
+    def temperature_nodes(self, nodes: ArrayLike, value: float, ramp: bool = True) -> None: ...
     def traction(self, boundary: str, tx: float, ty: float, ramp: bool = True) -> None: ...
     def pressure(self, boundary: str, p: float, ramp: bool = True) -> None:
         """Normal pressure p (positive pushes into the body)."""
@@ -112,7 +134,10 @@ class Body:
         """Constrained K_uu (free DOFs) as CSC (indptr, indices, data, n), full symmetric."""
 
 class Problem:
-    """Bodies plus node-to-node contact pairs; setup factorises and condenses once."""
+    """Bodies plus node-to-node contact pairs; setup factorises and condenses once.
+
+    The bodies are held by reference: a body changed after it joined makes the
+    next setup/solve build the problem again. Safe to use from several threads."""
 
     def __init__(self, bodies: Sequence[Body], memory_limit_mb: float = 2048.0) -> None: ...
     def add_pairs(
@@ -129,17 +154,30 @@ class Problem:
         """Pairs between body1's nodes and body2's (or a rigid fixed body when
         body2 is None). normals (p,2) or one (2,) for all: outward unit normal of
         body1 at each pair; gaps (p,) or one value. Array-likes are accepted.
-        Body 1 is the hot side: Q is the heat flowing from body 1 into body 2."""
+        Q is the heat flowing from body 1 into body 2 (either sign)."""
     @property
     def n_pairs(self) -> int: ...
+    @property
+    def thermal(self) -> bool:
+        """Whether the problem solves for temperature (sets the problem up)."""
     def setup(self) -> dict[str, float]:
-        """Factorise, condense; returns stage timings in seconds."""
-    def solve(self, mu: float, increments: int, options: dict[str, Any] | None = None) -> dict[str, Any]:
+        """Assemble, factorise, condense (again only if something changed);
+        returns the stage timings in seconds."""
+    def solve(
+        self, mu: float, increments: int, options: dict[str, Any] | None = None, *,
+        method: Literal["lemke", "staggered", "penalty"] | None = None,
+        max_pivots: int | None = None, max_restarts: int | None = None,
+        warm_start: bool | None = None, pairing: bool | None = None,
+        verify_tol: float | None = None, max_iterations: int | None = None,
+        penalty_factor: float | None = None, kn: float | None = None,
+        kt: float | None = None, hc: float | None = None,
+        penetration_tol: float | None = None,
+    ) -> dict[str, Any]:
         """Solve the load increments k = 1..increments (load factor k/increments).
 
-        options: method ("lemke" | "staggered" | "penalty"), max_pivots (int),
+        Options, as keywords or in ``options``: method ("lemke" | "staggered" | "penalty"), max_pivots (int),
         max_restarts (int), warm_start (bool, True), pairing (bool, True),
         verify_tol (float, 1e-9), max_iterations (int, 50: staggered/penalty),
         penalty_factor (float, 1e4), kn, kt, hc (explicit penalty stiffnesses),
-        penetration_tol (mm). Unknown keys raise InputError.
+        penetration_tol (mm). Unknown or invalid options raise InputError naming the option.
         Returns a dict: see python/thermocontact/results.py for the keys."""

@@ -19,8 +19,8 @@ fn main() {
             2 * nx + 1,
             sol.lcp_size,
             inc.lcp_seconds,
-            inc.pivots,
-            inc.restarts
+            inc.contact.stats.pivots,
+            inc.contact.stats.restarts
         );
     }
 }

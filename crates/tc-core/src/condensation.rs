@@ -13,12 +13,13 @@
 //! column block from multi-right-hand-side solves with the body's sparse
 //! Cholesky factors — never from a dense inverse of the full matrix. The load
 //! terms ū, θ̄ of eq 35 are the contact-node values of a solve with the
-//! external loads alone (see [`crate::body::Body::solve`]).
+//! external loads alone (see [`Body::solve`]).
 
 use faer::linalg::solvers::Solve;
 use faer::Mat;
 
 use crate::body::{Body, Constrained};
+use crate::fe::sparse;
 
 /// Condensed flexibility of one body at its contact nodes; DOF order
 /// (u_x, u_y) per node for `uu`/`ut` rows, node order as given.
@@ -35,32 +36,17 @@ const BLOCK: usize = 64;
 
 /// Solves K X = E for the listed DOFs, in column blocks; `visit(j0, X_block)` sees full-length columns.
 fn solve_unit_columns(c: &Constrained, dofs: &[usize], mut visit: impl FnMut(usize, &Mat<f64>)) {
-    let n = c.free.len();
     for j0 in (0..dofs.len()).step_by(BLOCK) {
         let nb = BLOCK.min(dofs.len() - j0);
         let mut rhs = Mat::<f64>::zeros(c.n_free, nb);
         for (j, &d) in dofs[j0..j0 + nb].iter().enumerate() {
-            if c.free[d] != usize::MAX {
-                rhs[(c.free[d], j)] = 1.0;
+            if let Some(f) = c.free[d] {
+                rhs[(f, j)] = 1.0;
             }
         }
         c.factor.solve_in_place(rhs.as_mut());
-        let full = expand(c, &rhs, n);
-        visit(j0, &full);
+        visit(j0, &c.expand(&rhs));
     }
-}
-
-/// Free-DOF columns → full-length columns (zeros at prescribed DOFs).
-fn expand(c: &Constrained, x: &Mat<f64>, n: usize) -> Mat<f64> {
-    let mut full = Mat::<f64>::zeros(n, x.ncols());
-    for (d, &f) in c.free.iter().enumerate() {
-        if f != usize::MAX {
-            for j in 0..x.ncols() {
-                full[(d, j)] = x[(f, j)];
-            }
-        }
-    }
-    full
 }
 
 /// Condenses `body` onto `nodes`.
@@ -87,21 +73,15 @@ pub fn condense(body: &Body, nodes: &[usize]) -> Flexibility {
             }
             // coupling: Z = K_uθ Y (thermal load of a unit heat input), then u = K_uu⁻¹ Z
             let mut z = Mat::<f64>::zeros(body.mech.n_free, y.ncols());
-            let sym = body.kut.symbolic();
-            for col in 0..body.kut.ncols() {
-                let range = sym.col_range(col);
-                for (r, val) in sym.row_idx()[range.clone()].iter().zip(&body.kut.val()[range]) {
-                    let fr = body.mech.free[*r];
-                    if fr == usize::MAX {
-                        continue;
-                    }
+            sparse::for_each(&body.kut, |r, col, val| {
+                if let Some(fr) = body.mech.free[r] {
                     for j in 0..y.ncols() {
                         z[(fr, j)] += val * y[(col, j)];
                     }
                 }
-            }
+            });
             body.mech.factor.solve_in_place(z.as_mut());
-            let zu = expand(&body.mech, &z, body.mech.free.len());
+            let zu = body.mech.expand(&z);
             for j in 0..y.ncols() {
                 for (i, &d) in udofs.iter().enumerate() {
                     ut[(i, j0 + j)] = -zu[(d, j)];

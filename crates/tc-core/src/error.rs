@@ -4,7 +4,7 @@
 use std::fmt;
 
 use crate::lcp::LcpFailure;
-use crate::rigid::RigidMode;
+use crate::mode::RigidMode;
 
 /// Everything that can go wrong in the core.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,6 +22,8 @@ pub enum Error {
     UnknownBoundary { body: String, boundary: String, known: Vec<String> },
     /// Any other invalid argument.
     Input { what: String },
+    /// A solver option out of its admissible range; `key` is its name.
+    Option { key: &'static str, value: String, expected: &'static str },
     /// The supports leave rigid-body motions free that the body does not declare.
     FreeRigidModes { body: String, modes: String },
     /// A declared rigid-body motion is blocked by the supports.
@@ -78,6 +80,7 @@ impl fmt::Display for Error {
                 write!(f, "body '{body}': unknown boundary '{boundary}' (known: {})", known.join(", "))
             }
             Error::Input { what } => write!(f, "{what}"),
+            Error::Option { key, value, expected } => write!(f, "solver option '{key}' = {value} is invalid (expected {expected})"),
             Error::FreeRigidModes { body, modes } => {
                 write!(f, "body '{body}': the supports leave rigid-body motion free ({modes}); constrain it or declare it with free_modes")
             }

@@ -6,28 +6,29 @@
 //! contact nodes, and a linear complementarity problem with pairing constraints
 //! (P with Q, D_n with Θ) solved by a modified Lemke algorithm over load increments.
 //!
-//! Modules follow the method:
-//! [`mesh`] → [`element`] → [`assembly`] → [`body`] (constraints, factorisation)
-//! → [`condensation`] → [`contact`] (the LCP of eqs 55–62) → [`lcp`] (the solver)
-//! → [`increments`] (the load path, recovery).
+//! Modules follow the method, each using only those before it
+//! (docs/architecture.md):
+//! [`mode`], [`lcp`] (the solver, which knows nothing of contact) → [`error`]
+//! → [`fe`] (mesh, material, elements, assembly) → [`body`] (boundary
+//! conditions, constraints, factorisation, rigid modes) → [`condensation`]
+//! (eqs 30–35) → [`contact`] (pairs, operators of eq 36, the LCP of eqs
+//! 55–62, the contact state) → [`methods`] (Lemke, staggered, penalty) →
+//! [`problem`] (set-up, the load loop, recovery).
 
-pub mod assembly;
 pub mod body;
 pub mod condensation;
 pub mod contact;
-pub mod element;
 pub mod error;
-pub mod increments;
+pub mod fe;
 pub mod lcp;
-pub mod material;
-pub mod mesh;
-pub mod penalty;
-pub mod rigid;
-pub mod staggered;
+pub mod methods;
+pub mod mode;
+pub mod problem;
 
 pub use body::{Bc, Body, BodySpec, Load};
+pub use contact::{ContactState, NodeRef, Pair, Status};
 pub use error::{Error, Result};
-pub use increments::{Method, Pair, Problem, SolveOptions};
-pub use material::Material;
-pub use mesh::{ElementKind, Mesh};
-pub use rigid::RigidMode;
+pub use fe::material::Material;
+pub use fe::mesh::{ElementKind, Mesh};
+pub use mode::RigidMode;
+pub use problem::{Increment, Method, Problem, Solution, SolveOptions};

@@ -4,22 +4,22 @@
 
 mod common;
 
-use tc_core::increments::{Solution, Status};
 use tc_core::{ElementKind, Problem, SolveOptions};
+use tc_core::{Solution, Status};
 
 fn check_invariants(pb: &Problem, sol: &Solution, what: &str) {
     let mu = sol.mu;
     for (k, inc) in sol.increments.iter().enumerate() {
-        let pmax = inc.p.iter().fold(1e-300f64, |a, v| a.max(v.abs()));
+        let pmax = inc.contact.normal_force.iter().fold(1e-300f64, |a, v| a.max(v.abs()));
         let umax = inc.fields.iter().flat_map(|f| f.u.iter()).fold(0.0f64, |a, v| a.max(v.abs()));
-        let gscale = inc.gap.iter().chain(pb.pairs.iter().map(|p| &p.gap0)).fold(umax, |a, v| a.max(v.abs()));
-        assert!(inc.residual <= 1e-9, "{what} inc {k}: residual {}", inc.residual);
-        for i in 0..inc.p.len() {
-            let (p, g, s, sl) = (inc.p[i], inc.gap[i], inc.s[i], inc.slip[i]);
+        let gscale = inc.contact.gap.iter().chain(pb.pairs.iter().map(|p| &p.gap0)).fold(umax, |a, v| a.max(v.abs()));
+        assert!(inc.contact.stats.residual <= 1e-9, "{what} inc {k}: residual {}", inc.contact.stats.residual);
+        for i in 0..inc.contact.normal_force.len() {
+            let (p, g, s, sl) = (inc.contact.normal_force[i], inc.contact.gap[i], inc.contact.tangential_force[i], inc.contact.slip[i]);
             assert!(p >= -1e-9 * pmax && g >= -1e-9 * gscale, "{what} inc {k} pair {i}: P={p} g={g}");
             assert!((p / pmax * g / gscale).abs() <= 1e-9, "{what} inc {k} pair {i}: P·g");
             assert!(s.abs() <= mu * p * (1.0 + 1e-9) + 1e-12 * pmax, "{what} inc {k} pair {i}: |S|={} > μP={}", s.abs(), mu * p);
-            match inc.status[i] {
+            match inc.contact.status[i] {
                 Status::Stick => assert!(sl.abs() <= 1e-12 * gscale.max(1e-6), "{what} inc {k} pair {i}: stick with slip {sl}"),
                 Status::Slip => {
                     assert!((s.abs() - mu * p).abs() <= 1e-9 * pmax, "{what} inc {k} pair {i}: slip with |S| != μP");
@@ -28,21 +28,25 @@ fn check_invariants(pb: &Problem, sol: &Solution, what: &str) {
                     }
                 }
                 Status::Open => {
-                    assert!(p.abs() <= 1e-9 * pmax && inc.q[i] == 0.0, "{what} inc {k} pair {i}: open with P={p}, Q={}", inc.q[i]);
+                    assert!(
+                        p.abs() <= 1e-9 * pmax && inc.contact.heat_flow[i] == 0.0,
+                        "{what} inc {k} pair {i}: open with P={p}, Q={}",
+                        inc.contact.heat_flow[i]
+                    );
                 }
             }
-            if inc.status[i] != Status::Open && pb.thermal {
+            if inc.contact.status[i] != Status::Open && pb.thermal {
                 assert!(
                     (inc.t1[i] - inc.t2[i]).abs() <= 1e-8 * 200.0,
                     "{what} inc {k} pair {i}: closed, T1={} T2={}",
                     inc.t1[i],
                     inc.t2[i]
                 );
-                assert!(inc.q[i] >= -1e-12, "{what} inc {k} pair {i}: Q={}", inc.q[i]);
+                assert!(inc.contact.heat_flow[i] >= -1e-12, "{what} inc {k} pair {i}: Q={}", inc.contact.heat_flow[i]);
             }
         }
         // the contact forces balance the reactions: Σ over bodies of reactions + contact = 0 in y
-        let sum_p: f64 = inc.p.iter().sum();
+        let sum_p: f64 = inc.contact.normal_force.iter().sum();
         let ry: f64 = inc.reactions.iter().map(|r| r[1]).sum();
         if pb.bodies.len() == 1 && pb.modes.is_empty() {
             // one body against a rigid one: the supports carry what the contact carries
@@ -65,7 +69,7 @@ fn examples_1_and_2_satisfy_every_contact_condition() {
         check_invariants(&e1, &s1, &format!("example 1 mu={mu}"));
         let s2 = e2.solve(mu, 10, &SolveOptions::default()).unwrap();
         check_invariants(&e2, &s2, &format!("example 2 mu={mu}"));
-        let first = s2.increments.iter().position(|inc| inc.status.iter().any(|s| *s != Status::Open)).map(|k| k + 1);
+        let first = s2.increments.iter().position(|inc| inc.contact.status.iter().any(|s| *s != Status::Open)).map(|k| k + 1);
         assert_eq!(first, Some(8), "example 2 mu={mu}: first contact");
     }
 }
@@ -76,7 +80,7 @@ fn example1_paper_statements() {
     let s = e1.solve(0.1, 10, &SolveOptions::default()).unwrap();
     let last = s.increments.last().unwrap();
     let x0 = e1.pairs.iter().position(|p| e1.bodies[0].spec.mesh.coords()[p.a.node][0] == 0.0).unwrap();
-    for (i, st) in last.status.iter().enumerate() {
+    for (i, st) in last.contact.status.iter().enumerate() {
         if i == x0 {
             assert_eq!(*st, Status::Stick);
         } else {
@@ -84,7 +88,7 @@ fn example1_paper_statements() {
         }
     }
     let s3 = e1.solve(0.3, 10, &SolveOptions::default()).unwrap();
-    let st = &s3.increments.last().unwrap().status;
+    let st = &s3.increments.last().unwrap().contact.status;
     assert!(st.iter().filter(|s| **s == Status::Stick).count() >= 2, "mu=0.3: stick zone at x=0 {st:?}");
 }
 
@@ -104,7 +108,7 @@ fn hertz_half_width_and_peak_pressure() {
     let pb = common::hertz(48, 24, 1.09);
     let s = pb.solve(0.0, 1, &SolveOptions::default()).unwrap();
     let inc = &s.increments[0];
-    let total: f64 = inc.p.iter().sum();
+    let total: f64 = inc.contact.normal_force.iter().sum();
     assert!((total - 200.0).abs() <= 1e-8 * 200.0, "equilibrium of the floating block: {total}");
     assert!(inc.support_residual[0] <= 1e-8 * 200.0);
     let estar = 206_000.0 / (1.0 - 0.09);
@@ -113,7 +117,7 @@ fn hertz_half_width_and_peak_pressure() {
     let xs: Vec<f64> = pb.pairs.iter().map(|p| pb.bodies[0].spec.mesh.coords()[p.a.node][0]).collect();
     let peak = inc.pressure.iter().cloned().fold(f64::MIN, f64::max);
     // half-width: fit p² = p0²(1 − x²/a²) on the closed nodes away from the edge
-    let closed: Vec<usize> = (0..xs.len()).filter(|&i| inc.status[i] != Status::Open).collect();
+    let closed: Vec<usize> = (0..xs.len()).filter(|&i| inc.contact.status[i] != Status::Open).collect();
     let xl = closed.iter().map(|&i| xs[i]).fold(0.0, f64::max);
     let pts: Vec<(f64, f64)> =
         closed.iter().filter(|&&i| xs[i] <= 0.8 * xl).map(|&i| (xs[i] * xs[i], inc.pressure[i] * inc.pressure[i])).collect();
@@ -132,12 +136,15 @@ fn warm_starts_save_pivots() {
     let e2 = common::example2();
     let warm = e2.solve(0.3, 10, &SolveOptions::default()).unwrap();
     let cold = e2.solve(0.3, 10, &SolveOptions { warm_start: false, ..Default::default() }).unwrap();
-    let pw: usize = warm.increments.iter().map(|i| i.pivots).sum();
-    let pc: usize = cold.increments.iter().map(|i| i.pivots).sum();
+    let pw: usize = warm.increments.iter().map(|i| i.contact.stats.pivots).sum();
+    let pc: usize = cold.increments.iter().map(|i| i.contact.stats.pivots).sum();
     assert!(pw < pc, "warm {pw} vs cold {pc}");
     for (a, b) in warm.increments.iter().zip(&cold.increments) {
-        for i in 0..a.p.len() {
-            assert!((a.p[i] - b.p[i]).abs() <= 1e-8 * a.p.iter().fold(1e-9f64, |m, v| m.max(*v)));
+        for i in 0..a.contact.normal_force.len() {
+            assert!(
+                (a.contact.normal_force[i] - b.contact.normal_force[i]).abs()
+                    <= 1e-8 * a.contact.normal_force.iter().fold(1e-9f64, |m, v| m.max(*v))
+            );
         }
     }
 }
@@ -150,9 +157,9 @@ fn without_pairing_example2_conducts_across_open_gaps_or_insulates_closed_pairs(
     let paired = e2.solve(0.0, 10, &SolveOptions::default()).unwrap();
     // with the pairing: every closed pair has equal temperatures, every open one Q = 0
     for inc in &paired.increments {
-        for i in 0..inc.p.len() {
-            if inc.status[i] == Status::Open {
-                assert_eq!(inc.q[i], 0.0);
+        for i in 0..inc.contact.normal_force.len() {
+            if inc.contact.status[i] == Status::Open {
+                assert_eq!(inc.contact.heat_flow[i], 0.0);
             } else {
                 assert!((inc.t1[i] - inc.t2[i]).abs() < 1e-8 * 200.0);
             }
@@ -161,12 +168,13 @@ fn without_pairing_example2_conducts_across_open_gaps_or_insulates_closed_pairs(
     // without it: the thermal complementarity alone is satisfied by Q = 0 everywhere
     // with Θ > 0 (B_θθ is negative definite), so closed pairs stay insulated
     let sol = sol.expect("the unpaired LCP is still solvable");
-    let bad =
-        sol.increments.iter().any(|inc| (0..inc.p.len()).any(|i| inc.status[i] != Status::Open && (inc.t1[i] - inc.t2[i]).abs() > 1.0));
+    let bad = sol.increments.iter().any(|inc| {
+        (0..inc.contact.normal_force.len()).any(|i| inc.contact.status[i] != Status::Open && (inc.t1[i] - inc.t2[i]).abs() > 1.0)
+    });
     let differs = sol
         .increments
         .iter()
         .zip(&paired.increments)
-        .any(|(a, b)| a.p.iter().zip(&b.p).any(|(x, y)| (x - y).abs() > 1e-3 * y.abs().max(1.0)));
+        .any(|(a, b)| a.contact.normal_force.iter().zip(&b.contact.normal_force).any(|(x, y)| (x - y).abs() > 1e-3 * y.abs().max(1.0)));
     assert!(bad && differs, "without pairing a closed pair should be insulated (temperature jump) and the pressures differ");
 }

@@ -13,29 +13,13 @@
 use faer::Mat;
 use tc_core::body::{Bc, BodySpec, Load};
 use tc_core::condensation::Flexibility;
-use tc_core::contact::{lcp_matrix, lcp_rhs, load_terms, operators, Layout, NodeRef, Pair};
+use tc_core::contact::{lcp_matrix, lcp_rhs, load_terms, operators, ContactNodes, Layout, NodeRef, Pair};
 use tc_core::error::Error;
 use tc_core::lcp::{self, Lcp, LcpOptions};
 use tc_core::{ElementKind, Material, Mesh, Problem, SolveOptions};
 
-struct Rng(u64);
-impl Rng {
-    fn new(seed: u64) -> Self {
-        Rng(seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407) | 1)
-    }
-    fn u(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn int(&mut self, lo: usize, hi: usize) -> usize {
-        lo + (self.u() * (hi - lo + 1) as f64) as usize % (hi - lo + 1)
-    }
-    fn logu(&mut self, lo: f64, hi: f64) -> f64 {
-        (lo.ln() + self.u() * (hi.ln() - lo.ln())).exp()
-    }
-}
+mod common;
+use common::rng::Rng;
 
 #[derive(Debug, Clone)]
 struct Scene {
@@ -98,19 +82,14 @@ fn problem(s: &Scene) -> Problem {
 /// M and r of increment 1 (no history), rebuilt from the public contact API.
 fn first_lcp(pb: &Problem, s: &Scene) -> (Mat<f64>, Vec<f64>, Vec<(usize, usize)>) {
     let flex: Vec<Flexibility> = (0..pb.bodies.len()).map(|k| pb.flexibility(k).clone()).collect();
-    let local: Vec<Vec<usize>> = pb
-        .bodies
-        .iter()
-        .zip(&flex)
-        .map(|(b, f)| {
-            let mut l = vec![usize::MAX; b.n_nodes()];
-            for (i, &v) in f.nodes.iter().enumerate() {
-                l[v] = i;
-            }
-            l
-        })
-        .collect();
-    let ops = operators(&pb.bodies, &flex, &local, &pb.pairs, pb.thermal);
+    let counts: Vec<usize> = pb.bodies.iter().map(|b| b.n_nodes()).collect();
+    let mut contact = ContactNodes::new(&counts);
+    for (k, f) in flex.iter().enumerate() {
+        for &node in &f.nodes {
+            contact.insert(NodeRef { body: k, node });
+        }
+    }
+    let ops = operators(&pb.bodies, &flex, &contact, &pb.pairs, pb.thermal);
     let lay = Layout::new(&ops, s.mu, pb.modes.len());
     let m = lcp_matrix(&ops, &lay, s.mu);
     let lam = 1.0 / s.n as f64;
@@ -119,7 +98,7 @@ fn first_lcp(pb: &Problem, s: &Scene) -> (Mat<f64>, Vec<f64>, Vec<(usize, usize)
         ext.iter().zip(&flex).map(|(f, fl)| fl.nodes.iter().flat_map(|&v| [f.u[2 * v], f.u[2 * v + 1]]).collect()).collect();
     let tbar: Vec<Vec<f64>> = ext.iter().zip(&flex).map(|(f, fl)| fl.nodes.iter().map(|&v| f.t[v]).collect()).collect();
     let h: Vec<f64> = pb.bodies.iter().flat_map(|b| b.mode_loads(lam)).collect();
-    let lt = load_terms(&pb.pairs, &local, &ubar, &tbar, h, lam);
+    let lt = load_terms(&pb.pairs, &contact, &ubar, &tbar, h, lam);
     let r = lcp_rhs(&lay, &pb.pairs, &lt, &vec![0.0; pb.pairs.len()]);
     (m, r, lay.groups())
 }

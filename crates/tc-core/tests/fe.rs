@@ -7,7 +7,7 @@ use common::{fix, nodes, temp, STEEL};
 use faer::Mat;
 use tc_core::body::{Bc, Body, BodySpec, Load};
 use tc_core::condensation::condense;
-use tc_core::element::{point, Shape, Q8};
+use tc_core::fe::element::{point, Shape, Q8};
 use tc_core::{ElementKind, Error, Material, Mesh, RigidMode};
 
 fn distorted(n: usize) -> Mesh {
@@ -55,7 +55,8 @@ fn patch_test_linear_displacement_and_temperature() {
     let c = mat.c_plane_strain();
     let eps = nalgebra::Vector3::new(2e-3, 1.5e-3, -0.5e-3 + 0.7e-3);
     let sig = c * eps;
-    let (st, q) = b.stresses(&f);
+    let rec = b.recover(&f);
+    let (st, q) = (rec.stress, rec.flux);
     for v in 0..mesh.n_nodes() {
         for i in 0..3 {
             assert!((st[v][i] - sig[i]).abs() < 1e-10 * sig.amax());
@@ -77,7 +78,7 @@ fn free_plate_under_uniform_temperature_rise() {
     let b = Body::new(s, true, &vec![false; mesh.n_nodes()]).unwrap();
     let f = b.solve(1.0, None, None);
     let e = (1.0 + STEEL.nu) * STEEL.alpha * dt;
-    let (st, _) = b.stresses(&f);
+    let st = b.recover(&f).stress;
     for (v, p) in mesh.coords().iter().enumerate() {
         assert!((f.u[2 * v] - e * p[0]).abs() < 1e-10 * e * 2.0, "u_x at node {v}");
         assert!((f.u[2 * v + 1] - e * p[1]).abs() < 1e-10 * e * 2.0);
@@ -128,8 +129,8 @@ fn manufactured_solution_converges_at_third_order() {
         for e in 0..m.n_elements() {
             let el = m.element(e);
             let x: [[f64; 2]; 8] = std::array::from_fn(|a| m.coords()[el[a]]);
-            for &(xi, wi) in tc_core::element::gauss_1d(4) {
-                for &(eta, wj) in tc_core::element::gauss_1d(4) {
+            for &(xi, wi) in tc_core::fe::element::gauss_1d(4) {
+                for &(eta, wj) in tc_core::fe::element::gauss_1d(4) {
                     let pt = point::<Q8, 8>(&x, xi, eta);
                     let (nsh, _) = <Q8 as Shape<8>>::eval(xi, eta);
                     let xp = (0..8).fold([0.0, 0.0], |s, a| [s[0] + nsh[a] * x[a][0], s[1] + nsh[a] * x[a][1]]);
@@ -146,7 +147,7 @@ fn manufactured_solution_converges_at_third_order() {
     assert!(rates.iter().all(|&r| r >= 2.8), "L2 rates {rates:?} (errors {errs:?})");
 }
 
-fn dense(a: &tc_core::assembly::Sparse) -> Mat<f64> {
+fn dense(a: &tc_core::fe::sparse::Sparse) -> Mat<f64> {
     let mut d = Mat::<f64>::zeros(a.nrows(), a.ncols());
     let sym = a.symbolic();
     for c in 0..a.ncols() {
@@ -193,9 +194,9 @@ fn condensation_matches_dense_inverse_and_superposition() {
     cn.iter().for_each(|&v| avoid[v] = true);
     let b = Body::new(s, true, &avoid).unwrap();
     let fl = condense(&b, &cn);
-    let free_u: Vec<usize> = (0..2 * mesh.n_nodes()).filter(|&d| b.mech.free[d] != usize::MAX).collect();
+    let free_u: Vec<usize> = (0..2 * mesh.n_nodes()).filter(|&d| b.mech.free[d].is_some()).collect();
     let th = b.therm.as_ref().unwrap();
-    let free_t: Vec<usize> = (0..mesh.n_nodes()).filter(|&d| th.free[d] != usize::MAX).collect();
+    let free_t: Vec<usize> = (0..mesh.n_nodes()).filter(|&d| th.free[d].is_some()).collect();
     let kuu_inv = inv(&restrict(&dense(&b.mech.k), &free_u, &free_u));
     let ktt_inv = inv(&restrict(&dense(&th.k), &free_t, &free_t));
     let kut = restrict(&dense(&b.kut), &free_u, &free_t);
@@ -237,7 +238,7 @@ fn condensation_matches_dense_inverse_and_superposition() {
 #[test]
 fn global_matrices_are_symmetric_psd_with_rigid_kernel() {
     let mesh = distorted(2);
-    let g = tc_core::assembly::assemble("b", &mesh, &STEEL, 3).unwrap();
+    let g = tc_core::fe::assembly::assemble("b", &mesh, &STEEL, 3).unwrap();
     let k = dense(&g.kuu);
     let t = dense(&g.ktt);
     let n = mesh.n_nodes();

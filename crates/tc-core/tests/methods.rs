@@ -5,8 +5,8 @@ mod common;
 
 use tc_core::body::{Bc, BodySpec, Load};
 use tc_core::contact::{NodeRef, Pair};
-use tc_core::increments::Status;
-use tc_core::penalty::PenaltyOptions;
+use tc_core::methods::penalty::PenaltyOptions;
+use tc_core::Status;
 use tc_core::{ElementKind, Error, Mesh, Method, Problem, RigidMode, SolveOptions};
 
 fn opts(method: Method) -> SolveOptions {
@@ -20,14 +20,14 @@ fn methods_agree_on_example1_mu_03() {
     for m in [Method::Staggered, Method::Penalty] {
         let s = e1.solve(0.3, 10, &opts(m)).unwrap();
         let (a, b) = (lemke.increments.last().unwrap(), s.increments.last().unwrap());
-        let (fa, fb): (f64, f64) = (a.p.iter().sum(), b.p.iter().sum());
+        let (fa, fb): (f64, f64) = (a.contact.normal_force.iter().sum(), b.contact.normal_force.iter().sum());
         assert!((fa - fb).abs() <= 0.01 * fa, "{m:?}: total normal force {fb} vs {fa}");
-        let differ = a.status.iter().zip(&b.status).filter(|(x, y)| x != y).count();
-        assert!(differ <= 1, "{m:?}: status {:?} vs {:?}", b.status, a.status);
+        let differ = a.contact.status.iter().zip(&b.contact.status).filter(|(x, y)| x != y).count();
+        assert!(differ <= 1, "{m:?}: status {:?} vs {:?}", b.contact.status, a.contact.status);
     }
     let pen = e1.solve(0.3, 10, &opts(Method::Penalty)).unwrap();
     let inc = pen.increments.last().unwrap();
-    assert!(inc.penetration > 0.0 && inc.penetration < 1e-6, "penetration {}", inc.penetration);
+    assert!(inc.contact.stats.penetration > 0.0 && inc.contact.stats.penetration < 1e-6, "penetration {}", inc.contact.stats.penetration);
 }
 
 #[test]
@@ -36,11 +36,14 @@ fn methods_agree_on_example2() {
     let lemke = e2.solve(0.1, 10, &opts(Method::Lemke)).unwrap();
     let stag = e2.solve(0.1, 10, &opts(Method::Staggered)).unwrap();
     for (a, b) in lemke.increments.iter().zip(&stag.increments) {
-        for i in 0..a.p.len() {
-            assert!((a.p[i] - b.p[i]).abs() <= 1e-6 * a.p.iter().fold(1.0f64, |m, v| m.max(*v)));
+        for i in 0..a.contact.normal_force.len() {
+            assert!(
+                (a.contact.normal_force[i] - b.contact.normal_force[i]).abs()
+                    <= 1e-6 * a.contact.normal_force.iter().fold(1.0f64, |m, v| m.max(*v))
+            );
         }
     }
-    assert!(stag.increments.iter().any(|i| i.iterations > 1), "closing pairs need status iterations");
+    assert!(stag.increments.iter().any(|i| i.contact.stats.iterations > 1), "closing pairs need status iterations");
 }
 
 /// Barber's paradox: a block heated on top, pressed on a rigid floor at 0 °C, held only by its contact.
@@ -87,12 +90,12 @@ fn soft_penalty_penetration_is_reported_and_bounded() {
     let soft =
         SolveOptions { method: Method::Penalty, penalty: PenaltyOptions { factor: 10.0, ..Default::default() }, ..Default::default() };
     let s = e1.solve(0.0, 10, &soft).unwrap();
-    let pen = s.increments.last().unwrap().penetration;
+    let pen = s.increments.last().unwrap().contact.stats.penetration;
     assert!(pen > 1e-5, "a soft penalty penetrates: {pen}");
     let strict = SolveOptions { penalty: PenaltyOptions { factor: 10.0, penetration_tol: Some(pen / 2.0), ..Default::default() }, ..soft };
     assert!(matches!(e1.solve(0.0, 10, &strict), Err(Error::Penetration { increment: 5 | 6, .. })), "penetration grows with the load");
     let stiff = e1.solve(0.0, 10, &opts(Method::Penalty)).unwrap();
     let lemke = e1.solve(0.0, 10, &opts(Method::Lemke)).unwrap();
     let (a, b) = (stiff.increments.last().unwrap(), lemke.increments.last().unwrap());
-    assert!(a.status.iter().zip(&b.status).all(|(x, y)| x == y || *y == Status::Stick));
+    assert!(a.contact.status.iter().zip(&b.contact.status).all(|(x, y)| x == y || *y == Status::Stick));
 }

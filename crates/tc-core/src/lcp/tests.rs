@@ -1,4 +1,5 @@
 use super::*;
+use faer::Mat;
 use proptest::prelude::*;
 
 fn mat(n: usize, v: &[f64]) -> Mat<f64> {

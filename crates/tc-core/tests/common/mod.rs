@@ -1,6 +1,8 @@
 //! The reference scenes of shared/scenes.md, built directly in Rust.
 #![allow(dead_code)]
 
+pub mod rng;
+
 use tc_core::body::{Bc, BodySpec, Load};
 use tc_core::contact::{NodeRef, Pair};
 use tc_core::{ElementKind, Material, Mesh, Problem, RigidMode};

@@ -9,43 +9,60 @@ use std::collections::HashSet;
 
 use faer::Mat;
 
-use crate::contact::Layout;
+use super::lemke::lcp_error;
+use super::{ContactMethod, Formulation, Step};
+use crate::contact::{ContactState, Status};
 use crate::error::{Error, Result};
-use crate::lcp::{self, BasisFactor, LcpOptions, LcpSolution};
+use crate::lcp::{self, BasisFactor, LcpFailure, LcpOptions, LcpSolution};
 
 /// The mechanical block of M, extracted and set up for the LCP once per solve
 /// (every status iteration of every increment reuses it).
-pub struct Staggered {
+pub struct Staggered<'f> {
+    form: &'f Formulation<'f>,
     n_mech: usize,
-    setup: lcp::Setup<'static>,
+    setup: std::result::Result<lcp::Setup<'static>, LcpFailure>,
+    options: LcpOptions,
+    warm_start: bool,
+    max_iter: usize,
+    /// The mechanical LCP's basis, carried between status iterations and increments.
+    basis: Option<BasisFactor>,
 }
 
-impl Staggered {
-    pub fn new(m: &Mat<f64>, lay: &Layout) -> std::result::Result<Self, lcp::LcpFailure> {
+impl<'f> Staggered<'f> {
+    pub fn new(form: &'f Formulation<'f>, options: &LcpOptions, warm_start: bool, max_iter: usize) -> Self {
+        let lay = &form.layout;
         let n_mech = lay.n() - lay.therm.len();
-        Ok(Staggered { n_mech, setup: lcp::Setup::owned(Mat::from_fn(n_mech, n_mech, |i, j| m[(i, j)]), &[])? })
+        let setup = lcp::Setup::owned(Mat::from_fn(n_mech, n_mech, |i, j| form.m[(i, j)]), &[]);
+        Staggered { form, n_mech, setup, options: options.clone(), warm_start, max_iter, basis: None }
     }
+}
 
+impl ContactMethod for Staggered<'_> {
+    fn solve(&mut self, step: &Step<'_>) -> Result<ContactState> {
+        let p = self.form.pairs.len();
+        let closed = step.prev.map_or(vec![false; p], |s| s.status.iter().map(|x| *x != Status::Open).collect());
+        if !self.warm_start {
+            self.basis = None;
+        }
+        let (sol, it) = self.iterate(step.increment, step.r, closed)?;
+        let mut st = self.form.state(&sol, step.lt, step.dt_prev);
+        st.stats.iterations = it;
+        Ok(st)
+    }
+}
+
+impl Staggered<'_> {
     /// One increment: `closed` is the starting status per pair (the previous
-    /// increment's); `warm` carries the mechanical LCP's basis between calls.
-    /// Returns the solution in the full layout and the number of status iterations.
-    #[allow(clippy::too_many_arguments)]
-    pub fn solve(
-        &self,
-        increment: usize,
-        m: &Mat<f64>,
-        r: &[f64],
-        lay: &Layout,
-        mut closed: Vec<bool>,
-        opt: &LcpOptions,
-        max_iter: usize,
-        warm: &mut Option<BasisFactor>,
-    ) -> Result<(LcpSolution, usize)> {
+    /// increment's). Returns the solution in the full layout and the number of
+    /// status iterations.
+    fn iterate(&mut self, increment: usize, r: &[f64], mut closed: Vec<bool>) -> Result<(LcpSolution, usize)> {
+        let (m, lay) = (&self.form.m, &self.form.layout);
+        let setup = self.setup.as_ref().map_err(|f| lcp_error(self.form, increment, f.clone()))?;
         let nm = self.n_mech;
         let h = lay.therm.len();
         let mut seen: HashSet<Vec<bool>> = HashSet::new();
         let mut pivots = 0;
-        for it in 1..=max_iter {
+        for it in 1..=self.max_iter {
             // thermal solve with the status fixed
             let c: Vec<usize> = (0..h).filter(|&j| closed[lay.therm[j]]).collect();
             let mut q = vec![0.0; h];
@@ -69,10 +86,10 @@ impl Staggered {
                     }
                 }
             }
-            let start = warm.as_ref().map_or(lcp::Start::Cold, lcp::Start::Factor);
-            let mut sol = self.setup.solve(&rm, start, opt).map_err(|failure| Error::Lcp { increment, failure, pairs: Vec::new() })?;
+            let start = self.basis.as_ref().map_or(lcp::Start::Cold, lcp::Start::Factor);
+            let mut sol = setup.solve(&rm, start, &self.options).map_err(|failure| Error::Lcp { increment, failure, pairs: Vec::new() })?;
             pivots += sol.pivots;
-            *warm = sol.factor.take();
+            self.basis = sol.factor.take();
             let new: Vec<bool> = (0..lay.p).map(|i| sol.basis[i]).collect();
             let thermal_same = lay.therm.iter().all(|&i| new[i] == closed[i]);
             if thermal_same {
@@ -114,6 +131,6 @@ impl Staggered {
             }
             closed = new;
         }
-        Err(Error::StatusOscillation { increment, iterations: max_iter, pairs: Vec::new() })
+        Err(Error::StatusOscillation { increment, iterations: self.max_iter, pairs: Vec::new() })
     }
 }

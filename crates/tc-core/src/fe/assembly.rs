@@ -2,26 +2,20 @@
 //! K_uu (2n×2n, eq 25), K_uθ (2n×n, eq 26), K_θθ (n×n, eq 27 without the
 //! convection term, which the boundary conditions add).
 
-use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use nalgebra::SVector;
 
-use crate::element::{element_matrices, stress_flux, Shape, Q4, Q8};
+use super::element::{element_matrices, stress_flux, Shape, Q4, Q8};
+use super::material::Material;
+use super::mesh::{ElementKind, Mesh};
+use super::sparse::Sparse;
 use crate::error::{Error, Result};
-use crate::material::Material;
-use crate::mesh::{ElementKind, Mesh};
-
-pub type Sparse = SparseColMat<usize, f64>;
 
 /// The assembled (unconstrained) matrices of a body.
 pub struct Global {
     pub kuu: Sparse,
     pub kut: Sparse,
     pub ktt: Sparse,
-}
-
-/// Builds a sparse matrix from triplets (duplicates are summed).
-pub fn sparse(nrows: usize, ncols: usize, t: &[Triplet<usize, usize, f64>]) -> Sparse {
-    SparseColMat::try_new_from_triplets(nrows, ncols, t).expect("triplet indices are in range by construction")
 }
 
 fn gather<const N: usize>(mesh: &Mesh, e: usize) -> [[f64; 2]; N] {

@@ -6,7 +6,7 @@
 
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
 
-use crate::material::Material;
+use super::material::Material;
 
 /// Gauss–Legendre points and weights on [-1, 1].
 pub fn gauss_1d(order: usize) -> &'static [(f64, f64)] {

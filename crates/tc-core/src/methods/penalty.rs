@@ -11,9 +11,9 @@ use std::collections::HashSet;
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::contact::{LoadTerms, Operators, Pair};
+use super::{ContactMethod, Formulation, Step};
+use crate::contact::{ContactState, Operators, SolveStats, Status};
 use crate::error::{Error, Result};
-use crate::increments::{ContactState, Status};
 use crate::lcp::StartKind;
 
 /// Penalty parameters. Unset stiffnesses are `factor` over the mean diagonal
@@ -52,22 +52,58 @@ pub fn stiffness(ops: &Operators, opt: &PenaltyOptions) -> (f64, f64, f64) {
     (opt.kn.unwrap_or(opt.factor / wn), opt.kt.unwrap_or(opt.factor / wt), opt.hc.unwrap_or(opt.factor / tt))
 }
 
-/// Inputs of one penalty increment.
-pub struct Step<'a> {
-    pub increment: usize,
-    pub ops: &'a Operators,
-    pub pairs: &'a [Pair],
-    pub lt: &'a LoadTerms,
+/// The penalty method for one friction coefficient.
+pub struct Penalty<'f> {
+    form: &'f Formulation<'f>,
+    options: PenaltyOptions,
+    max_iter: usize,
     /// Pairs with friction (μ > 0, tangential motion free).
-    pub friction: &'a [bool],
-    pub mu: f64,
-    pub dt_prev: &'a [f64],
-    pub s_prev: &'a [f64],
-    pub prev: Option<&'a [Status]>,
-    pub max_iter: usize,
+    friction: Vec<bool>,
 }
 
-pub fn solve(st: &Step<'_>, opt: &PenaltyOptions) -> Result<ContactState> {
+impl<'f> Penalty<'f> {
+    pub fn new(form: &'f Formulation<'f>, options: &PenaltyOptions, max_iter: usize) -> Self {
+        let mut friction = vec![false; form.pairs.len()];
+        form.layout.fric.iter().for_each(|&i| friction[i] = true);
+        Penalty { form, options: options.clone(), max_iter, friction }
+    }
+}
+
+impl ContactMethod for Penalty<'_> {
+    fn solve(&mut self, step: &Step<'_>) -> Result<ContactState> {
+        let zeros = vec![0.0; self.form.pairs.len()];
+        let inc = Increment {
+            increment: step.increment,
+            ops: self.form.ops,
+            pairs: self.form.pairs,
+            lt: step.lt,
+            friction: &self.friction,
+            mu: self.form.mu,
+            dt_prev: step.dt_prev,
+            s_prev: step.prev.map_or(&zeros, |s| &s.tangential_force),
+            prev: step.prev.map(|s| s.status.as_slice()),
+            max_iter: self.max_iter,
+        };
+        solve(&inc, &self.options)
+    }
+}
+
+/// Inputs of one penalty increment.
+struct Increment<'a> {
+    increment: usize,
+    ops: &'a Operators,
+    pairs: &'a [crate::contact::Pair],
+    lt: &'a crate::contact::LoadTerms,
+    /// Pairs with friction (μ > 0, tangential motion free).
+    friction: &'a [bool],
+    mu: f64,
+    dt_prev: &'a [f64],
+    s_prev: &'a [f64],
+    prev: Option<&'a [Status]>,
+    max_iter: usize,
+}
+
+fn solve(st: &Increment<'_>, opt: &PenaltyOptions) -> Result<ContactState> {
     let ops = st.ops;
     let p = st.pairs.len();
     let nm = ops.a.ncols();
@@ -170,23 +206,8 @@ pub fn solve(st: &Step<'_>, opt: &PenaltyOptions) -> Result<ContactState> {
             let phi: Vec<f64> = (0..nm).map(|m| y[3 * p + m]).collect();
             let slip: Vec<f64> = (0..p).map(|i| delta[2 * i + 1] - st.dt_prev[i]).collect();
             let dscale = delta.iter().fold(1e-300f64, |a, d| a.max(d.abs()));
-            let status: Vec<Status> = (0..p)
-                .map(|i| {
-                    if !closed[i] {
-                        Status::Open
-                    } else if st.friction[i] {
-                        if stick[i] {
-                            Status::Stick
-                        } else {
-                            Status::Slip
-                        }
-                    } else if st.mu > 0.0 || slip[i].abs() <= 1e-12 * dscale {
-                        Status::Stick
-                    } else {
-                        Status::Slip
-                    }
-                })
-                .collect();
+            let status: Vec<Status> =
+                (0..p).map(|i| Status::classify(closed[i], st.friction[i].then_some(!stick[i]), slip[i], st.mu, dscale)).collect();
             let penetration = gap.iter().fold(0.0f64, |a, g| a.max(-g));
             let elastic_slip = (0..p).filter(|&i| status[i] == Status::Stick && st.friction[i]).fold(0.0f64, |a, i| a.max(slip[i].abs()));
             if let Some(tol) = opt.penetration_tol {
@@ -195,24 +216,26 @@ pub fn solve(st: &Step<'_>, opt: &PenaltyOptions) -> Result<ContactState> {
                     return Err(Error::Penetration { increment: st.increment, pair, penetration, tolerance: tol });
                 }
             }
-            let violations = (0..p).filter(|&i| closed[i] && ops.thermal[i] && q[i] < 0.0).collect();
+            let heat_reversed = (0..p).filter(|&i| closed[i] && ops.thermal[i] && q[i] < 0.0).collect();
             return Ok(ContactState {
-                p: pv,
-                s,
-                q,
+                normal_force: pv,
+                tangential_force: s,
+                heat_flow: q,
                 phi,
                 gap,
                 slip,
                 delta_t: (0..p).map(|i| delta[2 * i + 1]).collect(),
                 status,
-                pivots: 0,
-                restarts: 0,
-                start: StartKind::Cold,
-                residual: res,
-                violations,
-                iterations: it,
-                penetration,
-                elastic_slip,
+                heat_reversed,
+                stats: SolveStats {
+                    pivots: 0,
+                    restarts: 0,
+                    start: StartKind::Cold,
+                    residual: res,
+                    iterations: it,
+                    penetration,
+                    elastic_slip,
+                },
             });
         }
         let key: Vec<u8> =

@@ -203,6 +203,17 @@ impl Mesh {
         Mesh::new(coords, kind, elements, b)
     }
 
+    /// Bytes that [`Mesh::rectangle`] (with its validation) needs for `nx × ny`
+    /// elements, estimated before anything is allocated.
+    pub fn rectangle_bytes(nx: usize, ny: usize, kind: ElementKind) -> f64 {
+        let s = if kind == ElementKind::Q8 { 2.0 } else { 1.0 };
+        let grid = (s * nx as f64 + 1.0) * (s * ny as f64 + 1.0);
+        let elements = nx as f64 * ny as f64;
+        // grid ids; coordinates and validation copies per node; connectivity and
+        // the edge map per element
+        8.0 * grid + 40.0 * grid + elements * (8.0 * kind.nodes() as f64 + 4.0 * 48.0)
+    }
+
     pub fn kind(&self) -> ElementKind {
         self.kind
     }
@@ -288,12 +299,6 @@ impl Mesh {
             }
         }
         m
-    }
-
-    /// Characteristic size: diagonal of the bounding box.
-    pub fn size(&self) -> f64 {
-        let all: Vec<usize> = (0..self.n_nodes()).collect();
-        bbox_diag(&self.coords, &all)
     }
 }
 

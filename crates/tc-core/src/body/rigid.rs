@@ -3,50 +3,10 @@
 //! that the stiffness can be factorised; the modes' amplitudes φ then enter the
 //! LCP as unknowns (eqs 45–49).
 
-use std::fmt;
-
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{Error, Result};
-
-/// In-plane rigid-body motion.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum RigidMode {
-    /// Translation along x.
-    Tx,
-    /// Translation along y.
-    Ty,
-    /// Rotation about z (scaled by the body size, so all modes are O(1)).
-    Rz,
-}
-
-impl RigidMode {
-    pub const ALL: [RigidMode; 3] = [RigidMode::Tx, RigidMode::Ty, RigidMode::Rz];
-    pub fn name(self) -> &'static str {
-        match self {
-            RigidMode::Tx => "tx",
-            RigidMode::Ty => "ty",
-            RigidMode::Rz => "rz",
-        }
-    }
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "tx" => Ok(RigidMode::Tx),
-            "ty" => Ok(RigidMode::Ty),
-            "rz" => Ok(RigidMode::Rz),
-            _ => Err(Error::Input { what: format!("unknown rigid-body mode '{s}' (expected tx, ty or rz)") }),
-        }
-    }
-    fn index(self) -> usize {
-        self as usize
-    }
-}
-
-impl fmt::Display for RigidMode {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
+use crate::mode::RigidMode;
 
 /// The three rigid modes of a node set: value of mode `m` at DOF (node, comp).
 #[derive(Debug, Clone)]
@@ -117,13 +77,7 @@ pub fn supports(body: &str, coords: &[[f64; 2]], constrained: &[bool], declared:
                 continue;
             }
             let p = coords[dof / 2];
-            let full = modes.row(p, dof % 2);
-            let mut v: Vec<f64> = d.iter().map(|&i| full[i]).collect();
-            for b in &basis {
-                let dot: f64 = v.iter().zip(b).map(|(x, y)| x * y).sum();
-                v.iter_mut().zip(b).for_each(|(x, y)| *x -= dot * y);
-            }
-            let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let (_, norm) = orthogonal_part(&modes, p, dof % 2, &d, &basis);
             let dist = ((p[0] - ac[0]).powi(2) + (p[1] - ac[1]).powi(2)).sqrt() / modes.scale;
             // independence first, then keep away from contact nodes
             let score = norm * if avoid[dof / 2] { 0.5 } else { 1.0 } + 1e-3 * dist;
@@ -134,17 +88,24 @@ pub fn supports(body: &str, coords: &[[f64; 2]], constrained: &[bool], declared:
         let Some((_, dof)) = best else {
             return Err(Error::FreeRigidModes { body: body.to_string(), modes: "modes that no support can remove".into() });
         };
-        let full = modes.row(coords[dof / 2], dof % 2);
-        let mut v: Vec<f64> = d.iter().map(|&i| full[i]).collect();
-        for b in &basis {
-            let dot: f64 = v.iter().zip(b).map(|(x, y)| x * y).sum();
-            v.iter_mut().zip(b).for_each(|(x, y)| *x -= dot * y);
-        }
-        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let (v, norm) = orthogonal_part(&modes, coords[dof / 2], dof % 2, &d, &basis);
         basis.push(v.iter().map(|x| x / norm).collect());
         chosen.push(dof);
     }
     Ok(chosen)
+}
+
+/// The declared components `d` of the modes at DOF (p, comp), minus their
+/// projection on the orthonormal `basis` (one Gram–Schmidt step), and its norm.
+fn orthogonal_part(modes: &Modes, p: [f64; 2], comp: usize, d: &[usize], basis: &[Vec<f64>]) -> (Vec<f64>, f64) {
+    let full = modes.row(p, comp);
+    let mut v: Vec<f64> = d.iter().map(|&i| full[i]).collect();
+    for b in basis {
+        let dot: f64 = v.iter().zip(b).map(|(x, y)| x * y).sum();
+        v.iter_mut().zip(b).for_each(|(x, y)| *x -= dot * y);
+    }
+    let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    (v, norm)
 }
 
 #[cfg(test)]

@@ -1,0 +1,121 @@
+//! What defines a body: its mesh, material, boundary conditions (eqs 7–11)
+//! and declared rigid-body modes, validated before anything is assembled.
+
+use crate::error::{check_finite, Error, Result};
+use crate::fe::material::Material;
+use crate::fe::mesh::Mesh;
+use crate::mode::RigidMode;
+
+/// A load value as a function of the load factor λ ∈ [0, 1]: `constant + ramped·λ`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Load {
+    pub constant: f64,
+    pub ramped: f64,
+}
+
+impl Load {
+    pub fn new(value: f64, ramp: bool) -> Self {
+        if ramp {
+            Load { constant: 0.0, ramped: value }
+        } else {
+            Load { constant: value, ramped: 0.0 }
+        }
+    }
+    pub fn at(&self, lam: f64) -> f64 {
+        self.constant + self.ramped * lam
+    }
+    pub fn is_zero(&self) -> bool {
+        self.constant == 0.0 && self.ramped == 0.0
+    }
+}
+
+/// A boundary condition. Node lists are mesh node indices; edge-based loads name a boundary.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Bc {
+    /// u_comp = value on the nodes (comp 0 = x, 1 = y) (eq 7).
+    Displacement { nodes: Vec<usize>, comp: usize, value: Load },
+    /// θ = value on the nodes (eq 9).
+    Temperature { nodes: Vec<usize>, value: Load },
+    /// Traction (t_x, t_y) on a boundary, N/mm² (eq 8).
+    Traction { boundary: String, tx: Load, ty: Load },
+    /// Normal pressure on a boundary (positive pushes into the body).
+    Pressure { boundary: String, p: Load },
+    /// Heat flux into the body, W/mm² (eq 10).
+    HeatFlux { boundary: String, q: Load },
+    /// Convection h·(θ − T∞) out of the body (eqs 11, 19, 27).
+    Convection { boundary: String, h: f64, t_inf: Load },
+}
+
+/// Everything that defines a body.
+#[derive(Debug, Clone)]
+pub struct BodySpec {
+    pub name: String,
+    pub mesh: Mesh,
+    pub material: Material,
+    /// Gauss order per direction; `None` = the element's full integration.
+    pub gauss: Option<usize>,
+    pub bcs: Vec<Bc>,
+    /// Rigid-body motions the supports leave free (eq 1).
+    pub free_modes: Vec<RigidMode>,
+}
+
+impl BodySpec {
+    pub fn new(name: &str, mesh: Mesh, material: Material) -> Self {
+        BodySpec { name: name.to_string(), mesh, material, gauss: None, bcs: Vec::new(), free_modes: Vec::new() }
+    }
+
+    /// Validates material, loads, node indices; cheap, before any assembly.
+    pub fn validate(&self) -> Result<()> {
+        self.material.validate(&self.name)?;
+        if let Some(g) = self.gauss {
+            if !(1..=4).contains(&g) {
+                return Err(Error::Input { what: format!("body '{}': Gauss order {g} not in 1..=4", self.name) });
+            }
+        }
+        let nn = self.mesh.n_nodes();
+        for (i, bc) in self.bcs.iter().enumerate() {
+            let what = format!("body '{}': boundary condition {i}", self.name);
+            let (nodes, vals): (Option<&Vec<usize>>, Vec<f64>) = match bc {
+                Bc::Displacement { nodes, comp, value } => {
+                    if *comp > 1 {
+                        return Err(Error::Input { what: format!("{what}: displacement component {comp} (expected 0 or 1)") });
+                    }
+                    (Some(nodes), vec![value.constant, value.ramped])
+                }
+                Bc::Temperature { nodes, value } => (Some(nodes), vec![value.constant, value.ramped]),
+                Bc::Traction { boundary, tx, ty } => {
+                    self.mesh.boundary(&self.name, boundary)?;
+                    (None, vec![tx.constant, tx.ramped, ty.constant, ty.ramped])
+                }
+                Bc::Pressure { boundary, p } | Bc::HeatFlux { boundary, q: p } => {
+                    self.mesh.boundary(&self.name, boundary)?;
+                    (None, vec![p.constant, p.ramped])
+                }
+                Bc::Convection { boundary, h, t_inf } => {
+                    self.mesh.boundary(&self.name, boundary)?;
+                    if !(*h >= 0.0) {
+                        return Err(Error::Input { what: format!("{what}: convection coefficient h = {h} must be >= 0") });
+                    }
+                    (None, vec![*h, t_inf.constant, t_inf.ramped])
+                }
+            };
+            check_finite(&what, &vals)?;
+            if let Some(nodes) = nodes {
+                if let Some(&n) = nodes.iter().find(|&&n| n >= nn) {
+                    return Err(Error::Input { what: format!("{what}: node {n} out of range ({nn} nodes)") });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// True when some thermal load of this body is non-zero.
+    pub fn has_thermal_load(&self) -> bool {
+        self.bcs.iter().any(|bc| match bc {
+            Bc::Temperature { value, .. } => !value.is_zero(),
+            Bc::HeatFlux { q, .. } => !q.is_zero(),
+            Bc::Convection { h, t_inf, .. } => *h > 0.0 && !t_inf.is_zero(),
+            _ => false,
+        })
+    }
+}

@@ -1,0 +1,148 @@
+//! The LCP of eqs 55–62 (with the corrections of docs/formulation.md §6):
+//! M from the contact operators, once per friction coefficient, and r from
+//! the load terms, once per increment.
+
+use faer::Mat;
+
+use super::layout::Layout;
+use super::operators::Operators;
+use super::pair::{ContactNodes, Pair};
+
+/// M of eq 60 for friction coefficient μ, derived column by column from the
+/// affine map w → (P, S, Q, φ): S = T⁺ − μP on friction pairs (eq 40), φ = φ⁺ − φ⁻.
+pub fn lcp_matrix(ops: &Operators, lay: &Layout, mu: f64) -> Mat<f64> {
+    let n = lay.n();
+    let p = lay.p;
+    let f = lay.fric.len();
+    let nm = lay.n_modes;
+    let mut m = Mat::<f64>::zeros(n, n);
+    let mut fpos = vec![None; p];
+    for (j, &i) in lay.fric.iter().enumerate() {
+        fpos[i] = Some(j);
+    }
+    // the rows' response to a unit change dF (2p) of the pair forces
+    let put_force_column = |m: &mut Mat<f64>, col: usize, df: &[(usize, f64)]| {
+        for i in 0..p {
+            let dn: f64 = df.iter().map(|&(k, v)| ops.w[(2 * i, k)] * v).sum();
+            m[(i, col)] -= dn; // D_n = D_n⁰ − δ_n
+        }
+        for (j, &i) in lay.fric.iter().enumerate() {
+            let dt: f64 = df.iter().map(|&(k, v)| ops.w[(2 * i + 1, k)] * v).sum();
+            m[(p + j, col)] += dt; // D_T⁺ = δ_t − δ_t,prev + D_T⁻
+        }
+        for md in 0..nm {
+            let e: f64 = df.iter().map(|&(k, v)| ops.a[(k, md)] * v).sum();
+            m[(p + 2 * f + md, col)] -= e; // V⁺ = −(Aᵀ F + h)
+            m[(p + 2 * f + nm + md, col)] += e; // V⁻ = Aᵀ F + h
+        }
+    };
+    for i in 0..p {
+        // P_i: F_(i,n) = −P_i, and S_i = T⁺_i − μ P_i on friction pairs
+        let mut df = vec![(2 * i, -1.0)];
+        if let Some(j) = fpos[i] {
+            df.push((2 * i + 1, -mu));
+            m[(p + f + j, i)] += 2.0 * mu; // T⁻ = 2μP − T⁺ (eqs 40, 41)
+        }
+        put_force_column(&mut m, i, &df);
+    }
+    for (j, &i) in lay.fric.iter().enumerate() {
+        put_force_column(&mut m, lay.tplus(j), &[(2 * i + 1, 1.0)]);
+        m[(p + f + j, lay.tplus(j))] -= 1.0;
+        m[(p + j, lay.sminus(j))] += 1.0;
+    }
+    for md in 0..nm {
+        for i in 0..p {
+            m[(i, lay.phi(md))] -= ops.a[(2 * i, md)];
+            m[(i, lay.phi(md) + nm)] += ops.a[(2 * i, md)];
+        }
+        for (j, &i) in lay.fric.iter().enumerate() {
+            m[(p + j, lay.phi(md))] += ops.a[(2 * i + 1, md)];
+            m[(p + j, lay.phi(md) + nm)] -= ops.a[(2 * i + 1, md)];
+        }
+    }
+    for (jq, &iq) in lay.therm.iter().enumerate() {
+        let col = lay.q(jq);
+        for i in 0..p {
+            m[(i, col)] -= ops.c[(2 * i, iq)];
+        }
+        for (j, &i) in lay.fric.iter().enumerate() {
+            m[(p + j, col)] += ops.c[(2 * i + 1, iq)];
+        }
+        for (jr, &ir) in lay.therm.iter().enumerate() {
+            m[(lay.q(jr), col)] = ops.t[(ir, iq)];
+        }
+    }
+    m
+}
+
+/// Load terms of one increment: c (2p), c_θ (p), h (modes).
+pub struct LoadTerms {
+    pub c: Vec<f64>,
+    pub c_theta: Vec<f64>,
+    pub h: Vec<f64>,
+}
+
+/// r of eq 61, corrected (formulation.md §6, items 1–3): D_n⁰ − c_n; c_t − δ_t,prev; 0; −h; h; c_θ.
+pub fn lcp_rhs(lay: &Layout, pairs: &[Pair], lt: &LoadTerms, dt_prev: &[f64]) -> Vec<f64> {
+    let p = lay.p;
+    let f = lay.fric.len();
+    let nm = lay.n_modes;
+    let mut r = vec![0.0; lay.n()];
+    for i in 0..p {
+        r[i] = pairs[i].gap0 - lt.c[2 * i];
+    }
+    for (j, &i) in lay.fric.iter().enumerate() {
+        r[p + j] = lt.c[2 * i + 1] - dt_prev[i];
+    }
+    for md in 0..nm {
+        r[p + 2 * f + md] = -lt.h[md];
+        r[p + 2 * f + nm + md] = lt.h[md];
+    }
+    for (j, &i) in lay.therm.iter().enumerate() {
+        r[lay.q(j)] = lt.c_theta[i];
+    }
+    // Entries at the round-off level of their block are zero in exact arithmetic
+    // (e.g. the tangential row of an open pair at rest): left as ±1e-19 they
+    // would be data for the LCP, whose solution is then judged relative to them.
+    let amax = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, |a, x| a.max(x.abs()));
+    let dscale = amax(&mut lt.c.iter().copied().chain(pairs.iter().map(|q| q.gap0)).chain(dt_prev.iter().copied()));
+    let tscale = amax(&mut lt.c_theta.iter().copied());
+    let hscale = amax(&mut lt.h.iter().copied());
+    for (i, v) in r.iter_mut().enumerate() {
+        let scale = if i < p + 2 * f {
+            dscale
+        } else if i < p + 2 * f + 2 * nm {
+            hscale
+        } else {
+            tscale
+        };
+        if v.abs() <= 1e-13 * scale {
+            *v = 0.0;
+        }
+    }
+    r
+}
+
+/// c and c_θ from each body's contact-node values ū, θ̄ (eqs 35, 37), in the
+/// order of `contact.nodes`; `h` is the free modes' external load.
+pub fn load_terms(pairs: &[Pair], contact: &ContactNodes, ubar: &[Vec<f64>], tbar: &[Vec<f64>], h: Vec<f64>, lam: f64) -> LoadTerms {
+    let p = pairs.len();
+    let mut c = vec![0.0; 2 * p];
+    let mut ct = vec![0.0; p];
+    for (i, q) in pairs.iter().enumerate() {
+        let fr = [q.normal, q.tangent()];
+        for (s, sg) in q.sides() {
+            let l = contact.local(s);
+            for (al, e) in fr.iter().enumerate() {
+                c[2 * i + al] += sg * (e[0] * ubar[s.body][2 * l] + e[1] * ubar[s.body][2 * l + 1]);
+            }
+            ct[i] += sg * tbar[s.body][l];
+        }
+        if q.b.is_none() {
+            if let Some(t) = q.rigid_temperature {
+                ct[i] -= t.at(lam);
+            }
+        }
+    }
+    LoadTerms { c, c_theta: ct, h }
+}

@@ -1,0 +1,9 @@
+//! Finite elements of one body: meshes ([`mesh`]), the thermo-elastic material
+//! ([`material`]), element matrices ([`element`]) and their global assembly
+//! into sparse matrices ([`assembly`], [`sparse`]).
+
+pub mod assembly;
+pub mod element;
+pub mod material;
+pub mod mesh;
+pub mod sparse;

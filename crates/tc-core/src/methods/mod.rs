@@ -1,0 +1,34 @@
+//! Methods that solve one increment's contact conditions, behind one trait
+//! (docs/methods.md): the paper's paired LCP by Lemke's method ([`lemke`]),
+//! the staggered thermal/mechanical iteration ([`staggered`]) and the
+//! penalty method ([`penalty`]). Each is built once per friction coefficient
+//! (from a [`Formulation`]) and then called once per increment; whatever it
+//! carries between increments (an LCP basis, say) stays inside it.
+
+pub mod lemke;
+pub mod penalty;
+pub mod staggered;
+
+use crate::contact::{ContactState, LoadTerms};
+use crate::error::Result;
+
+pub use crate::contact::Formulation;
+
+/// One increment's data, the same for every method.
+pub struct Step<'a> {
+    /// 1-based increment number (for error messages).
+    pub increment: usize,
+    pub lt: &'a LoadTerms,
+    /// r of eq 61 for this increment.
+    pub r: &'a [f64],
+    /// δ_t at the end of the previous increment.
+    pub dt_prev: &'a [f64],
+    /// The previous increment's state; `None` at the first increment.
+    pub prev: Option<&'a ContactState>,
+}
+
+/// A solution method of the contact conditions.
+pub trait ContactMethod {
+    /// The contact state of one increment.
+    fn solve(&mut self, step: &Step<'_>) -> Result<ContactState>;
+}

@@ -1,0 +1,95 @@
+//! Solver options: plain data with defaults and one validator that every
+//! entry point uses (the bindings, and through them the scene loader).
+
+use crate::error::{Error, Result};
+use crate::lcp::LcpOptions;
+use crate::methods::penalty::PenaltyOptions;
+
+/// Solution method of the contact conditions (docs/methods.md).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Method {
+    /// The paper's paired LCP, modified Lemke (the default).
+    #[default]
+    Lemke,
+    /// "Zigzag": thermal solve with the contact status fixed, then the
+    /// mechanical LCP, until the status repeats.
+    Staggered,
+    /// Penalty normal and tangential stiffness, regularised Coulomb friction,
+    /// thermal conductance switched by the status; semi-smooth Newton.
+    Penalty,
+}
+
+impl Method {
+    pub const ALL: [Method; 3] = [Method::Lemke, Method::Staggered, Method::Penalty];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Lemke => "lemke",
+            Method::Staggered => "staggered",
+            Method::Penalty => "penalty",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<Self> {
+        Method::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| Error::Option {
+            key: "method",
+            value: format!("'{s}'"),
+            expected: "lemke, staggered or penalty",
+        })
+    }
+}
+
+/// Options of a solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolveOptions {
+    pub method: Method,
+    pub lcp: LcpOptions,
+    /// Warm-start each increment from the previous basis.
+    pub warm_start: bool,
+    /// Enforce the pairing constraint (P with Q, D_n with Θ). Off only to
+    /// demonstrate what goes wrong without it.
+    pub pairing: bool,
+    /// Iteration limit of the staggered and penalty methods.
+    pub max_iterations: usize,
+    pub penalty: PenaltyOptions,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        SolveOptions {
+            method: Method::Lemke,
+            lcp: LcpOptions::default(),
+            warm_start: true,
+            pairing: true,
+            max_iterations: 50,
+            penalty: Default::default(),
+        }
+    }
+}
+
+impl SolveOptions {
+    /// Checks every value; the error names the option.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |key: &'static str, v: f64, expected: &'static str| Error::Option { key, value: format!("{v}"), expected };
+        let positive = |key, v: f64| if v > 0.0 && v.is_finite() { Ok(()) } else { Err(bad(key, v, "finite and > 0")) };
+        positive("verify_tol", self.lcp.verify_tol)?;
+        positive("penalty_factor", self.penalty.factor)?;
+        for (key, v) in
+            [("kn", self.penalty.kn), ("kt", self.penalty.kt), ("hc", self.penalty.hc), ("penetration_tol", self.penalty.penetration_tol)]
+        {
+            if let Some(v) = v {
+                positive(key, v)?;
+            }
+        }
+        if self.lcp.max_pivots == Some(0) {
+            return Err(Error::Option { key: "max_pivots", value: "0".into(), expected: ">= 1" });
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::Option { key: "max_iterations", value: "0".into(), expected: ">= 1" });
+        }
+        if self.lcp.refactor_every == 0 {
+            return Err(Error::Option { key: "refactor_every", value: "0".into(), expected: ">= 1" });
+        }
+        Ok(())
+    }
+}

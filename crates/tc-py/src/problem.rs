@@ -1,0 +1,221 @@
+//! `Problem`: bodies plus contact pairs. Set up once (assembly, factorisation,
+//! condensation) and solved per friction coefficient. The bodies are held by
+//! reference: a body changed after it joined sets the problem up again.
+//! Safe to share between threads: set-up is serialised by a lock taken
+//! without the GIL, solves of a set-up problem run concurrently.
+
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use tc_core::body::{BodySpec, Load};
+use tc_core::contact::{NodeRef, Pair};
+use tc_core::Problem as CoreProblem;
+
+use crate::body::Body;
+use crate::convert;
+use crate::errors::{guarded, input, ContactError};
+use crate::options;
+use crate::solution::solution_dict;
+
+fn contact_err(s: String) -> PyErr {
+    ContactError::new_err(format!("add_pairs: {s}"))
+}
+
+/// What the lock guards: the pairs and the set-up problem with the body
+/// revisions it was built from.
+struct State {
+    pairs: Vec<Pair>,
+    built: Option<(Arc<CoreProblem>, Vec<u64>)>,
+}
+
+/// Bodies plus node-to-node contact pairs; ``setup`` factorises and condenses
+/// once, ``solve`` runs the load increments for one friction coefficient.
+#[pyclass(module = "thermocontact._core", frozen)]
+pub struct Problem {
+    bodies: Vec<Py<Body>>,
+    memory_limit_mb: f64,
+    state: Mutex<State>,
+}
+
+impl Problem {
+    fn lock(&self) -> MutexGuard<'_, State> {
+        // a panic inside the core is caught and reported; the state stays usable
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// The current specs and revisions of the bodies (needs the GIL).
+    fn snapshot(&self, py: Python<'_>) -> (Vec<BodySpec>, Vec<u64>) {
+        self.bodies
+            .iter()
+            .map(|b| {
+                let b = b.borrow(py);
+                (b.spec.clone(), b.revision)
+            })
+            .unzip()
+    }
+
+    /// The set-up problem, built anew when a pair was added or a body changed.
+    fn built(&self, py: Python<'_>) -> PyResult<Arc<CoreProblem>> {
+        let (specs, revisions) = self.snapshot(py);
+        let lim = self.memory_limit_mb;
+        guarded(py, move || {
+            let mut st = self.lock();
+            if let Some((pb, rev)) = &st.built {
+                if *rev == revisions {
+                    return Ok(pb.clone());
+                }
+            }
+            let pb = Arc::new(CoreProblem::new(specs, st.pairs.clone(), lim)?);
+            st.built = Some((pb.clone(), revisions));
+            Ok(pb)
+        })
+    }
+}
+
+#[pymethods]
+impl Problem {
+    #[new]
+    #[pyo3(signature = (bodies, memory_limit_mb=2048.0))]
+    fn new(bodies: Vec<Py<Body>>, memory_limit_mb: f64) -> PyResult<Self> {
+        if !(memory_limit_mb > 0.0) {
+            return Err(input(format!("memory_limit_mb = {memory_limit_mb} must be > 0")));
+        }
+        Ok(Problem { bodies, memory_limit_mb, state: Mutex::new(State { pairs: Vec::new(), built: None }) })
+    }
+
+    /// Pairs between body1's nodes and body2's (or a rigid fixed body when
+    /// body2 is None). normals (p,2) or one (2,) for all: outward unit normal of
+    /// body1 at each pair; gaps (p,) or one value, mm. Array-likes are accepted.
+    /// Q is the heat flowing from body 1 into body 2 (either sign).
+    #[pyo3(signature = (body1, nodes1, body2, nodes2, normals, gaps, rigid_temperature=None, rigid_temperature_ramp=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_pairs(
+        &self,
+        py: Python<'_>,
+        body1: usize,
+        nodes1: &Bound<'_, PyAny>,
+        body2: Option<usize>,
+        nodes2: Option<&Bound<'_, PyAny>>,
+        normals: &Bound<'_, PyAny>,
+        gaps: &Bound<'_, PyAny>,
+        rigid_temperature: Option<f64>,
+        rigid_temperature_ramp: bool,
+    ) -> PyResult<()> {
+        let n1 = convert::indices(nodes1, "nodes1", contact_err)?;
+        let p = n1.len();
+        // a single normal or gap is broadcast to every pair
+        let nrv = convert::floats(normals, &[p, 2], "normals", contact_err)?;
+        let g = convert::floats(gaps, &[p], "gaps", contact_err)?;
+        let n2: Option<Vec<usize>> = nodes2.map(|a| convert::indices(a, "nodes2", contact_err)).transpose()?;
+        if body2.is_some() != n2.is_some() || n2.as_ref().is_some_and(|v| v.len() != p) {
+            return Err(contact_err("body2 and nodes2 must be given together, with one node per pair".into()));
+        }
+        if body2.is_some() && rigid_temperature.is_some() {
+            return Err(contact_err("rigid_temperature applies to a rigid body (body2=None) only".into()));
+        }
+        let new: Vec<Pair> = (0..p)
+            .map(|i| Pair {
+                a: NodeRef { body: body1, node: n1[i] },
+                b: match (&body2, &n2) {
+                    (Some(b), Some(v)) => Some(NodeRef { body: *b, node: v[i] }),
+                    _ => None,
+                },
+                normal: [nrv[2 * i], nrv[2 * i + 1]],
+                gap0: g[i],
+                rigid_temperature: rigid_temperature.map(|t| Load::new(t, rigid_temperature_ramp)),
+            })
+            .collect();
+        py.detach(|| {
+            let mut st = self.lock();
+            st.pairs.extend(new);
+            st.built = None;
+        });
+        Ok(())
+    }
+
+    /// Number of contact pairs.
+    #[getter]
+    fn n_pairs(&self, py: Python<'_>) -> usize {
+        py.detach(|| self.lock().pairs.len())
+    }
+
+    /// Whether the problem solves for temperature (sets the problem up).
+    #[getter]
+    fn thermal(&self, py: Python<'_>) -> PyResult<bool> {
+        Ok(self.built(py)?.thermal)
+    }
+
+    /// Assemble, factorise, condense (again only if something changed);
+    /// returns the stage timings in seconds (assembly, factorization, condensation).
+    fn setup<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let pb = self.built(py)?;
+        let t = &pb.setup_timings;
+        let d = PyDict::new(py);
+        d.set_item("assembly", t.assembly)?;
+        d.set_item("factorization", t.factorization)?;
+        d.set_item("condensation", t.condensation)?;
+        Ok(d)
+    }
+
+    /// Solve the load increments k = 1..increments (load factor k/increments)
+    /// for friction coefficient ``mu``.
+    ///
+    /// Options, as keywords or in the ``options`` dict: method ("lemke" |
+    /// "staggered" | "penalty"), max_pivots (int), max_restarts (int),
+    /// warm_start (bool, True), pairing (bool, True), verify_tol (float, 1e-9),
+    /// max_iterations (int, 50: staggered/penalty), penalty_factor (float,
+    /// 1e4), kn, kt, hc (explicit penalty stiffnesses), penetration_tol (mm).
+    /// Unknown or invalid options raise InputError naming the option.
+    /// Returns a dict: see thermocontact.results for the keys.
+    #[pyo3(signature = (mu, increments, options=None, *, method=None, max_pivots=None, max_restarts=None, warm_start=None,
+        pairing=None, verify_tol=None, max_iterations=None, penalty_factor=None, kn=None, kt=None, hc=None, penetration_tol=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn solve<'py>(
+        &self,
+        py: Python<'py>,
+        mu: f64,
+        increments: i64,
+        options: Option<&Bound<'py, PyDict>>,
+        method: Option<Bound<'py, PyAny>>,
+        max_pivots: Option<Bound<'py, PyAny>>,
+        max_restarts: Option<Bound<'py, PyAny>>,
+        warm_start: Option<Bound<'py, PyAny>>,
+        pairing: Option<Bound<'py, PyAny>>,
+        verify_tol: Option<Bound<'py, PyAny>>,
+        max_iterations: Option<Bound<'py, PyAny>>,
+        penalty_factor: Option<Bound<'py, PyAny>>,
+        kn: Option<Bound<'py, PyAny>>,
+        kt: Option<Bound<'py, PyAny>>,
+        hc: Option<Bound<'py, PyAny>>,
+        penetration_tol: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        if increments < 1 {
+            return Err(input(format!("increments = {increments} must be >= 1")));
+        }
+        let kwargs = [
+            ("method", method),
+            ("max_pivots", max_pivots),
+            ("max_restarts", max_restarts),
+            ("warm_start", warm_start),
+            ("pairing", pairing),
+            ("verify_tol", verify_tol),
+            ("max_iterations", max_iterations),
+            ("penalty_factor", penalty_factor),
+            ("kn", kn),
+            ("kt", kt),
+            ("hc", hc),
+            ("penetration_tol", penetration_tol),
+        ];
+        let opt = options::parse(options, &kwargs)?;
+        let pb = self.built(py)?;
+        let pb2 = pb.clone();
+        let sol = guarded(py, move || pb2.solve(mu, increments as usize, &opt))?;
+        solution_dict(py, &pb, &sol)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        format!("Problem({} bodies, {} pairs)", self.bodies.len(), self.n_pairs(py))
+    }
+}
