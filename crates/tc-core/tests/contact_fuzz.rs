@@ -189,7 +189,8 @@ fn contact_fuzz_frictional_and_thermal_survey() {
 }
 
 /// Writes the increment-1 LCP (M, r, groups) of the seeds in `TC_DUMP_SEEDS`
-/// (comma-separated, frictional non-thermal scenes) to `TC_DUMP_DIR/lcp_<seed>.txt`
+/// (comma-separated, frictional non-thermal scenes) to `TC_DUMP_DIR/lcp_<seed>.lcp`
+/// (the corpus format of `tc_core::lcp::text`)
 /// for an independent check (benchmarks/lcp_milp.py solves them as a MILP):
 /// `TC_DUMP_SEEDS=6,22 cargo test -p tc-core --test contact_fuzz dump_lcps -- --ignored`.
 #[test]
@@ -202,18 +203,26 @@ fn dump_lcps() {
         let s = scene(seed, false, thermal);
         let pb = problem(&s);
         let (m, r, groups) = first_lcp(&pb, &s);
-        let n = r.len();
-        let mut text = format!("{n} {}\n", groups.len());
-        for i in 0..n {
-            text += &(0..n).map(|j| format!("{:e}", m[(i, j)])).collect::<Vec<_>>().join(" ");
-            text += "\n";
-        }
-        text += &r.iter().map(|v| format!("{v:e}")).collect::<Vec<_>>().join(" ");
-        text += "\n";
-        for (a, b) in groups {
-            text += &format!("{a} {b}\n");
-        }
-        std::fs::write(format!("{dir}/lcp_{seed}.txt"), text).unwrap();
+        let expect = match lcp::solve(&Lcp { m: &m, r: &r, groups: &groups }, None, &LcpOptions::default()) {
+            Ok(_) => "solved".to_string(),
+            Err(f) => format!("failure {}", failure_kind(&f)),
+        };
+        let what = format!("contact_fuzz scene seed {seed} ({}), increment-1 LCP", if thermal { "thermal" } else { "frictional" });
+        let text = lcp::text::write(&m, &r, &groups, &expect, &[&what]);
+        std::fs::write(format!("{dir}/lcp_{seed}.lcp"), text).unwrap();
+    }
+}
+
+fn failure_kind(f: &lcp::LcpFailure) -> &'static str {
+    use lcp::LcpFailure::*;
+    match f {
+        RayTermination { .. } => "ray",
+        PivotLimit { .. } => "pivot-limit",
+        Cycling { .. } => "cycling",
+        RestartLimit { .. } => "restart-limit",
+        SingularSwap { .. } => "singular-swap",
+        Input { .. } => "input",
+        Verification { .. } => "verification",
     }
 }
 

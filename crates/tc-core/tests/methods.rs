@@ -3,11 +3,9 @@
 
 mod common;
 
-use tc_core::body::{Bc, BodySpec, Load};
-use tc_core::contact::{NodeRef, Pair};
 use tc_core::methods::penalty::PenaltyOptions;
 use tc_core::Status;
-use tc_core::{ElementKind, Error, Mesh, Method, Problem, RigidMode, SolveOptions};
+use tc_core::{ElementKind, Error, Method, SolveOptions};
 
 fn opts(method: Method) -> SolveOptions {
     SolveOptions { method, ..Default::default() }
@@ -46,30 +44,9 @@ fn methods_agree_on_example2() {
     assert!(stag.increments.iter().any(|i| i.contact.stats.iterations > 1), "closing pairs need status iterations");
 }
 
-/// Barber's paradox: a block heated on top, pressed on a rigid floor at 0 °C, held only by its contact.
-fn heated_block() -> Problem {
-    let mesh = Mesh::rectangle(0.0, 10.0, 0.0, 5.0, 4, 2, 1.0, 1.0, ElementKind::Q8).unwrap();
-    let mut s = BodySpec::new("block", mesh, common::STEEL);
-    common::fix(&mut s, "left", 0);
-    s.free_modes = vec![RigidMode::Ty];
-    s.bcs.push(Bc::Pressure { boundary: "top".into(), p: Load::new(5.0, true) });
-    common::temp(&mut s, "top", Load::new(100.0, true));
-    let pairs = common::nodes(&s.mesh, "bottom")
-        .iter()
-        .map(|&v| Pair {
-            a: NodeRef { body: 0, node: v },
-            b: None,
-            normal: [0.0, -1.0],
-            gap0: 0.0,
-            rigid_temperature: Some(Load::new(0.0, false)),
-        })
-        .collect();
-    Problem::new(vec![s], pairs, 1024.0).unwrap()
-}
-
 #[test]
 fn each_method_fails_loudly_where_no_steady_state_exists() {
-    let pb = heated_block();
+    let pb = common::barber_block();
     match pb.solve(0.0, 1, &opts(Method::Lemke)) {
         Err(Error::Lcp { increment: 1, .. }) => {}
         other => panic!("lemke: {:?}", other.map(|_| ())),

@@ -165,18 +165,18 @@ impl Mesh {
         let (gxn, gyn) = (s * nx + 1, s * ny + 1);
         // grid position -> coordinate; mid positions sit at element mid-points
         let pos = |v: &[f64], i: usize| if i % s == 0 { v[i / s] } else { 0.5 * (v[i / s] + v[i / s + 1]) };
-        let mut id = vec![usize::MAX; gxn * gyn];
+        let mut id: Vec<Option<usize>> = vec![None; gxn * gyn];
         let mut coords = Vec::new();
         for j in 0..gyn {
             for i in 0..gxn {
                 if q8 && i % 2 == 1 && j % 2 == 1 {
                     continue; // serendipity: no centre node
                 }
-                id[j * gxn + i] = coords.len();
+                id[j * gxn + i] = Some(coords.len());
                 coords.push([pos(&xs, i), pos(&ys, j)]);
             }
         }
-        let g = |i: usize, j: usize| id[j * gxn + i];
+        let g = |i: usize, j: usize| id[j * gxn + i].expect("a grid node");
         let mut elements = Vec::with_capacity(nx * ny * kind.nodes());
         for ej in 0..ny {
             for ei in 0..nx {

@@ -11,8 +11,6 @@
 
 use faer::Mat;
 
-const NONE: usize = usize::MAX;
-
 /// Stored entries (n·k) from which a pivot's sweep is split over two threads:
 /// below, a thread's start-up costs more than it saves.
 const PARALLEL_MIN: usize = 1 << 20;
@@ -65,7 +63,7 @@ struct Sweep<'a> {
     p: usize,
     piv: f64,
     alpha: &'a [f64],
-    skip: usize,
+    skip: Option<usize>,
     a1: Vec<f64>,
     a2: Vec<f64>,
 }
@@ -97,7 +95,7 @@ impl Sweep<'_> {
             let s = first + j;
             let c1 = if y1.is_some() { self.a1[s] } else { 0.0 };
             let c2 = if y2.is_some() { self.a2[s] } else { 0.0 };
-            let upd = s != self.skip;
+            let upd = self.skip != Some(s);
             let br = if upd { col[self.p] / self.piv } else { 0.0 };
             match (c1 != 0.0, c2 != 0.0, br != 0.0) {
                 (false, false, true) => col.iter_mut().zip(self.alpha).for_each(|(b, a)| *b -= a * br),
@@ -148,13 +146,20 @@ pub(super) enum Column {
     Dense(Vec<f64>),
 }
 
+/// How one column of B⁻¹ is held.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Held {
+    /// The slack of this row is basic at `pos`: the column is e_pos.
+    Unit { pos: usize },
+    /// The column is stored in `slot`.
+    Stored { slot: usize },
+}
+
 #[derive(Debug, Clone)]
 pub(super) struct SlackInverse {
     n: usize,
-    /// Slot of row c's stored column of B⁻¹, or NONE when a basic slack covers row c.
-    slot: Vec<usize>,
-    /// Basis position of the slack covering row c (valid when `slot[c] == NONE`).
-    pos: Vec<usize>,
+    /// How column c of B⁻¹ is held: as e_pos (a basic slack covers row c) or stored.
+    cols: Vec<Held>,
     /// Row of each slot.
     row: Vec<usize>,
     /// Slot-major storage, n numbers per slot.
@@ -164,7 +169,7 @@ pub(super) struct SlackInverse {
 impl SlackInverse {
     /// The all-slack basis, slack c at position c.
     pub fn identity(n: usize) -> Self {
-        SlackInverse { n, slot: vec![NONE; n], pos: (0..n).collect(), row: Vec::new(), data: Vec::new() }
+        SlackInverse { n, cols: (0..n).map(|pos| Held::Unit { pos }).collect(), row: Vec::new(), data: Vec::new() }
     }
 
     fn col(&self, s: usize) -> &[f64] {
@@ -174,9 +179,9 @@ impl SlackInverse {
     /// B⁻¹ a: O(n·k).
     pub fn ftran(&self, a: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; self.n];
-        for c in 0..self.n {
-            if self.slot[c] == NONE {
-                out[self.pos[c]] += a[c];
+        for (c, h) in self.cols.iter().enumerate() {
+            if let Held::Unit { pos } = *h {
+                out[pos] += a[c];
             }
         }
         let terms: Vec<(&[f64], f64)> =
@@ -187,21 +192,21 @@ impl SlackInverse {
 
     /// Column c of B⁻¹ (B⁻¹ e_c): O(n).
     pub fn column(&self, c: usize) -> Vec<f64> {
-        match self.slot[c] {
-            NONE => {
+        match self.cols[c] {
+            Held::Unit { pos } => {
                 let mut e = vec![0.0; self.n];
-                e[self.pos[c]] = 1.0;
+                e[pos] = 1.0;
                 e
             }
-            s => self.col(s).to_vec(),
+            Held::Stored { slot } => self.col(slot).to_vec(),
         }
     }
 
     /// (B⁻¹)_{i,c}.
     pub fn get(&self, i: usize, c: usize) -> f64 {
-        match self.slot[c] {
-            NONE => f64::from(u8::from(self.pos[c] == i)),
-            s => self.data[s * self.n + i],
+        match self.cols[c] {
+            Held::Unit { pos } => f64::from(u8::from(pos == i)),
+            Held::Stored { slot } => self.data[slot * self.n + i],
         }
     }
 
@@ -231,18 +236,22 @@ impl SlackInverse {
         let n = self.n;
         let piv = alpha[p];
         let mut ys: [Option<Vec<f64>>; 2] = [acc[0].map(|_| vec![0.0; n]), acc[1].map(|_| vec![0.0; n])];
-        for c in 0..n {
-            if self.slot[c] == NONE {
+        for (c, h) in self.cols.iter().enumerate() {
+            if let Held::Unit { pos } = *h {
                 for (y, a) in ys.iter_mut().zip(&acc) {
                     if let (Some(y), Some(a)) = (y.as_mut(), a) {
-                        y[self.pos[c]] += a[c];
+                        y[pos] += a[c];
                     }
                 }
             }
         }
-        let dropped = in_slack.map(|c| self.slot[c]);
+        // the stored column an entering slack drops (its row becomes covered)
+        let dropped = in_slack.map(|c| match self.cols[c] {
+            Held::Stored { slot } => slot,
+            Held::Unit { .. } => panic!("an entering slack's row is not covered"),
+        });
         let coef = |a: Option<&[f64]>| -> Vec<f64> { a.map_or_else(Vec::new, |a| self.row.iter().map(|&c| a[c]).collect()) };
-        let job = Sweep { n, p, piv, alpha, skip: dropped.unwrap_or(NONE), a1: coef(acc[0]), a2: coef(acc[1]) };
+        let job = Sweep { n, p, piv, alpha, skip: dropped, a1: coef(acc[0]), a2: coef(acc[1]) };
         let k = self.row.len();
         let [y1, y2] = &mut ys;
         let (mut y1, mut y2) = (y1.as_deref_mut(), y2.as_deref_mut());
@@ -267,26 +276,26 @@ impl SlackInverse {
         }
         if let Some(c) = in_slack {
             // the entering slack's column of B⁻¹ becomes e_p
-            let s = dropped.filter(|&s| s != NONE).expect("an entering slack's row is not covered");
+            let s = dropped.expect("set above");
             let last = self.row.len() - 1;
             if s != last {
                 self.data.copy_within(last * n..(last + 1) * n, s * n);
                 let moved = self.row[last];
                 self.row[s] = moved;
-                self.slot[moved] = s;
+                self.cols[moved] = Held::Stored { slot: s };
             }
             self.row.pop();
             self.data.truncate(last * n);
-            self.slot[c] = NONE;
-            self.pos[c] = p;
+            self.cols[c] = Held::Unit { pos: p };
         }
         if let Some(c) = out_slack {
             // the leaving slack's column of B⁻¹ was e_p; it becomes the eta column
-            debug_assert!(self.slot[c] == NONE && self.pos[c] == p);
-            self.slot[c] = self.row.len();
+            debug_assert!(self.cols[c] == Held::Unit { pos: p });
+            let slot = self.row.len();
+            self.cols[c] = Held::Stored { slot };
             self.row.push(c);
             self.data.extend(alpha.iter().map(|a| -a / piv));
-            self.data[self.slot[c] * n + p] = 1.0 / piv;
+            self.data[slot * n + p] = 1.0 / piv;
         }
         for y in ys.iter_mut().flatten() {
             let yp = y[p] / piv;
@@ -304,16 +313,16 @@ impl SlackInverse {
     /// positions) is inverted, and B⁻¹[:, R] = [G⁻¹ on N; −B[C, N]·G⁻¹ on the slacks].
     pub fn from_basis(n: usize, cols: &[Column]) -> Option<Self> {
         assert_eq!(cols.len(), n);
-        let mut slot = vec![NONE; n];
-        let mut pos = vec![NONE; n];
+        // basis position of the slack of each row, when basic
+        let mut pos: Vec<Option<usize>> = vec![None; n];
         let mut dense = Vec::new();
         for (k, c) in cols.iter().enumerate() {
             match c {
                 Column::Slack(c) => {
-                    if pos[*c] != NONE {
+                    if pos[*c].is_some() {
                         return None; // two slacks of one row
                     }
-                    pos[*c] = k;
+                    pos[*c] = Some(k);
                 }
                 Column::Dense(v) => {
                     debug_assert_eq!(v.len(), n);
@@ -321,7 +330,7 @@ impl SlackInverse {
                 }
             }
         }
-        let rows: Vec<usize> = (0..n).filter(|&c| pos[c] == NONE).collect();
+        let rows: Vec<usize> = (0..n).filter(|&c| pos[c].is_none()).collect();
         let k = rows.len();
         debug_assert_eq!(k, dense.len());
         let dcol = |j: usize| match &cols[dense[j]] {
@@ -343,7 +352,7 @@ impl SlackInverse {
             }
             use faer::linalg::solvers::DenseSolveCore;
             let h = lu.inverse();
-            let covered: Vec<usize> = (0..n).filter(|&c| pos[c] != NONE).collect();
+            let covered: Vec<usize> = (0..n).filter(|&c| pos[c].is_some()).collect();
             let bc = Mat::<f64>::from_fn(covered.len(), k, |i, j| dcol(j)[covered[i]]);
             let t = &bc * &h;
             for s in 0..k {
@@ -352,14 +361,15 @@ impl SlackInverse {
                     col[dense[j]] = h[(j, s)];
                 }
                 for (i, &c) in covered.iter().enumerate() {
-                    col[pos[c]] = -t[(i, s)];
+                    col[pos[c].expect("covered")] = -t[(i, s)];
                 }
             }
         }
-        for (s, &c) in rows.iter().enumerate() {
-            slot[c] = s;
+        let mut cols: Vec<Held> = pos.iter().map(|p| Held::Unit { pos: p.unwrap_or(0) }).collect();
+        for (slot, &c) in rows.iter().enumerate() {
+            cols[c] = Held::Stored { slot };
         }
-        Some(SlackInverse { n, slot, pos, row: rows, data })
+        Some(SlackInverse { n, cols, row: rows, data })
     }
 }
 

@@ -46,27 +46,7 @@ impl Setup<'_> {
             }
             _ => {}
         }
-        // the LCP is homogeneous in (w, z, r): solving with r/‖r‖∞ makes every
-        // tolerance relative to O(1) values whatever the scale of the loads
-        let rs: Vec<f64> = r.iter().zip(&self.dr).map(|(a, b)| a * b).collect();
-        let rnorm = rs.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let rnorm = if rnorm > 0.0 { rnorm } else { 1.0 };
-        let nm = self.mech.len();
-        let mut st = State {
-            s: self,
-            rm: self.mech.iter().map(|&i| rs[i] / rnorm).collect(),
-            rf: self.fol.iter().map(|&i| rs[i] / rnorm).collect(),
-            m: Block::slacks(&self.mech),
-            f: Block::slacks(&self.fol),
-            v: vec![0.0; nm],
-            d: vec![0.0; nm],
-            pivots: 0,
-            restarts: 0,
-            max_restarts: opt.max_restarts.unwrap_or(4 * self.groups.len() + 10),
-            since_refactor: 0,
-            refactor_every: opt.refactor_every.max(1),
-            covering: 0,
-        };
+        let (mut st, rnorm) = self.state(r, opt);
         let target = Target { r, rnorm, verify_tol: opt.verify_tol, max_pivots: opt.max_pivots.unwrap_or(50 * n + 100) };
         let warm_ok = match start {
             Start::Cold => false,
@@ -100,6 +80,34 @@ impl Setup<'_> {
             }
         }
         Err(last.expect("at least one attempt"))
+    }
+}
+
+impl<'a> Setup<'a> {
+    /// The all-slack state for `r`, scaled by ‖D_r r‖∞ (returned): the LCP is
+    /// homogeneous in (w, z, r), so solving with r/‖r‖∞ makes every tolerance
+    /// relative to O(1) values whatever the scale of the loads.
+    pub(super) fn state(&self, r: &[f64], opt: &LcpOptions) -> (State<'_, 'a>, f64) {
+        let rs: Vec<f64> = r.iter().zip(&self.dr).map(|(a, b)| a * b).collect();
+        let rnorm = rs.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let rnorm = if rnorm > 0.0 { rnorm } else { 1.0 };
+        let nm = self.mech.len();
+        let st = State {
+            s: self,
+            rm: self.mech.iter().map(|&i| rs[i] / rnorm).collect(),
+            rf: self.fol.iter().map(|&i| rs[i] / rnorm).collect(),
+            m: Block::slacks(&self.mech),
+            f: Block::slacks(&self.fol),
+            v: vec![0.0; nm],
+            d: vec![0.0; nm],
+            pivots: 0,
+            restarts: 0,
+            max_restarts: opt.max_restarts.unwrap_or(4 * self.groups.len() + 10),
+            since_refactor: 0,
+            refactor_every: opt.refactor_every.max(1),
+            covering: 0,
+        };
+        (st, rnorm)
     }
 }
 
@@ -192,30 +200,7 @@ impl State<'_, '_> {
             return Err(LcpFailure::PivotLimit { pivots: self.pivots });
         }
         let nm = self.m.x.len();
-        // covering vector: d̃ > 0 in basis coordinates, d = B_mm·d̃; d̃ = 1 first,
-        // other positive vectors when a cold start retries after a ray
-        let xmax = self.m.x.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-        let dt: Vec<f64> = (0..nm)
-            .map(|k| match self.covering {
-                0 => 1.0,
-                1 => 1.0 + (-self.m.x[k]).max(0.0) / xmax,
-                c => {
-                    // deterministic pseudo-random weights in [0.5, 1.5)
-                    let h =
-                        (k as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(u64::from(c).wrapping_mul(0xBF58_476D_1CE4_E5B9));
-                    0.5 + ((h >> 11) as f64) / ((1u64 << 53) as f64)
-                }
-            })
-            .collect();
-        let mut d = vec![0.0; nm];
-        for (k, &v) in self.m.basic.iter().enumerate() {
-            match v {
-                Var::Z(i) => d[self.s.loc[i]] += dt[k],
-                Var::W(i) => d.iter_mut().zip(col_slice(&self.s.mm, self.s.loc[i])).for_each(|(di, ai)| *di -= dt[k] * ai),
-                Var::Z0 => unreachable!("a phase starts from a complementary basis"),
-            }
-        }
-        self.d = d;
+        let dt = self.covering_vector();
         // z0 enters: the lexicographically most negative row leaves
         let mut alpha: Vec<f64> = dt.iter().map(|v| -v).collect();
         let mut row = None;
@@ -279,6 +264,36 @@ impl State<'_, '_> {
             };
             row = r;
         }
+    }
+
+    /// The covering vector of a phase: d̃ > 0 in basis coordinates (d̃ = 1
+    /// first, other positive vectors when a cold start retries after a ray);
+    /// sets d = B_mm·d̃, z0's column, and returns d̃.
+    fn covering_vector(&mut self) -> Vec<f64> {
+        let nm = self.m.x.len();
+        let xmax = self.m.x.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        let dt: Vec<f64> = (0..nm)
+            .map(|k| match self.covering {
+                0 => 1.0,
+                1 => 1.0 + (-self.m.x[k]).max(0.0) / xmax,
+                c => {
+                    // deterministic pseudo-random weights in [0.5, 1.5)
+                    let h =
+                        (k as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(u64::from(c).wrapping_mul(0xBF58_476D_1CE4_E5B9));
+                    0.5 + ((h >> 11) as f64) / ((1u64 << 53) as f64)
+                }
+            })
+            .collect();
+        let mut d = vec![0.0; nm];
+        for (k, &v) in self.m.basic.iter().enumerate() {
+            match v {
+                Var::Z(i) => d[self.s.loc[i]] += dt[k],
+                Var::W(i) => d.iter_mut().zip(col_slice(&self.s.mm, self.s.loc[i])).for_each(|(di, ai)| *di -= dt[k] * ai),
+                Var::Z0 => unreachable!("a phase starts from a complementary basis"),
+            }
+        }
+        self.d = d;
+        dt
     }
 
     /// Drops z0 from the basis in favour of the driving variable, leaving a complementary basis.

@@ -43,6 +43,7 @@ mod inverse;
 mod lemke;
 mod pivoting;
 pub mod setup;
+pub mod text;
 pub mod verify;
 mod warm;
 

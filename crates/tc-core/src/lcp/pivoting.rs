@@ -127,3 +127,93 @@ impl State<'_, '_> {
         self.m.x[k] < -1e-11 * self.m.inv.row_abs_dot(k, b)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use faer::Mat;
+
+    use super::super::api::{LcpOptions, Var};
+    use super::super::setup::Setup;
+
+    fn m3() -> Mat<f64> {
+        Mat::from_fn(3, 3, |i, j| if i == j { 2.0 } else { 0.5 })
+    }
+
+    #[test]
+    fn ratio_test_takes_the_smallest_ratio_over_positive_entries() {
+        let m = m3();
+        let s = Setup::new(&m, &[]).unwrap();
+        let (mut st, _) = s.state(&[1.0, 1.0, 1.0], &LcpOptions::default());
+        st.m.x = vec![1.0, 2.0, 0.5];
+        // the negative entry (ratio −0.5) and the zero entry are not candidates
+        assert_eq!(st.ratio_test(&[1.0, 4.0, -1.0]), Some(1));
+        assert_eq!(st.ratio_test(&[-1.0, 0.0, -2.0]), None, "no positive entry: a ray");
+        // a value carried at round-off below 0 is read as 0
+        st.m.x = vec![1.0, -1e-17, 0.5];
+        assert_eq!(st.ratio_test(&[1.0, 1.0, 1.0]), Some(1));
+    }
+
+    #[test]
+    fn ties_are_broken_lexicographically_then_in_favour_of_z0() {
+        let m = m3();
+        let s = Setup::new(&m, &[]).unwrap();
+        let (mut st, _) = s.state(&[1.0, 1.0, 1.0], &LcpOptions::default());
+        st.m.x = vec![1.0, 2.0, 3.0];
+        let alpha = [1.0, 2.0, 0.0];
+        // rows 0 and 1 tie at ratio 1; (B⁻¹ row)/α: (1, 0, 0) against (0, ½, 0): row 1 is smaller
+        assert!(st.lex_less(1, 2.0, 0, 1.0));
+        assert!(!st.lex_less(0, 1.0, 1, 2.0));
+        assert_eq!(st.ratio_test(&alpha), Some(1));
+        // Bullet's rule: the artificial variable leaves when it is among the tied rows
+        st.m.basic[0] = Var::Z0;
+        assert_eq!(st.ratio_test(&alpha), Some(0));
+    }
+
+    #[test]
+    fn feasibility_is_judged_against_each_rows_round_off() {
+        let m = m3();
+        let s = Setup::new(&m, &[]).unwrap();
+        let (mut st, _) = s.state(&[1.0, 1.0, 1.0], &LcpOptions::default());
+        st.m.x = vec![-1e-14, 1.0, 1.0];
+        assert!(st.feasible(), "−1e-14 is round-off of an O(1) row");
+        st.m.x = vec![-1e-3, 1.0, 1.0];
+        assert!(!st.feasible());
+    }
+
+    #[test]
+    fn a_pivot_keeps_the_basis_consistent() {
+        let m = m3();
+        let s = Setup::new(&m, &[]).unwrap();
+        let (mut st, _) = s.state(&[-1.0, 0.5, 0.25], &LcpOptions::default());
+        st.solve_x();
+        let alpha = st.alpha_m(Var::W(0));
+        let [y, _] = st.pivot_m(0, &alpha, Var::W(0), [Some(&[1.0, 2.0, 3.0]), None]);
+        assert_eq!(st.m.basic[0], Var::W(0));
+        assert_eq!(st.pivots, 1);
+        assert!(st.residual_m().iter().all(|v| v.abs() < 1e-14), "r − B x = {:?}", st.residual_m());
+        assert!(!st.inverse_drifted());
+        // the accumulated vector is B⁻¹ b for the new basis
+        let y = y.unwrap();
+        let direct = st.m.inv.ftran(&[1.0, 2.0, 3.0]);
+        assert!(y.iter().zip(&direct).all(|(a, b)| (a - b).abs() < 1e-14));
+    }
+
+    #[test]
+    fn a_pairing_swap_moves_the_follower_and_reports_its_load() {
+        // leader 0 (P), follower 1 (Q): the follower row depends on the follower column only
+        let m = Mat::from_fn(2, 2, |i, j| [[2.0, 1.0], [0.0, -1.0]][i][j]);
+        let s = Setup::new(&m, &[(0, 1)]).unwrap();
+        let (mut st, _) = s.state(&[-1.0, 0.5], &LcpOptions::default());
+        st.solve_x();
+        assert_eq!(st.f.basic, vec![Var::Z(1)]);
+        let dv = st.swap(0, true).unwrap().expect("the follower changes side");
+        assert_eq!(st.f.basic, vec![Var::W(1)]);
+        assert!(st.residual_f().iter().all(|v| v.abs() < 1e-14));
+        // the mechanical values move by −B_mm⁻¹ Δ(B_mf x_f)
+        let y = st.m.inv.ftran(&dv);
+        st.m.x.iter_mut().zip(y).for_each(|(x, d)| *x -= d);
+        assert!(st.residual_m().iter().all(|v| v.abs() < 1e-14));
+        // already on the leader's side: nothing to do
+        assert!(st.swap(0, true).unwrap().is_none());
+    }
+}

@@ -103,60 +103,107 @@ struct Increment<'a> {
     max_iter: usize,
 }
 
-fn solve(st: &Increment<'_>, opt: &PenaltyOptions) -> Result<ContactState> {
-    let ops = st.ops;
-    let p = st.pairs.len();
-    let nm = ops.a.ncols();
-    let n = 3 * p + nm;
-    let (kn, kt, hc) = stiffness(ops, opt);
-    // δ = J y + c with y = (P, S, Q, φ)
-    let jrow = |r: usize, col: usize| -> f64 {
+/// Which pairs are closed, which stick, and the slip direction of the others.
+#[derive(Clone, PartialEq)]
+struct ActiveSet {
+    closed: Vec<bool>,
+    stick: Vec<bool>,
+    sign: Vec<f64>,
+}
+
+impl ActiveSet {
+    /// The previous increment's status; at the first increment the pairs whose
+    /// gap under the external load alone is closed (a body held only by its
+    /// contacts has no solvable system with every pair open).
+    fn start(st: &Increment<'_>) -> Self {
+        let p = st.pairs.len();
+        ActiveSet {
+            closed: (0..p)
+                .map(|i| match st.prev {
+                    Some(s) => s[i] != Status::Open,
+                    None => st.pairs[i].gap0 - st.lt.c[2 * i] <= 0.0,
+                })
+                .collect(),
+            stick: (0..p).map(|i| st.prev.is_none_or(|s| s[i] != Status::Slip)).collect(),
+            sign: (0..p).map(|i| if st.s_prev[i] > 0.0 { 1.0 } else { -1.0 }).collect(),
+        }
+    }
+
+    /// The same set for the purpose of convergence: closed pairs agree, and
+    /// closed friction pairs agree on stick, or on slip and its direction.
+    fn settled(&self, new: &ActiveSet, friction: &[bool]) -> bool {
+        new.closed == self.closed
+            && (0..self.closed.len()).all(|i| {
+                !self.closed[i] || !friction[i] || (new.stick[i] == self.stick[i] && (self.stick[i] || new.sign[i] == self.sign[i]))
+            })
+    }
+
+    fn key(&self) -> Vec<u8> {
+        (0..self.closed.len())
+            .map(|i| u8::from(self.closed[i]) | (u8::from(self.stick[i]) << 1) | (u8::from(self.sign[i] > 0.0) << 2))
+            .collect()
+    }
+}
+
+/// The linear system of an active set in y = (P, S, Q, φ), with δ = J y + c.
+struct System<'a> {
+    st: &'a Increment<'a>,
+    k: (f64, f64, f64),
+}
+
+impl System<'_> {
+    fn p(&self) -> usize {
+        self.st.pairs.len()
+    }
+    fn n(&self) -> usize {
+        3 * self.p() + self.st.ops.a.ncols()
+    }
+    /// ∂δ_r / ∂y_col.
+    fn jrow(&self, r: usize, col: usize) -> f64 {
+        let (ops, p) = (self.st.ops, self.p());
         match col {
             c if c < p => -ops.w[(r, 2 * c)],
             c if c < 2 * p => ops.w[(r, 2 * (c - p) + 1)],
             c if c < 3 * p => ops.c[(r, c - 2 * p)],
             c => ops.a[(r, c - 3 * p)],
         }
-    };
-    // start from the previous status; at the first increment from the pairs whose
-    // gap under the external load alone is closed (a body held only by its
-    // contacts has no solvable system with every pair open)
-    let mut closed: Vec<bool> = (0..p)
-        .map(|i| match st.prev {
-            Some(s) => s[i] != Status::Open,
-            None => st.pairs[i].gap0 - st.lt.c[2 * i] <= 0.0,
-        })
-        .collect();
-    let mut stick: Vec<bool> = (0..p).map(|i| st.prev.is_none_or(|s| s[i] != Status::Slip)).collect();
-    let mut sign: Vec<f64> = (0..p).map(|i| if st.s_prev[i] > 0.0 { 1.0 } else { -1.0 }).collect();
-    let mut seen = HashSet::new();
-    for it in 1..=st.max_iter {
+    }
+    /// δ = J y + c.
+    fn delta(&self, y: &DVector<f64>) -> Vec<f64> {
+        let n = self.n();
+        (0..2 * self.p()).map(|r| self.st.lt.c[r] + (0..n).map(|col| self.jrow(r, col) * y[col]).sum::<f64>()).collect()
+    }
+    /// A y = b: P = k_n⟨−D_n⟩, S by the stick spring or ∓μP, Q = h_c Θ, modes in equilibrium.
+    fn assemble(&self, set: &ActiveSet) -> (DMatrix<f64>, DVector<f64>) {
+        let (st, ops, p, n) = (self.st, self.st.ops, self.p(), self.n());
+        let (kn, kt, hc) = self.k;
+        let nm = ops.a.ncols();
         let mut a = DMatrix::<f64>::zeros(n, n);
         let mut b = DVector::<f64>::zeros(n);
         for i in 0..p {
             let (ci, cn, ct) = (i, 2 * i, 2 * i + 1);
             a[(ci, i)] = 1.0;
-            if closed[i] {
+            if set.closed[i] {
                 for col in 0..n {
-                    a[(ci, col)] -= kn * jrow(cn, col);
+                    a[(ci, col)] -= kn * self.jrow(cn, col);
                 }
                 b[ci] = kn * (st.lt.c[cn] - st.pairs[i].gap0);
             }
             let rs = p + i;
             a[(rs, p + i)] = 1.0;
-            if closed[i] && st.friction[i] {
-                if stick[i] {
+            if set.closed[i] && st.friction[i] {
+                if set.stick[i] {
                     for col in 0..n {
-                        a[(rs, col)] += kt * jrow(ct, col);
+                        a[(rs, col)] += kt * self.jrow(ct, col);
                     }
                     b[rs] = st.s_prev[i] - kt * (st.lt.c[ct] - st.dt_prev[i]);
                 } else {
-                    a[(rs, i)] -= st.mu * sign[i];
+                    a[(rs, i)] -= st.mu * set.sign[i];
                 }
             }
             let rq = 2 * p + i;
             a[(rq, 2 * p + i)] = 1.0;
-            if closed[i] && ops.thermal[i] {
+            if set.closed[i] && ops.thermal[i] {
                 for j in 0..p {
                     a[(rq, 2 * p + j)] -= hc * ops.t[(i, j)];
                 }
@@ -171,81 +218,102 @@ fn solve(st: &Increment<'_>, opt: &PenaltyOptions) -> Result<ContactState> {
             }
             b[r] = -st.lt.h[m];
         }
+        (a, b)
+    }
+    /// The active set the solution δ calls for (the Coulomb return mapping).
+    fn next(&self, set: &ActiveSet, delta: &[f64], gap: &[f64]) -> ActiveSet {
+        let (st, p) = (self.st, self.p());
+        let (kn, kt, _) = self.k;
+        let closed: Vec<bool> = gap.iter().map(|g| *g < 0.0).collect();
+        let mut stick = set.stick.clone();
+        let mut sign = set.sign.clone();
+        for i in 0..p {
+            if closed[i] && st.friction[i] {
+                let trial = st.s_prev[i] - kt * (delta[2 * i + 1] - st.dt_prev[i]);
+                let pi = kn * (-gap[i]);
+                stick[i] = trial.abs() <= st.mu * pi;
+                // a slipping pair whose trial force reverses returns to stick first
+                // (flipping straight to the opposite slip makes the active set oscillate)
+                if set.closed[i] && !set.stick[i] && !stick[i] && trial.signum() != set.sign[i] {
+                    stick[i] = true;
+                }
+                if !stick[i] {
+                    sign[i] = trial.signum();
+                }
+            }
+        }
+        ActiveSet { closed, stick, sign }
+    }
+}
+
+fn solve(st: &Increment<'_>, opt: &PenaltyOptions) -> Result<ContactState> {
+    let sys = System { st, k: stiffness(st.ops, opt) };
+    let mut set = ActiveSet::start(st);
+    let mut seen = HashSet::new();
+    for it in 1..=st.max_iter {
+        let (a, b) = sys.assemble(&set);
         let y = a.clone().lu().solve(&b).ok_or_else(|| Error::NewtonDivergence {
             increment: st.increment,
             iterations: it,
             detail: "singular penalty system (a free rigid mode with no closed pair?)".into(),
         })?;
-        let delta: Vec<f64> = (0..2 * p).map(|r| st.lt.c[r] + (0..n).map(|col| jrow(r, col) * y[col]).sum::<f64>()).collect();
-        let gap: Vec<f64> = (0..p).map(|i| st.pairs[i].gap0 - delta[2 * i]).collect();
-        let new_closed: Vec<bool> = gap.iter().map(|g| *g < 0.0).collect();
-        let mut new_stick = stick.clone();
-        let mut new_sign = sign.clone();
-        for i in 0..p {
-            if new_closed[i] && st.friction[i] {
-                let trial = st.s_prev[i] - kt * (delta[2 * i + 1] - st.dt_prev[i]);
-                let pi = kn * (-gap[i]);
-                new_stick[i] = trial.abs() <= st.mu * pi;
-                // a slipping pair whose trial force reverses returns to stick first
-                // (flipping straight to the opposite slip makes the active set oscillate)
-                if closed[i] && !stick[i] && !new_stick[i] && trial.signum() != sign[i] {
-                    new_stick[i] = true;
-                }
-                if !new_stick[i] {
-                    new_sign[i] = trial.signum();
-                }
-            }
-        }
-        let same = new_closed == closed
-            && (0..p).all(|i| !closed[i] || !st.friction[i] || (new_stick[i] == stick[i] && (stick[i] || new_sign[i] == sign[i])));
-        if same {
+        let delta = sys.delta(&y);
+        let gap: Vec<f64> = (0..st.pairs.len()).map(|i| st.pairs[i].gap0 - delta[2 * i]).collect();
+        let new = sys.next(&set, &delta, &gap);
+        if set.settled(&new, st.friction) {
             let res = (&a * &y - &b).amax() / b.amax().max(1e-300);
-            let pv: Vec<f64> = (0..p).map(|i| y[i]).collect();
-            let s: Vec<f64> = (0..p).map(|i| y[p + i]).collect();
-            let q: Vec<f64> = (0..p).map(|i| y[2 * p + i]).collect();
-            let phi: Vec<f64> = (0..nm).map(|m| y[3 * p + m]).collect();
-            let slip: Vec<f64> = (0..p).map(|i| delta[2 * i + 1] - st.dt_prev[i]).collect();
-            let dscale = delta.iter().fold(1e-300f64, |a, d| a.max(d.abs()));
-            let status: Vec<Status> =
-                (0..p).map(|i| Status::classify(closed[i], st.friction[i].then_some(!stick[i]), slip[i], st.mu, dscale)).collect();
-            let penetration = gap.iter().fold(0.0f64, |a, g| a.max(-g));
-            let elastic_slip = (0..p).filter(|&i| status[i] == Status::Stick && st.friction[i]).fold(0.0f64, |a, i| a.max(slip[i].abs()));
-            if let Some(tol) = opt.penetration_tol {
-                if penetration > tol {
-                    let pair = (0..p).max_by(|&i, &j| (-gap[i]).total_cmp(&-gap[j])).unwrap_or(0);
-                    return Err(Error::Penetration { increment: st.increment, pair, penetration, tolerance: tol });
-                }
-            }
-            let heat_reversed = (0..p).filter(|&i| closed[i] && ops.thermal[i] && q[i] < 0.0).collect();
-            return Ok(ContactState {
-                normal_force: pv,
-                tangential_force: s,
-                heat_flow: q,
-                phi,
-                gap,
-                slip,
-                delta_t: (0..p).map(|i| delta[2 * i + 1]).collect(),
-                status,
-                heat_reversed,
-                stats: SolveStats {
-                    pivots: 0,
-                    restarts: 0,
-                    start: StartKind::Cold,
-                    residual: res,
-                    iterations: it,
-                    penetration,
-                    elastic_slip,
-                },
-            });
+            return state(st, &set, &y, delta, gap, res, it, opt);
         }
-        let key: Vec<u8> =
-            (0..p).map(|i| u8::from(new_closed[i]) | (u8::from(new_stick[i]) << 1) | (u8::from(new_sign[i] > 0.0) << 2)).collect();
-        if !seen.insert(key) {
+        if !seen.insert(new.key()) {
             return Err(Error::NewtonDivergence { increment: st.increment, iterations: it, detail: "the active set oscillates".into() });
         }
-        closed = new_closed;
-        stick = new_stick;
-        sign = new_sign;
+        set = new;
     }
     Err(Error::NewtonDivergence { increment: st.increment, iterations: st.max_iter, detail: "iteration limit".into() })
+}
+
+/// The contact state of a converged active set, with the method's own error
+/// measures; a penetration above `penetration_tol` is an error.
+#[allow(clippy::too_many_arguments)]
+fn state(
+    st: &Increment<'_>,
+    set: &ActiveSet,
+    y: &DVector<f64>,
+    delta: Vec<f64>,
+    gap: Vec<f64>,
+    res: f64,
+    it: usize,
+    opt: &PenaltyOptions,
+) -> Result<ContactState> {
+    let p = st.pairs.len();
+    let nm = st.ops.a.ncols();
+    let pv: Vec<f64> = (0..p).map(|i| y[i]).collect();
+    let s: Vec<f64> = (0..p).map(|i| y[p + i]).collect();
+    let q: Vec<f64> = (0..p).map(|i| y[2 * p + i]).collect();
+    let phi: Vec<f64> = (0..nm).map(|m| y[3 * p + m]).collect();
+    let slip: Vec<f64> = (0..p).map(|i| delta[2 * i + 1] - st.dt_prev[i]).collect();
+    let dscale = delta.iter().fold(1e-300f64, |a, d| a.max(d.abs()));
+    let status: Vec<Status> =
+        (0..p).map(|i| Status::classify(set.closed[i], st.friction[i].then_some(!set.stick[i]), slip[i], st.mu, dscale)).collect();
+    let penetration = gap.iter().fold(0.0f64, |a, g| a.max(-g));
+    let elastic_slip = (0..p).filter(|&i| status[i] == Status::Stick && st.friction[i]).fold(0.0f64, |a, i| a.max(slip[i].abs()));
+    if let Some(tol) = opt.penetration_tol {
+        if penetration > tol {
+            let pair = (0..p).max_by(|&i, &j| (-gap[i]).total_cmp(&-gap[j])).unwrap_or(0);
+            return Err(Error::Penetration { increment: st.increment, pair, penetration, tolerance: tol });
+        }
+    }
+    let heat_reversed = (0..p).filter(|&i| set.closed[i] && st.ops.thermal[i] && q[i] < 0.0).collect();
+    Ok(ContactState {
+        normal_force: pv,
+        tangential_force: s,
+        heat_flow: q,
+        phi,
+        gap,
+        slip,
+        delta_t: (0..p).map(|i| delta[2 * i + 1]).collect(),
+        status,
+        heat_reversed,
+        stats: SolveStats { pivots: 0, restarts: 0, start: StartKind::Cold, residual: res, iterations: it, penetration, elastic_slip },
+    })
 }

@@ -37,6 +37,18 @@ impl AffineLoads {
 impl Problem {
     /// Solves increments 1..=n at λ = k/n.
     pub fn solve(&self, mu: f64, n: usize, opt: &SolveOptions) -> Result<Solution> {
+        self.solve_observed(mu, n, opt, &mut |_, _, _| {})
+    }
+
+    /// [`Problem::solve`], showing `observe(k, formulation, r)` each
+    /// increment's LCP before it is solved (to store test problems, say).
+    pub fn solve_observed(
+        &self,
+        mu: f64,
+        n: usize,
+        opt: &SolveOptions,
+        observe: &mut dyn FnMut(usize, &Formulation<'_>, &[f64]),
+    ) -> Result<Solution> {
         if !(mu >= 0.0) || !mu.is_finite() {
             return Err(Error::Input { what: format!("friction coefficient mu = {mu} must be finite and >= 0") });
         }
@@ -77,6 +89,7 @@ impl Problem {
             if !self.modes.is_empty() {
                 self.check_equilibrium(k, mu, &lt.h)?;
             }
+            observe(k, &form, &r);
             let t2 = Instant::now();
             let state = method.solve(&Step { increment: k, lt: &lt, r: &r, dt_prev: &dt_prev, prev: prev.as_ref() })?;
             let lcp_seconds = t2.elapsed().as_secs_f64();

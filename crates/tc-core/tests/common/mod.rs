@@ -98,3 +98,25 @@ pub fn hertz(nx: usize, ny: usize, g: f64) -> Problem {
         .collect();
     Problem::new(vec![s], pairs, 4096.0).unwrap()
 }
+
+/// Barber's paradox: a block (10 × 5 mm, 4 × 2 Q8) heated on top, pressed on
+/// a rigid floor at 0 °C, held only by its contact: no steady state exists.
+pub fn barber_block() -> Problem {
+    let mesh = Mesh::rectangle(0.0, 10.0, 0.0, 5.0, 4, 2, 1.0, 1.0, ElementKind::Q8).unwrap();
+    let mut s = BodySpec::new("block", mesh, STEEL);
+    fix(&mut s, "left", 0);
+    s.free_modes = vec![RigidMode::Ty];
+    s.bcs.push(Bc::Pressure { boundary: "top".into(), p: Load::new(5.0, true) });
+    temp(&mut s, "top", Load::new(100.0, true));
+    let pairs = nodes(&s.mesh, "bottom")
+        .iter()
+        .map(|&v| Pair {
+            a: NodeRef { body: 0, node: v },
+            b: None,
+            normal: [0.0, -1.0],
+            gap0: 0.0,
+            rigid_temperature: Some(Load::new(0.0, false)),
+        })
+        .collect();
+    Problem::new(vec![s], pairs, 1024.0).unwrap()
+}
