@@ -21,7 +21,7 @@ from _common import ROOT, build_processes  # noqa: E402
 
 import thermocontact as tc  # noqa: E402
 from thermocontact import _core  # noqa: E402
-from thermocontact.build import build  # noqa: E402
+from thermocontact.build import build_problem  # noqa: E402
 from thermocontact.results import Results  # noqa: E402
 
 SCENES = Path(tc.__file__).resolve().parent / "scenes"
@@ -98,7 +98,7 @@ def timed_run(sc: tc.Scene, options: dict[str, Any] | None = None) -> Run:
     opts = sc.solver.options()
     opts.update(options or {})
     t0 = time.perf_counter()
-    built = build(sc)
+    built = build_problem(sc)
     t1 = time.perf_counter()
     setup = built.problem.setup()
     try:

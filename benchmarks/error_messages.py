@@ -17,7 +17,7 @@ import numpy as np
 
 import thermocontact as tc
 from thermocontact import _core as c
-from thermocontact.build import build
+from thermocontact.build import build_problem
 
 STEEL = dict(E=206e3, nu=0.3, k=0.052, alpha=1.7e-5)
 SCENE_STEEL = {"E": 206000.0, "nu": 0.3, "k": 0.052, "alpha": 1.7e-5}
@@ -165,7 +165,7 @@ def memory_dense():
 def memory_assembly():
     d = block_scene()
     d["bodies"]["plate"]["mesh"].update(nx=2000, ny=1000)
-    build(tc.Scene.from_dict(d, "block.toml"))
+    build_problem(tc.Scene.from_dict(d, "block.toml"))
 
 
 def lcp_input():

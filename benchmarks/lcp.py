@@ -52,10 +52,10 @@ MARK = "RESULT "
 # ------------------------------------------------------------------ problems
 def scene_problem(name: str):
     from thermocontact import load_scene
-    from thermocontact.build import build
+    from thermocontact.build import build_problem
 
     scene = load_scene(SCENES / f"{name}.toml")
-    built = build(scene)
+    built = build_problem(scene)
     return built.problem, scene.solver.options(), built.n_pairs, sum(b.mesh.n_nodes for b in built.bodies)
 
 

@@ -323,7 +323,7 @@ def run_case(seed: int, write_every: int = 29) -> dict:
     """Build and solve the scene of ``seed``; classify the outcome."""
     import thermocontact as tc
     from thermocontact import SceneError, ThermocontactError
-    from thermocontact.build import build
+    from thermocontact.build import build_problem
 
     d, meta = make_scene(seed)
     info: dict[str, Any] = {"seed": seed, "scene": _brief(meta), "thermal": meta["thermal"],
@@ -333,7 +333,7 @@ def run_case(seed: int, write_every: int = 29) -> dict:
     try:
         try:
             scene = tc.Scene.from_dict(d, f"soak-{seed}")
-            built = build(scene)  # for the pair normals and body sides the checks need
+            built = build_problem(scene)  # for the pair normals and body sides the checks need
             out = None
             if write_every and seed % write_every == 0:
                 tmp = Path(tempfile.mkdtemp(prefix="tc-soak-"))

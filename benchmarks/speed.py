@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 import thermocontact as tc
-from thermocontact.build import build
+from thermocontact.build import build_problem
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import cpu_model  # noqa: E402  (shared with the other benchmarks)
@@ -33,7 +33,7 @@ SCENES = Path(tc.__file__).resolve().parent / "scenes"
 
 def in_process(scene: str, mu: float, repeat: int) -> dict:
     sc = tc.load_scene(SCENES / scene)
-    b = build(sc)
+    b = build_problem(sc)
     t0 = time.perf_counter()
     setup = b.problem.setup()
     t_setup = time.perf_counter() - t0

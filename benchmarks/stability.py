@@ -42,7 +42,7 @@ import tempfile  # noqa: E402
 QUICK = Path(tempfile.gettempdir()) / "thermocontact_quick"
 
 from thermocontact import _core  # noqa: E402
-from thermocontact.build import build  # noqa: E402
+from thermocontact.build import build_problem  # noqa: E402
 
 MUS = (0.0, 0.1, 0.3, 0.5, 1.0, 2.0)
 INCS = (1, 2, 5, 10, 50)
@@ -65,7 +65,7 @@ SHORT = {"converged": "ok", "LcpRayTermination": "ray", "PivotLimit": "piv", "Cy
 def problem(name: str, r: int):
     if name == "barber":
         return S.barber_block(4 * r)
-    b = build(S.scene(name, r))
+    b = build_problem(S.scene(name, r))
     b.problem.setup()
     return b.problem
 
@@ -156,7 +156,7 @@ def degeneracy(gaps=(0.0, 1e-12, -1e-12, 1e-9), mus=(0.0, 0.3, 1.0), log=print) 
     rule resolves the degenerate pivots as a perturbation would."""
     out = []
     for g in gaps:
-        b = build(S.scene("example1", 1).with_values({"contact.pairs[0].gap": g}))
+        b = build_problem(S.scene("example1", 1).with_values({"contact.pairs[0].gap": g}))
         b.problem.setup()
         for mu in mus:
             try:

@@ -34,7 +34,7 @@ from thermocontact import (
     _core as c,
     run_scene,
 )
-from thermocontact.build import build
+from thermocontact.build import build_problem
 from thermocontact.cli import main
 from thermocontact.scene import MAX_INCREMENTS, Scene
 
@@ -275,7 +275,7 @@ def test_core_huge_increment_count_does_not_abort_the_process():
 def test_floating_body_without_declared_motion_names_body_and_mode():
     # only the top's y is held: x-translation is free and not declared
     d = block(displacement=[{"boundary": "top", "y": -0.02, "ramp": True}])
-    built = build(Scene.from_dict(d, "bad.toml"))
+    built = build_problem(Scene.from_dict(d, "bad.toml"))
     with pytest.raises(RigidBodyError) as e:
         built.problem.setup()
     msg = str(e.value)
@@ -401,7 +401,7 @@ def test_default_memory_limit_rejects_90_gb_before_allocating():
     # 20000 Q8 elements: 40001 contact nodes, ~90 GB of dense condensed matrices
     d = block()
     d["bodies"]["plate"]["mesh"].update(x=[0.0, 20000.0], nx=20000, ny=1)
-    built = build(Scene.from_dict(d, "bad.toml"))
+    built = build_problem(Scene.from_dict(d, "bad.toml"))
     t0 = time.perf_counter()
     with pytest.raises(MemoryLimitError) as e:
         built.problem.setup()
@@ -452,7 +452,7 @@ def test_output_folder_under_a_regular_file(tmp_path, monkeypatch):
     def no_build(*a, **k):
         raise AssertionError("built before checking the output folder")
 
-    monkeypatch.setattr(drv, "build", no_build)
+    monkeypatch.setattr(drv, "build_problem", no_build)
     with pytest.raises(OutputError) as e:
         run_scene(Scene.from_dict(block(), "bad.toml"), out=f / "out", progress=False)
     assert str(e.value) == f"{f / 'out'}: cannot write the output folder: '{f}' is not a folder"

@@ -9,7 +9,7 @@ import pytest
 
 from conftest import SCENES
 from thermocontact import Mesh, SceneError, load_scene
-from thermocontact.build import boundary_normal, build, edge_normals, match_nodes
+from thermocontact.build import boundary_normal, build_problem, edge_normals, match_nodes
 from thermocontact.scene import Scene
 
 STEEL = {"E": 206000.0, "nu": 0.3, "k": 0.052, "alpha": 1.7e-5}
@@ -35,7 +35,7 @@ def two_blocks(nx2=15, x2=(0.0, 15.0), y1=(0.05, 15.05), **pair):
 
 
 def test_example2_pairs():
-    b = build(load_scene(SCENES / "example2.toml"))
+    b = build_problem(load_scene(SCENES / "example2.toml"))
     (ps,) = b.pairs
     assert len(ps.nodes1) == 21 and b.problem.n_pairs == 21
     X1 = b.bodies[0].mesh.coords[ps.nodes1]
@@ -48,7 +48,7 @@ def test_example2_pairs():
 
 
 def test_example1_rigid_plane():
-    b = build(load_scene(SCENES / "example1.toml"))
+    b = build_problem(load_scene(SCENES / "example1.toml"))
     (ps,) = b.pairs
     assert len(ps.nodes1) == 17 and ps.nodes2 is None and ps.body2 is None
     np.testing.assert_allclose(ps.gaps, 0.0, atol=1e-12)
@@ -57,14 +57,14 @@ def test_example1_rigid_plane():
 
 
 def test_mesh_counts_of_examples():
-    b = build(load_scene(SCENES / "example2.toml"))
+    b = build_problem(load_scene(SCENES / "example2.toml"))
     assert [(x.mesh.n_elements, x.mesh.n_nodes) for x in b.bodies] == [(50, 181), (75, 266)]
     assert len(b.bodies[1].mesh.boundary_nodes("top")) == 31
 
 
 def test_hertz_parabolic_gap():
     s = load_scene(SCENES / "hertz.toml")
-    b = build(s)
+    b = build_problem(s)
     (ps,) = b.pairs
     x = b.bodies[0].mesh.coords[ps.nodes1, 0]
     np.testing.assert_allclose(ps.gaps, x ** 2 / 200.0, rtol=1e-12, atol=1e-15)
@@ -78,14 +78,14 @@ def test_cylinder_exact_and_gap_override():
     d["rigid"] = {"c": {"shape": "cylinder", "center": [0.0, -99.95], "radius": 100.0,
                         "approximation": "exact"}}
     d["contact"]["pairs"] = [{"body1": "body1", "boundary1": "bottom", "rigid": "c"}]
-    b = build(Scene.from_dict(d))
+    b = build_problem(Scene.from_dict(d))
     (ps,) = b.pairs
     X = b.bodies[0].mesh.coords[ps.nodes1]
     r = X - [0.0, -99.95]
     np.testing.assert_allclose(ps.gaps, np.hypot(*r.T) - 100.0, rtol=1e-12)
     np.testing.assert_allclose(ps.normals, -r / np.hypot(*r.T)[:, None])
     d["contact"]["pairs"][0]["gap"] = 0.01
-    np.testing.assert_allclose(build(Scene.from_dict(d)).pairs[0].gaps, 0.01)
+    np.testing.assert_allclose(build_problem(Scene.from_dict(d)).pairs[0].gaps, 0.01)
 
 
 def test_rigid_plane_tilted_normal():
@@ -93,21 +93,21 @@ def test_rigid_plane_tilted_normal():
     d["rigid"] = {"p": {"shape": "plane", "point": [0.0, 0.0], "normal": [0.0, 2.0],
                         "temperature": 20.0, "temperature_ramp": True}}
     d["contact"]["pairs"] = [{"body1": "body1", "boundary1": "bottom", "rigid": "p"}]
-    b = build(Scene.from_dict(d))
+    b = build_problem(Scene.from_dict(d))
     np.testing.assert_allclose(b.pairs[0].gaps, 0.05)
     np.testing.assert_allclose(b.pairs[0].normals[0], [0.0, -1.0])
 
 
 def test_longer_boundary2_is_fine():
     # body 2's nodes every 0.5 mm up to x = 20, body 1's up to x = 10 (like Example 2)
-    b = build(Scene.from_dict(two_blocks(nx2=20, x2=(0.0, 20.0))))
+    b = build_problem(Scene.from_dict(two_blocks(nx2=20, x2=(0.0, 20.0))))
     assert len(b.pairs[0].nodes1) == 21
 
 
 def test_unmatched_boundary1_nodes_listed():
     d = two_blocks(nx2=12)  # body 2 nodes every 0.625 mm: most of body 1's have no partner
     with pytest.raises(SceneError) as e:
-        build(Scene.from_dict(d, "two.toml"))
+        build_problem(Scene.from_dict(d, "two.toml"))
     msg = str(e.value)
     assert msg.startswith("two.toml: contact.pairs[0]: boundary1 nodes without a partner")
     assert "(0.5, 0.05)" in msg
@@ -116,11 +116,11 @@ def test_unmatched_boundary1_nodes_listed():
 def test_unequal_node_counts():
     d = two_blocks(nx2=30, x2=(0.0, 7.5))  # body 2: every 0.125 mm up to 7.5, body 1 every 0.5
     with pytest.raises(SceneError) as e:
-        build(Scene.from_dict(d, "two.toml"))
+        build_problem(Scene.from_dict(d, "two.toml"))
     assert "partner" in str(e.value)
     d = two_blocks(nx2=60, x2=(0.0, 15.0))  # every 0.125 mm: all body-1 nodes match, extras inside
     with pytest.raises(SceneError) as e:
-        build(Scene.from_dict(d, "two.toml"))
+        build_problem(Scene.from_dict(d, "two.toml"))
     assert "unequal node counts" in str(e.value)
     assert e.value.key == "contact.pairs[0]"
 
@@ -128,18 +128,18 @@ def test_unequal_node_counts():
 def test_tolerance_key():
     d = two_blocks(nx2=15, x2=(0.001, 15.001))  # body 2 shifted by 1 micron
     with pytest.raises(SceneError):
-        build(Scene.from_dict(copy.deepcopy(d)))
+        build_problem(Scene.from_dict(copy.deepcopy(d)))
     d["contact"]["pairs"][0]["tolerance"] = 0.002
-    assert len(build(Scene.from_dict(d)).pairs[0].nodes1) == 21
+    assert len(build_problem(Scene.from_dict(d)).pairs[0].nodes1) == 21
 
 
 def test_explicit_normal_sets_gap_direction():
     d = two_blocks(normal=[0.0, -1.0])
-    np.testing.assert_allclose(build(Scene.from_dict(d)).pairs[0].gaps, 0.05)
+    np.testing.assert_allclose(build_problem(Scene.from_dict(d)).pairs[0].gaps, 0.05)
 
 
 def test_boundary_conditions_applied():
-    b = build(load_scene(SCENES / "hertz.toml"))
+    b = build_problem(load_scene(SCENES / "hertz.toml"))
     body = b.bodies[0]
     if hasattr(body, "calls"):  # the test double records them
         assert ("fix", "left", "x", 0.0, False) in body.calls

@@ -57,10 +57,10 @@ def test_hertz():
 
 
 def test_check_builds_every_scene():
-    from thermocontact.build import build
+    from thermocontact.build import build_problem
 
     for name in ("example1", "example1_long", "example2", "hertz"):
-        b = build(load_scene(SCENES / f"{name}.toml"))
+        b = build_problem(load_scene(SCENES / f"{name}.toml"))
         assert b.problem.n_pairs == b.n_pairs > 0
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from thermocontact import _core as c
-from thermocontact.build import build
+from thermocontact.build import build_problem
 from thermocontact.cli import main
 from thermocontact.scene import load_scene
 
@@ -24,7 +24,7 @@ def scene_problem(name: str, **values):
     sc = load_scene(SCENES / f"{name}.toml")
     if values:
         sc = sc.with_values(values)
-    b = build(sc)
+    b = build_problem(sc)
     b.problem.setup()
     return b.problem
 

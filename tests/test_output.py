@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from thermocontact import Results
+from thermocontact import files as files_mod
 from thermocontact import output as out_mod
 from thermocontact.output import CONTACT_HEADER, case_dirname, summary, write_case
 from thermocontact.results import MeshInfo
@@ -220,10 +221,10 @@ def test_failed_swap_restores_old(tmp_path, monkeypatch):
             raise OSError("rename failed")
         return real(a, b)
 
-    monkeypatch.setattr(out_mod.os, "replace", flaky)
+    monkeypatch.setattr(files_mod.os, "replace", flaky)
     with pytest.raises(OSError):
         write_case(results(), tmp_path, fields=False, figures=False)
-    monkeypatch.setattr(out_mod.os, "replace", real)
+    monkeypatch.setattr(files_mod.os, "replace", real)
     assert sorted(os.listdir(tmp_path)) == ["mu_0.1"]
     assert (old / "contact.csv").read_text() == "old"
 

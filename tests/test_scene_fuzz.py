@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from test_scene import GOOD, PATHS, values
 from thermocontact import SceneError, ThermocontactError
-from thermocontact.build import build
+from thermocontact.build import build_problem
 from thermocontact.scene import Scene
 
 INT_KEYS = [("bodies", "plate", "mesh", "nx"), ("bodies", "base", "mesh", "ny"),
@@ -45,7 +45,7 @@ def build_and_setup(d):
         assert str(e).startswith("h.toml: ")
         return "scene"
     try:
-        built = build(s)
+        built = build_problem(s)
         built.problem.setup()
     except ThermocontactError as e:
         assert type(e) is not ThermocontactError, f"internal error: {e}"

@@ -2,8 +2,9 @@
 complementarity problem (Lemke), after the paper in docs/.
 
 The numerical core is the compiled extension ``thermocontact._core``; this
-package adds scene files (:func:`load_scene`), problem building, a driver
-(:func:`run_scene`), results (:class:`Results`), output files and figures.
+package adds scene files (:func:`load_scene`), problem building
+(:func:`build_problem`), a driver (:func:`run_scene`), results
+(:class:`Results`), output files and figures.
 Units: mm, N, MPa, degC, W.
 """
 
@@ -31,6 +32,7 @@ from ._core import (
 )
 from .errors import OutputError, SceneError
 from .scene import Scene, load_scene
+from .build import BuiltProblem, build_problem
 from .results import Results
 from .driver import run_scene
 
@@ -40,4 +42,5 @@ __all__ = [
     "ContactError", "RigidBodyError", "MemoryLimitError", "SolverError", "FactorizationError",
     "LcpRayTermination", "PivotLimit", "CyclingError", "NoEquilibrium", "VerificationError",
     "SceneError", "OutputError", "Scene", "load_scene", "run_scene", "Results", "__version__",
+    "BuiltProblem", "build_problem",
 ]

@@ -23,8 +23,8 @@ from . import _core
 from .errors import SceneError
 from .scene import BodySpec, FileMesh, MaterialSpec, PairSpec, RigidCylinder, RigidPlane, Scene
 
-__all__ = ["Built", "PairSet", "build", "make_mesh", "make_body", "edge_normals",
-           "boundary_normal", "match_nodes", "assembly_mb", "check_memory"]
+__all__ = ["BuiltProblem", "PairSet", "build_problem", "make_mesh", "make_body", "edge_normals",
+           "boundary_normal", "match_nodes", "assembly_mb", "check_memory", "Built", "build"]
 
 #: largest deviation |n_edge - n_mean| for a boundary to count as straight
 STRAIGHT_TOL = 1e-3
@@ -51,8 +51,9 @@ class PairSet:
 
 
 @dataclass(eq=False)
-class Built:
-    """A problem ready for ``setup``/``solve``, with what went into it."""
+class BuiltProblem:
+    """A core Problem ready for ``setup``/``solve``, with the scene, the core bodies
+    and the pair sets that went into it."""
 
     scene: Scene
     problem: "_core.Problem"
@@ -233,7 +234,7 @@ def check_memory(scene: Scene) -> None:
                 "(solver.memory_limit_mb)")
 
 
-def build(scene: Scene) -> Built:
+def build_problem(scene: Scene) -> BuiltProblem:
     """Create the core bodies and the Problem with every contact pair set added.
 
     Raises MemoryLimitError (before allocating) when a body's assembly would
@@ -252,7 +253,12 @@ def build(scene: Scene) -> Built:
         problem.add_pairs(pair.body1, pair.nodes1, pair.body2, pair.nodes2,
                           pair.normals, pair.gaps, **kw)
         pairs.append(pair)
-    return Built(scene, problem, bodies, pairs)
+    return BuiltProblem(scene, problem, bodies, pairs)
+
+
+#: the names these had first (scripts import them)
+Built = BuiltProblem
+build = build_problem
 
 
 def _pair_set(scene: Scene, bodies: list, ps: PairSpec, path: str) -> PairSet:

@@ -19,7 +19,7 @@ import textwrap
 from pathlib import Path
 from typing import Sequence
 
-from . import __version__
+from ._core import __version__
 from ._core import ThermocontactError
 from .errors import OutputError
 
@@ -119,7 +119,7 @@ def _written(e: BaseException) -> str:
 
 
 def _written_note(out: Path, labels: Sequence[str], written: Sequence[Path]) -> str:
-    from .output import case_dirname
+    from .files import case_dirname
 
     names = [case_dirname(lab) for lab in labels]
     done = [p.name for p in written]
@@ -187,10 +187,10 @@ def _case_line(r) -> str:
 
 
 def _check(args) -> int:
-    from .build import build
+    from .build import build_problem
     from .scene import load_scene
 
-    built = build(load_scene(args.scene))
+    built = build_problem(load_scene(args.scene))
     print(textwrap.fill(built.summary(), width=88))
     return 0
 

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Callable, Sequence
 
-from .build import Built, build
+from .build import BuiltProblem, build_problem
 from .errors import OutputError
 from .results import MeshInfo, Results
 from .scene import Scene, load_scene
@@ -42,7 +42,7 @@ def run_scene(scene_or_path: Scene | str | Path,
     figures = scene.output.figures if figures is None else figures
     fields = scene.output.fields if fields is None else fields
 
-    built: Built = build(scene)
+    built: BuiltProblem = build_problem(scene)
     # setup() also reports non-timing facts (e.g. 'thermal': bool): keep the seconds
     setup_t = {k: v for k, v in built.problem.setup().items() if isinstance(v, float)}
     meshes = {b.name: MeshInfo.from_core(b.mesh) for b in built.bodies}

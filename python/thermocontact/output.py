@@ -22,15 +22,13 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-import re
-import shutil
 from pathlib import Path
 from typing import Iterable, Sequence
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from .files import atomic_dir, atomic_file, case_dirname, profile_filename, safe_name  # noqa: F401  (atomic_file: re-exported)
 from .results import STATUS, Results, finite_or_none
 
 __all__ = ["CONTACT_HEADER", "atomic_file", "case_dirname", "write_case", "write_contact_csv", "summary",
@@ -39,34 +37,6 @@ __all__ = ["CONTACT_HEADER", "atomic_file", "case_dirname", "write_case", "write
 
 CONTACT_HEADER = ("increment", "pair", "x", "y", "P", "S_T", "Q", "pressure", "shear", "gap",
                   "slip", "status", "T1", "T2")
-_UNSAFE = re.compile(r"[^A-Za-z0-9_.+-]")
-
-
-
-def atomic_file(path: Path, write, suffix: str = "") -> Path:
-    """Write ``path`` through ``write(tmp)`` into a temporary name beside it, then
-    rename: a reader never sees half a file, a failure leaves nothing behind."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}{suffix}")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
-
-def _safe(s: str) -> str:
-    return _UNSAFE.sub("_", s)
-
-
-def case_dirname(label: str) -> str:
-    """Folder name of a friction case: ``mu_<label>``."""
-    return f"mu_{_safe(label)}"
-
-
-def profile_filename(body: str, boundary: str, ext: str = "csv") -> str:
-    return f"profile_{_safe(body)}_{_safe(boundary)}.{ext}"
 
 
 # --------------------------------------------------------------------------
@@ -89,57 +59,6 @@ def write_case(res: Results, out: str | Path, *, profiles: Sequence[tuple[str, s
 
             plots.case_figures(res, tmp)
     return final
-
-
-class atomic_dir:
-    """Context manager yielding a temporary sibling of ``final`` that replaces it on success."""
-
-    def __init__(self, final: Path) -> None:
-        self.final = Path(final)
-        self.tmp = self.final.with_name(f".{self.final.name}.tmp-{os.getpid()}")
-
-    def __enter__(self) -> Path:
-        self.final.parent.mkdir(parents=True, exist_ok=True)
-        _remove(self.tmp)  # a leftover of an earlier run with the same pid
-        self.tmp.mkdir()
-        return self.tmp
-
-    def __exit__(self, et, ev, tb) -> bool:
-        if et is not None:
-            _remove(self.tmp)
-            return False
-        try:
-            _swap(self.tmp, self.final)
-        except BaseException:
-            _remove(self.tmp)
-            raise
-        return False
-
-
-def _swap(tmp: Path, final: Path) -> None:
-    """Rename tmp to final; an existing final is moved aside first (rename cannot
-    replace a non-empty directory) and restored if the second rename fails."""
-    old = final.with_name(f".{final.name}.old-{os.getpid()}")
-    _remove(old)
-    moved = False
-    try:
-        if final.exists() or final.is_symlink():
-            os.replace(final, old)
-            moved = True
-        os.replace(tmp, final)
-    except BaseException:
-        if moved and not final.exists():
-            os.replace(old, final)
-        raise
-    if moved:
-        _remove(old)
-
-
-def _remove(p: Path) -> None:
-    if p.is_symlink() or p.is_file():
-        p.unlink()
-    elif p.exists():
-        shutil.rmtree(p)
 
 
 # --------------------------------------------------------------------------
@@ -222,7 +141,7 @@ def write_fields(res: Results, folder: Path) -> list[Path]:
         cells = [(_CELL[m.kind], m.elements)]
         zeros = np.zeros((len(m.coords), 1))
         for k in range(K):
-            name = f"fields_{k + 1:0{width}d}_{_safe(b.name)}.vtu"
+            name = f"fields_{k + 1:0{width}d}_{safe_name(b.name)}.vtu"
             mesh = meshio.Mesh(pts, cells, point_data={
                 "displacement": np.hstack([b.u[k], zeros]),
                 "temperature": b.T[k],

@@ -46,20 +46,25 @@ import re
 import shutil
 import sys
 import time
-import tomllib
 import uuid
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator, Mapping, Sequence
 
+from ._core import __version__
+from .driver import run_scene
 from .errors import SceneError
-from .scene import Scene, _TOKEN, load_scene
+from .files import SWEEP_FORMAT, atomic_dir, atomic_file, read_sweep
+from .keypaths import get_path, quote_key, split_path
+from .results import finite_or_none
+from .scene import Scene, load_scene
+from .validation import TableValidator, describe, read_toml
 
 __all__ = ["Sweep", "Point", "SweepRun", "load_sweep", "sweep_from_dict", "run_point",
            "run_sweep", "write_tables", "read_sweep", "METRICS", "CSV_FIXED", "POINT_FILE"]
 
-FORMAT = "thermocontact-sweep"
+FORMAT = SWEEP_FORMAT
 POINT_FILE = "point.json"
 #: scalar results of a solved point (final increment), in sweep.csv order
 METRICS = ("total_normal_force", "peak_pressure", "stick_extent", "total_tangential_force",
@@ -107,7 +112,7 @@ class Sweep:
 
     def columns(self, p: Point) -> dict[str, Any]:
         """Every key's value at point ``p``: its own, else the base scene's (None if unset)."""
-        return {k: p.values[k] if k in p.values else _get_path(self.scene.raw, k)
+        return {k: p.values[k] if k in p.values else get_path(self.scene.raw, k)
                 for k in self.keys}
 
     @property
@@ -132,15 +137,8 @@ class Sweep:
 
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep file; its ``scene`` is relative to the file's folder."""
-    p = Path(path)
-    blob = p.read_bytes()
-    try:
-        d = tomllib.loads(blob.decode("utf-8"))
-    except UnicodeDecodeError as e:
-        raise SceneError(str(path), "<toml>", f"not UTF-8 text: {e}") from None
-    except tomllib.TOMLDecodeError as e:
-        raise SceneError(str(path), "<toml>", f"invalid TOML: {e}") from None
-    return sweep_from_dict(d, str(path), base_dir=p.parent)
+    _, d = read_toml(path)
+    return sweep_from_dict(d, str(path), base_dir=Path(path).parent)
 
 
 def sweep_from_dict(d: Mapping[str, Any], source: str = "<dict>", *,
@@ -149,31 +147,16 @@ def sweep_from_dict(d: Mapping[str, Any], source: str = "<dict>", *,
     (default: the current directory); pass ``scene`` to use a scene object instead
     (``sweep.scene`` may then be omitted)."""
     base_dir = Path.cwd() if base_dir is None else Path(base_dir)
+    v = TableValidator(source)
+    fail = v.fail
 
-    def fail(key: str, reason: str) -> SceneError:
-        return SceneError(source, key, reason)
-
-    if not isinstance(d, Mapping):
-        raise fail("<root>", f"expected a table, got {_kind(d)}")
-    for k in d:
-        if k not in ("sweep", "axes", "points"):
-            raise fail(_q(k), f"unknown key '{k}' (allowed: sweep, axes, points)")
+    v.table(d, "", ("sweep", "axes", "points"))
     if "sweep" not in d:
         raise fail("sweep", "missing required table [sweep]")
-    s = d["sweep"]
-    if not isinstance(s, Mapping):
-        raise fail("sweep", f"expected a table, got {_kind(s)}")
-    for k in s:
-        if k not in _SWEEP_KEYS:
-            raise fail(f"sweep.{_q(k)}", f"unknown key '{k}' (allowed: {', '.join(_SWEEP_KEYS)})")
+    s = v.table(d["sweep"], "sweep", _SWEEP_KEYS)
 
     def opt(key: str, typ: type, what: str) -> Any:
-        if key not in s:
-            return None
-        x = s[key]
-        if not isinstance(x, typ) or (typ is not bool and isinstance(x, bool)):
-            raise fail(f"sweep.{key}", f"expected {what}, got {_kind(x)}")
-        return x
+        return v.typed(s.get(key), f"sweep.{key}", typ, what) if key in s else None
 
     if scene is None:
         rel = opt("scene", str, "a string (the base scene file)")
@@ -206,15 +189,15 @@ def sweep_from_dict(d: Mapping[str, Any], source: str = "<dict>", *,
             raise fail("axes", "missing required table [axes] (mode = 'grid')")
         axes_d = d["axes"]
         if not isinstance(axes_d, Mapping):
-            raise fail("axes", f"expected a table, got {_kind(axes_d)}")
+            raise fail("axes", f"expected a table, got {describe(axes_d)}")
         flat = _flatten(axes_d, "axes", fail)
         if not flat:
             raise fail("axes", "give at least one axis")
         axes: dict[str, tuple[Any, ...]] = {}
         for key, vals in flat.items():
-            ek = f"axes.{_q(key)}"
+            ek = f"axes.{quote_key(key)}"
             if not isinstance(vals, (list, tuple)):
-                raise fail(ek, f"expected an array of values, got {_kind(vals)}")
+                raise fail(ek, f"expected an array of values, got {describe(vals)}")
             if not vals:
                 raise fail(ek, "must list at least one value")
             seen: list[str] = []
@@ -228,7 +211,7 @@ def sweep_from_dict(d: Mapping[str, Any], source: str = "<dict>", *,
             axes[key] = tuple(vals)
         keys = tuple(axes)
         values = [dict(zip(keys, combo)) for combo in itertools.product(*axes.values())]
-        where = [f"axes.{_q(k)}" for k in keys]
+        where = [f"axes.{quote_key(k)}" for k in keys]
         _check_keys(scene, {k: axes[k][0] for k in keys}, dict(zip(keys, where)), fail)
     else:
         if "axes" in d:
@@ -237,7 +220,7 @@ def sweep_from_dict(d: Mapping[str, Any], source: str = "<dict>", *,
             raise fail("points", "missing required array of tables [[points]] (mode = 'points')")
         pts = d["points"]
         if not isinstance(pts, (list, tuple)) or not all(isinstance(x, Mapping) for x in pts):
-            raise fail("points", f"expected an array of tables ([[points]]), got {_kind(pts)}")
+            raise fail("points", f"expected an array of tables ([[points]]), got {describe(pts)}")
         if not pts:
             raise fail("points", "give at least one point")
         values, keys_l, first, seen = [], [], {}, []
@@ -245,10 +228,10 @@ def sweep_from_dict(d: Mapping[str, Any], source: str = "<dict>", *,
             flat = _flatten(pt, f"points[{i}]", fail)
             for key, v in flat.items():
                 if key == MU and isinstance(v, (list, tuple)):
-                    raise fail(f"points[{i}].{_q(key)}",
+                    raise fail(f"points[{i}].{quote_key(key)}",
                                "one friction coefficient per point (a number)")
                 if key not in first:
-                    first[key] = (v, f"points[{i}].{_q(key)}")
+                    first[key] = (v, f"points[{i}].{quote_key(key)}")
                     keys_l.append(key)
             t = _canon(flat)
             if t in seen:
@@ -262,7 +245,7 @@ def sweep_from_dict(d: Mapping[str, Any], source: str = "<dict>", *,
         for k in keys:
             distinct: list[Any] = []
             for pv in values:
-                v = pv[k] if k in pv else _get_path(scene.raw, k)
+                v = pv[k] if k in pv else get_path(scene.raw, k)
                 if _canon(v) not in map(_canon, distinct):
                     distinct.append(v)
             axes[k] = tuple(distinct)
@@ -286,7 +269,7 @@ def _check_keys(scene: Scene, sample: Mapping[str, Any], where: Mapping[str, str
     """Reject key paths that address nothing a scene can hold (typos), once per key.
     Values are not checked here: a point with a bad value fails when it runs."""
     for key, v in sample.items():
-        if _split(key) is not None and _get_path(scene.raw, key) is not None:
+        if split_path(key) is not None and get_path(scene.raw, key) is not None:
             continue  # the base scene has this key: any error is the value's
         try:
             scene.with_values({key: v})
@@ -305,13 +288,13 @@ def _flatten(t: Mapping[str, Any], path: str, fail) -> dict[str, Any]:
     def walk(x: Mapping[str, Any], prefix: str) -> None:
         for k, v in x.items():
             if not isinstance(k, str) or not k.strip():
-                raise fail(f"{path}.{_q(str(k))}", "invalid key path")
+                raise fail(f"{path}.{quote_key(str(k))}", "invalid key path")
             key = f"{prefix}.{k}" if prefix else k
             if isinstance(v, Mapping):
                 walk(v, key)
             else:
                 if key in out:
-                    raise fail(f"{path}.{_q(key)}", "given twice")
+                    raise fail(f"{path}.{quote_key(key)}", "given twice")
                 out[key] = v
 
     walk(t, "")
@@ -323,7 +306,7 @@ def _point_ids(keys: Sequence[str], values: Sequence[Mapping[str, Any]]) -> list
     component names a value unless two keys share it. Long or colliding names get a hash."""
     short = {}
     for k in keys:
-        parts = _split(k) or [k]
+        parts = split_path(k) or [k]
         last = str(parts[-1])
         if isinstance(parts[-1], int):
             last = f"{parts[-2]}[{parts[-1]}]" if len(parts) > 1 else last
@@ -355,9 +338,6 @@ def run_point(scene: Scene, point: Point, points_dir: str | Path, *,
     Never raises for a failing point (any ``Exception``): the row then has
     status ``failed``, the exception's class name and its one-line message, and
     no folder is written. Returns the row (see :data:`CSV_FIXED`)."""
-    from .driver import run_scene
-    from .output import atomic_dir
-
     t0 = time.perf_counter()
     row = _row(point, columns)
     final = Path(points_dir) / point.id
@@ -387,8 +367,6 @@ def _row(point: Point, columns: Mapping[str, Any] | None) -> dict[str, Any]:
 
 
 def _metrics(r) -> dict[str, Any]:
-    from .results import finite_or_none
-
     if r.n_pairs == 0:
         return {"total_normal_force": 0.0, "peak_pressure": None, "stick_extent": None,
                 "total_tangential_force": 0.0, "pivots": int(r.pivots.sum())}
@@ -589,8 +567,6 @@ def write_tables(sw: Sweep, rows: Sequence[Mapping[str, Any]], out: str | Path, 
     for r in rows:
         w.writerow([r["point"], *(_cell(r["values"].get(k)) for k in sw.keys),
                     *(_cell(r.get(k)) for k in CSV_FIXED)])
-    from . import __version__
-
     doc = {"format": FORMAT, "version": 1, "thermocontact": __version__,
            "sweep": sw.definition(), "run": dict(meta or {}),
            "columns": ["point", *sw.keys, *CSV_FIXED], "rows": [dict(r) for r in rows]}
@@ -598,18 +574,7 @@ def write_tables(sw: Sweep, rows: Sequence[Mapping[str, Any]], out: str | Path, 
             _atomic_write(out / "sweep.json", json.dumps(doc, indent=1, default=_json) + "\n"))
 
 
-def read_sweep(folder: str | Path) -> dict[str, Any]:
-    """The content of ``folder/sweep.json``."""
-    p = Path(folder) / "sweep.json"
-    doc = json.loads(p.read_text())
-    if doc.get("format") != FORMAT:
-        raise ValueError(f"{p} is not a thermocontact sweep file")
-    return doc
-
-
 def _atomic_write(path: Path, text: str) -> Path:
-    from .output import atomic_file
-
     return atomic_file(path, lambda tmp: tmp.write_text(text))
 
 
@@ -628,31 +593,6 @@ def _cell(v: Any) -> str:
 # --------------------------------------------------------------------------
 # small helpers
 # --------------------------------------------------------------------------
-def _split(path: str) -> list[str | int] | None:
-    keys: list[str | int] = []
-    pos = 0
-    while pos < len(path):
-        m = _TOKEN.match(path, pos)
-        if not m or (pos == 0 and path.startswith(".")):
-            return None
-        keys.append(int(m.group(2)) if m.group(2) is not None else m.group(1).strip('"'))
-        pos = m.end()
-    return keys or None
-
-
-def _get_path(d: Any, path: str) -> Any:
-    """The value at a dotted key path of a raw scene dict, or None if absent."""
-    cur = d
-    for k in _split(path) or ():
-        if isinstance(k, int):
-            if not isinstance(cur, list) or k >= len(cur):
-                return None
-        elif not isinstance(cur, dict) or k not in cur:
-            return None
-        cur = cur[k]
-    return copy.deepcopy(cur)
-
-
 def _text(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
@@ -669,16 +609,6 @@ def _canon(v: Any) -> str:
 
 def _hash(v: Any) -> str:
     return hashlib.sha1(_canon(v).encode()).hexdigest()[:8]
-
-
-def _q(k: str) -> str:
-    return k if re.match(r"^[A-Za-z0-9_-]+$", k) else '"' + k.replace('"', '\\"') + '"'
-
-
-def _kind(x: Any) -> str:
-    from .scene import _kind as k
-
-    return k(x)
 
 
 def _json(x: Any) -> Any:
