@@ -20,17 +20,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import ROOT, build_processes  # noqa: E402
 
 import thermocontact as tc  # noqa: E402
-from thermocontact import _core  # noqa: E402
+from thermocontact import _core, catalogue  # noqa: E402
 from thermocontact.build import build_problem  # noqa: E402
 from thermocontact.results import Results  # noqa: E402
 
-SCENES = Path(tc.__file__).resolve().parent / "scenes"
+SCENES = catalogue.SCENES
 METHODS = ("lemke", "staggered", "penalty")
 ELEMENTS = ("Q8", "Q4")
 #: stages reported by Problem.solve's ``timings``, in pipeline order
 STAGES = ("assembly", "factorization", "condensation", "lcp_build", "lcp", "recovery")
-#: the paper meshes (Q8): Example 1 nx x ny; Example 2 body 1 and body 2
-BASE = {"example1": {"plate": (8, 7)}, "example2": {"body1": (10, 5), "body2": (15, 5)}}
 #: p(x) is compared on this many points over the contact span
 GRID_POINTS = 200
 #: the interior L2 measure leaves out the last 20 % of the span (the singular contact edge)
@@ -39,37 +37,15 @@ INTERIOR = 0.8
 
 def scene(example: str, r: int = 1, element: str = "Q8", mu: float = 0.3,
           increments: int = 10, method: str = "lemke") -> tc.Scene:
-    """Example 1 or 2 refined uniformly by r (elements x r^2). Q4 keeps the Q8
-    node spacing: twice the elements per direction, so the same contact pairs."""
-    f = 1 if element == "Q8" else 2
-    v: dict[str, Any] = {"contact.friction.mu": [mu], "load.increments": increments,
-                         "solver.method": method}
-    for body, (nx, ny) in BASE[example].items():
-        v[f"bodies.{body}.mesh.nx"] = nx * r * f
-        v[f"bodies.{body}.mesh.ny"] = ny * r * f
-        v[f"bodies.{body}.mesh.element"] = element
-    return tc.load_scene(SCENES / f"{example}.toml").with_values(v)
+    """Example 1 or 2 refined uniformly by r (:func:`thermocontact.catalogue.example`),
+    one friction case ``mu``."""
+    return catalogue.example(example, r, element, {"contact.friction.mu": [mu],
+                                                   "load.increments": increments,
+                                                   "solver.method": method})
 
 
-def barber_block(nx: int = 4, thermal_floor: bool = True, closed=None) -> "_core.Problem":
-    """tests/test_thermal_existence.py's block: 10 x 5 mm, nx x 2 Q8, heated to
-    100 degC on top, pressed by 5 MPa on a rigid floor at 0 degC, held only by
-    the contact (free mode ty), symmetric about x = 0. ``closed``: bottom-node
-    positions held at 0 degC (a contact status imposed for the enumeration)."""
-    steel = _core.Material(206e3, 0.3, 0.052, 1.7e-5)
-    m = _core.Mesh.rectangle(0, 10, 0, 5, nx, 2)
-    b = _core.Body("block", m, steel)
-    b.fix("left", "x")
-    b.free_modes(["ty"])
-    b.pressure("top", 5.0)
-    b.temperature("top", 100.0)
-    bot = m.boundary_nodes("bottom")
-    if closed is not None and len(closed):
-        b.temperature_nodes(bot[list(closed)], 0.0, ramp=False)
-    pb = _core.Problem([b])
-    pb.add_pairs(0, bot, None, None, np.tile([0.0, -1.0], (len(bot), 1)), np.zeros(len(bot)),
-                 rigid_temperature=0.0 if thermal_floor else None)
-    return pb
+#: the Barber block as a core Problem (thermocontact.catalogue)
+barber_block = catalogue.barber_block_problem
 
 
 def mesh_size(built) -> dict[str, int]:

@@ -18,9 +18,9 @@ import numpy as np
 import thermocontact as tc
 from thermocontact import _core as c
 from thermocontact.build import build_problem
+from thermocontact.catalogue import pressed_block
 
 STEEL = dict(E=206e3, nu=0.3, k=0.052, alpha=1.7e-5)
-SCENE_STEEL = {"E": 206000.0, "nu": 0.3, "k": 0.052, "alpha": 1.7e-5}
 
 
 def plate(nx=8, ny=7, name="plate"):
@@ -38,16 +38,7 @@ def on_rigid(b, gap=0.0, temperature=0.0):
     return pb
 
 
-def block_scene(**body):
-    b = {"material": "steel",
-         "mesh": {"type": "rectangle", "x": [0.0, 4.0], "y": [0.01, 2.0], "nx": 4, "ny": 2},
-         "displacement": [{"boundary": "top", "x": 0.0, "y": -0.02, "ramp": True}]}
-    b.update(body)
-    return {"scene": {"name": "block"}, "materials": {"steel": dict(SCENE_STEEL)},
-            "bodies": {"plate": b},
-            "rigid": {"floor": {"shape": "plane", "point": [0.0, 0.0], "normal": [0.0, 1.0]}},
-            "contact": {"pairs": [{"body1": "plate", "boundary1": "bottom", "rigid": "floor"}],
-                        "friction": {"mu": 0.2}}, "load": {"increments": 2}}
+block_scene = pressed_block
 
 
 def scene_error():

@@ -14,9 +14,7 @@ Cases, all at mu = 0.3 with 10 load increments:
 * ``example1`` / ``example2``: the scenes ``python/thermocontact/scenes/example{1,2}.toml``,
   loaded with ``thermocontact.load_scene`` and turned into a ``Problem`` with
   ``thermocontact.build.build`` (what ``run_scene`` does).
-* ``example1 refined``: Example 1 (plate [0, 10] x [0, 10] mm, u_x = 0 on 'left',
-  u_y = 0 on 'bottom', T = 100 * lambda degC on 'bottom', every 'top' node paired
-  with a rigid fixed 0 degC plane at gap 0) built directly with ``_core``, with nx Q8
+* ``example1 refined``: Example 1 (``thermocontact.catalogue.example``) with nx Q8
   elements along x (2 nx + 1 pairs) and ``--ny`` elements along y graded toward
   the contact edge y = 10 (``--grading-y`` < 1 shrinks them toward +y).
 
@@ -42,7 +40,6 @@ from _common import fmt, header_lines, machine, peak_rss_mb, run_guarded, write_
 
 MU = 0.3
 INCREMENTS = 10
-SCENES = Path(__file__).resolve().parent.parent / "python" / "thermocontact" / "scenes"
 # nx along x -> 2 nx + 1 pairs: 51, 101, 201, 501, 1001, 2001
 REFINED_NX = [25, 50, 100, 250, 500, 1000]
 QUICK_MAX_PAIRS = 210
@@ -51,29 +48,23 @@ MARK = "RESULT "
 
 # ------------------------------------------------------------------ problems
 def scene_problem(name: str):
-    from thermocontact import load_scene
+    from thermocontact import catalogue
     from thermocontact.build import build_problem
 
-    scene = load_scene(SCENES / f"{name}.toml")
+    scene = catalogue.example(name)
     built = build_problem(scene)
     return built.problem, scene.solver.options(), built.n_pairs, sum(b.mesh.n_nodes for b in built.bodies)
 
 
 def refined_problem(nx: int, ny: int, grading_y: float, memory_limit_mb: float):
-    import numpy as np
-    import thermocontact._core as C
+    from thermocontact import catalogue
+    from thermocontact.build import build_problem
 
-    mesh = C.Mesh.rectangle(0.0, 10.0, 0.0, 10.0, nx, ny, 1.0, grading_y, "Q8")
-    body = C.Body("plate", mesh, C.Material(206000.0, 0.3, 0.052, 1.7e-5))
-    body.fix("left", "x", 0.0)
-    body.fix("bottom", "y", 0.0)
-    body.temperature("bottom", 100.0, ramp=True)
-    top = mesh.boundary_nodes("top")
-    p = len(top)
-    pb = C.Problem([body], memory_limit_mb)
-    pb.add_pairs(0, top, None, None, normals=np.tile([0.0, 1.0], (p, 1)), gaps=np.zeros(p),
-                 rigid_temperature=0.0, rigid_temperature_ramp=False)
-    return pb, {}, pb.n_pairs, mesh.n_nodes
+    sc = catalogue.example("example1", values={
+        "bodies.plate.mesh.nx": nx, "bodies.plate.mesh.ny": ny,
+        "bodies.plate.mesh.grading_y": grading_y, "solver.memory_limit_mb": memory_limit_mb})
+    built = build_problem(sc)
+    return built.problem, {}, built.n_pairs, built.bodies[0].mesh.n_nodes
 
 
 def summarise(r: dict, wall: float) -> dict:

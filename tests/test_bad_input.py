@@ -35,25 +35,16 @@ from thermocontact import (
     run_scene,
 )
 from thermocontact.build import build_problem
+from thermocontact.catalogue import pressed_block
 from thermocontact.cli import main
 from thermocontact.scene import MAX_INCREMENTS, Scene
 
-STEEL = {"E": 206000.0, "nu": 0.3, "k": 0.052, "alpha": 1.7e-5}
+from thermocontact.catalogue import STEEL  # noqa: E402
 STEEL_CORE = dict(E=206e3, nu=0.3, k=0.052, alpha=1.7e-5)
 
 
-def block(**body) -> dict:
-    """A small plate above a rigid plane, pushed down by its top."""
-    b = {"material": "steel",
-         "mesh": {"type": "rectangle", "x": [0.0, 4.0], "y": [0.01, 2.0], "nx": 4, "ny": 2},
-         "displacement": [{"boundary": "top", "x": 0.0, "y": -0.02, "ramp": True}]}
-    b.update(body)
-    return {"scene": {"name": "block"}, "materials": {"steel": dict(STEEL)},
-            "bodies": {"plate": b},
-            "rigid": {"floor": {"shape": "plane", "point": [0.0, 0.0], "normal": [0.0, 1.0]}},
-            "contact": {"pairs": [{"body1": "plate", "boundary1": "bottom", "rigid": "floor"}],
-                        "friction": {"mu": 0.2}},
-            "load": {"increments": 2}}
+#: a small plate above a rigid plane, pushed down by its top (thermocontact.catalogue)
+block = pressed_block
 
 
 def scene_error(d, key: str, *words: str) -> SceneError:

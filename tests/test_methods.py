@@ -9,24 +9,26 @@ import json
 import numpy as np
 import pytest
 
+from thermocontact import Results, catalogue
 from thermocontact import _core as c
 from thermocontact.build import build_problem
+from thermocontact.catalogue import barber_block_problem
+from thermocontact.checks import Tolerances, check_results
 from thermocontact.cli import main
-from thermocontact.scene import load_scene
 
 from conftest import SCENES
 
 METHODS = ("lemke", "staggered", "penalty")
-STEEL = c.Material(206e3, 0.3, 0.052, 1.7e-5)
+
+
+def scene_built(name: str, **values):
+    b = build_problem(catalogue.example(name, values=values))
+    b.problem.setup()
+    return b
 
 
 def scene_problem(name: str, **values):
-    sc = load_scene(SCENES / f"{name}.toml")
-    if values:
-        sc = sc.with_values(values)
-    b = build_problem(sc)
-    b.problem.setup()
-    return b.problem
+    return scene_built(name, **values).problem
 
 
 @pytest.fixture(scope="module")
@@ -35,16 +37,19 @@ def example1():
 
 
 @pytest.fixture(scope="module")
-def example2():
-    return scene_problem("example2")
+def example2_built():
+    return scene_built("example2")
+
+
+@pytest.fixture(scope="module")
+def example2(example2_built):
+    return example2_built.problem
 
 
 def barber_block(nx: int = 2):
-    """tests/test_thermal_existence.py's block: heated on top, pressed on a rigid floor at
-    0 degC, held only by its contact (free mode ty)."""
-    from test_thermal_existence import problem
-
-    return problem(nx)[0]
+    """The Barber block (thermocontact.catalogue): heated on top, pressed on a rigid floor
+    at 0 degC, held only by its contact (free mode ty)."""
+    return barber_block_problem(nx)
 
 
 # ---------------------------------------------------------------- agreement
@@ -183,18 +188,17 @@ def test_friction_path_dependence_under_large_increments(example1, example2):
     assert abs(a["P"][-1].sum() - b["P"][-1].sum()) > 0.01 * b["P"][-1].sum()
 
 
-def test_lemke_at_large_mu_on_example2_obeys_coulomb_or_is_rejected(example2):
+def test_lemke_at_large_mu_on_example2_obeys_coulomb_or_is_rejected(example2_built):
     """Example 2, mu = 2, 5 increments (beyond where M is copositive): Lemke's answer is
-    verified, and every pair obeys Coulomb's law (an earlier solver version ended there on
-    a candidate with the friction force along the slip, which verification rejected)."""
+    verified, and every pair obeys Coulomb's law with its friction force against its slip
+    (thermocontact.checks)."""
     mu = 2.0
-    r = example2.solve(mu, 5)
+    pb = example2_built.problem
+    r = pb.solve(mu, 5)
     assert r["residual"].max() <= 1e-9
-    P, S, slip, st = r["P"], r["S_T"], r["slip"], r["status"]
-    assert (np.abs(S) <= mu * P * (1 + 1e-9) + 1e-9).all()
-    sliding = st == 2
-    assert (S[sliding] * slip[sliding] <= 1e-12).all()
-    ok = example2.solve(mu, 5, {"method": "staggered"})
+    check_results(Results(r, "example2", {}), example2_built,
+                  tol=Tolerances(force_slack=1e-14, slip=0.0))
+    ok = pb.solve(mu, 5, {"method": "staggered"})
     assert ok["residual"].max() <= 1e-9
 
 

@@ -17,29 +17,13 @@ import numpy as np
 import pytest
 
 from thermocontact import _core as c
-
-STEEL = c.Material(206e3, 0.3, 0.052, 1.7e-5)
-
-
-def block(nx: int, closed=None):
-    m = c.Mesh.rectangle(0, 10, 0, 5, nx, 2)
-    b = c.Body("block", m, STEEL)
-    b.fix("left", "x")
-    b.free_modes(["ty"])
-    b.pressure("top", 5.0)
-    b.temperature("top", 100.0)
-    bot = m.boundary_nodes("bottom")
-    if closed is not None and len(closed):
-        b.temperature_nodes(bot[list(closed)], 0.0, ramp=False)
-    return b, bot
+from thermocontact.catalogue import barber_block_problem
 
 
 def problem(nx: int, closed=None, thermal_floor=True):
-    b, bot = block(nx, closed)
-    pb = c.Problem([b])
-    n = np.tile([0.0, -1.0], (len(bot), 1))
-    pb.add_pairs(0, bot, None, None, n, np.zeros(len(bot)), rigid_temperature=0.0 if thermal_floor else None)
-    return pb, len(bot)
+    """The Barber block (thermocontact.catalogue) and its number of bottom pairs."""
+    pb = barber_block_problem(nx, thermal_floor=thermal_floor, closed=closed)
+    return pb, pb.n_pairs
 
 
 def consistent_states(nx: int) -> list[tuple[int, ...]]:

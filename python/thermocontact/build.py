@@ -16,6 +16,7 @@ Pair geometry (all lengths mm; n is body 1's outward unit normal at a pair):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -234,13 +235,18 @@ def check_memory(scene: Scene) -> None:
                 "(solver.memory_limit_mb)")
 
 
-def build_problem(scene: Scene) -> BuiltProblem:
+def build_problem(scene: Scene, *,
+                  prepare: Callable[[list["_core.Body"]], None] | None = None) -> BuiltProblem:
     """Create the core bodies and the Problem with every contact pair set added.
+    ``prepare(bodies)``, if given, is called with the core bodies before the Problem
+    takes them, for conditions no scene key expresses (e.g. node temperatures).
 
     Raises MemoryLimitError (before allocating) when a body's assembly would
     exceed the memory limit; the core checks the condensed matrices at setup."""
     check_memory(scene)
     bodies = [make_body(b, scene.materials) for b in scene.bodies]
+    if prepare is not None:
+        prepare(bodies)
     lim = scene.solver.memory_limit_mb
     problem = _core.Problem(bodies) if lim is None else _core.Problem(bodies, lim)
     pairs = []

@@ -130,21 +130,6 @@ def test_memory_limit_rejected_before_allocating():
         pb.setup()
 
 
-def test_example1_contact_invariants_and_equilibrium():
-    pb = heated_plate()
-    r = pb.solve(0.3, 10)
-    P, S, st = r["P"], r["S_T"], r["status"]
-    assert (r["residual"] <= 1e-9).all()
-    assert (np.abs(S) <= 0.3 * P * (1 + 1e-9) + 1e-9).all()
-    slip = st == 2
-    assert np.allclose(np.abs(S[slip]), 0.3 * P[slip], rtol=1e-9)
-    assert np.all(r["slip"][st == 1] == 0.0)
-    # closed pairs conduct to the rigid body at 0 degC
-    assert np.allclose(r["T1"][st > 0], 0.0, atol=1e-8)
-    # the support at y = 0 carries what the contact carries
-    assert np.allclose(r["bodies"][0]["reaction"][:, 1], P.sum(axis=1), rtol=1e-8)
-
-
 def test_add_pairs_accepts_array_likes_and_broadcasts():
     b = plate()
     b.temperature("bottom", 100.0)
