@@ -1,4 +1,5 @@
-"""Helpers shared by the benchmark scripts: machine header, build guard, result files."""
+"""Helpers shared by the benchmark scripts: machine header, build guard, result files,
+and the generated parts of the docs they document (:func:`update_doc`)."""
 
 from __future__ import annotations
 
@@ -6,10 +7,12 @@ import datetime as _dt
 import json
 import os
 import platform
+import re
 import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any, Mapping
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -281,3 +284,47 @@ def fmt(v, digits: int = 3) -> str:
     if a >= 1e-3:
         return f"{v:.{digits}g}" if a < 1 else f"{v:.2f}"
     return f"{v:.2e}"
+
+
+# ------------------------------------------------------------------ generated parts of docs
+#: a generated part of a markdown file: what stands between the two markers
+GENERATED = re.compile(r"<!-- BEGIN generated:(?P<name>[A-Za-z0-9_.-]+) -->(?P<body>.*?)"
+                       r"<!-- END generated:(?P=name) -->", re.S)
+
+
+def fill_generated(text: str, values: Mapping[str, Any], missing: str | None = None) -> str:
+    """``text`` with every generated part replaced by ``values[name]`` (as ``str``).
+
+    A part whose BEGIN marker ends its line is a block: the value goes between the
+    markers on lines of its own, set off by blank lines (a table stays a table);
+    any other part is inline. Every value must have a part, and every part a value
+    unless ``missing`` is given (what a reduced run prints for the parts it lacks)."""
+    used: set[str] = set()
+
+    def put(m: re.Match) -> str:
+        name = m.group("name")
+        if name not in values and missing is not None:
+            value = missing
+        else:
+            value = str(values[name]).strip("\n")
+        used.add(name)
+        begin, end = f"<!-- BEGIN generated:{name} -->", f"<!-- END generated:{name} -->"
+        if m.group("body").startswith("\n"):
+            return f"{begin}\n\n{value}\n\n{end}"
+        return f"{begin}{value}{end}"
+
+    out = GENERATED.sub(put, text)
+    unused = sorted(set(values) - used)
+    if unused:
+        raise KeyError(f"no generated part for {', '.join(unused)}")
+    return out
+
+
+def update_doc(doc: Path, values: Mapping[str, Any], template: Path | None = None,
+               missing: str | None = None) -> Path:
+    """Rewrite only the generated parts of ``doc`` (read from ``template`` when given,
+    e.g. the repository's copy for a run that writes elsewhere); the prose stays."""
+    text = (template or doc).read_text()
+    doc.parent.mkdir(parents=True, exist_ok=True)
+    doc.write_text(fill_generated(text, values, missing))
+    return doc

@@ -1,10 +1,10 @@
-"""Where each solution method fails, and how (issue 5, item 4).
+"""Where each solution method fails, and how.
 
     python benchmarks/stability.py            # full grid: docs/stability.md, docs/img/stability_*.png
     python benchmarks/stability.py --quick    # a corner of the grid, into $TMPDIR/thermocontact_quick/ (not the repository)
 
 Grid: Example 1, Example 2 (scenes, refined by r) and the Barber block
-(tests/test_thermal_existence.py's heated block, nx = 4r) at mesh levels
+(thermocontact.catalogue's heated block, nx = 4r) at mesh levels
 r = 1, 2; mu in {0, 0.1, 0.3, 0.5, 1, 2}; increments in {1, 2, 5, 10, 50};
 for the penalty method also the factor 1e0 ... 1e16 (k_n, k_t, h_c = factor /
 mean compliance), always with penetration_tol = 1 % of the peak displacement
@@ -35,11 +35,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _study as S  # noqa: E402
-from _common import RESULTS, ROOT, machine  # noqa: E402
+from _common import RESULTS, ROOT, machine, update_doc  # noqa: E402
 
 import tempfile  # noqa: E402
 
 QUICK = Path(tempfile.gettempdir()) / "thermocontact_quick"
+#: the prose; this script rewrites its generated parts (tables, quoted numbers)
+DOC = ROOT / "docs" / "stability.md"
 
 from thermocontact import _core  # noqa: E402
 from thermocontact.build import build_problem  # noqa: E402
@@ -408,17 +410,24 @@ def cell_table(rows, method, scene, r, factor=None) -> list[str]:
     return L
 
 
-def report(data: dict, files: dict[str, Path], doc: Path, cmd: str) -> str:
-    from stability_text import TEXT  # the explanations (benchmarks/stability_text.py)
+#: number formats of the generated parts that are single numbers
+FORMATS = {"elapsed_min": ".1f", "example1_S1": ".3f", "example1_S50": ".3f", "example2_S1": ".3f",
+           "example2_S50": ".3f", "example2_S200": ".3f", "example2_dF": ".1%"}
+#: numbers derived() computes along that the prose does not quote
+UNQUOTED = ("lemke_ok", "lemke_n", "staggered_ok", "staggered_n", "penalty_ok", "penalty_n",
+            "example1_S200", "example1_F1", "example1_F50", "example2_F1", "example2_F50",
+            "scan_penalty_r1", "scan_penalty_r2")
 
+
+def generated(data: dict, cmd: str) -> dict[str, str]:
+    """The generated parts of docs/stability.md: tables and the numbers the prose quotes."""
     rows = data["grid"]
     info = data["machine"]
-    rel = lambda k: S.rel(files[k], doc.parent)  # noqa: E731
-    ctx = derived(data)
-    ctx.update({f"img_{k}": rel(k) for k in files})
+    ctx = {k: v for k, v in derived(data).items() if k not in UNQUOTED}
     ctx.update({
-        "cpu": info["cpu"], "cores": info["cores"], "date": info["date"], "git": info["git"],
-        "cmd": cmd, "elapsed_min": data["elapsed_s"] / 60, "n_runs": len(rows),
+        "machine": f"{info['cpu']}, {info['cores']} cores; date: {info['date']}; "
+                   f"thermocontact git {info['git']}",
+        "cmd": f"`{cmd}`", "elapsed_min": data["elapsed_s"] / 60, "n_runs": len(rows),
         "counts_table": "\n".join(counts_table(rows)),
         "tols": ", ".join(f"{k}: {v:.2e} mm" for k, v in data["tols"].items()),
         "mu_scan_table": "\n".join(mu_scan_table(data["mu_scan"])),
@@ -431,13 +440,16 @@ def report(data: dict, files: dict[str, Path], doc: Path, cmd: str) -> str:
         "penalty_e1_table": "\n".join(cell_table(rows, "penalty", "example1", 1, DEFAULT_FACTOR)),
         "penalty_e2_table": "\n".join(cell_table(rows, "penalty", "example2", 1, DEFAULT_FACTOR)),
     })
-    return TEXT.format_map(_Missing(ctx))
+    return {k: _text(v, FORMATS.get(k, "")) for k, v in ctx.items()}
 
 
-class _Missing(dict):
-    """Numbers a reduced (--quick) run does not have print as 'n/a'."""
-
-    def __missing__(self, key):
+def _text(v, spec: str) -> str:
+    """A generated number as the prose quotes it; a text (e.g. 'n/a') as it is."""
+    if isinstance(v, str):
+        return v
+    try:
+        return format(v, spec)
+    except (TypeError, ValueError):
         return "n/a"
 
 
@@ -588,7 +600,7 @@ def main() -> None:
         doc, img = QUICK / "stability.md", QUICK / "img"
     else:
         levels, mus, incs, factors = LEVELS, MUS, INCS, FACTORS
-        doc, img = ROOT / "docs" / "stability.md", ROOT / "docs" / "img"
+        doc, img = DOC, ROOT / "docs" / "img"
     t0 = time.perf_counter()
     print("grid")
     rows, tols = grid(SCENES, levels, mus, incs, factors)
@@ -605,9 +617,9 @@ def main() -> None:
     data["elapsed_s"] = time.perf_counter() - t0
     data["machine"] = machine()
     files = charts(data, img)
+    assert all(f.parent == doc.parent / "img" for f in files.values()), "docs/stability.md links img/"
     cmd = "python benchmarks/stability.py" + (" --quick" if a.quick else "")
-    doc.parent.mkdir(parents=True, exist_ok=True)
-    doc.write_text(report(data, files, doc, cmd))
+    update_doc(doc, generated(data, cmd), template=DOC, missing="n/a")
     stem = "stability" + ("_quick" if a.quick else "")
     out_json = (QUICK if a.quick else RESULTS) / f"{stem}.json"
     out_json.parent.mkdir(parents=True, exist_ok=True)
