@@ -1,4 +1,4 @@
-"""Accuracy against speed of the three solution methods (issue 5, item 3).
+"""Accuracy against speed of the three solution methods.
 
     python benchmarks/accuracy_speed.py            # full run: docs/benchmarks.md, docs/img/*.png
     python benchmarks/accuracy_speed.py --quick    # r = 1, 2 only, 1 repeat, into $TMPDIR/thermocontact_quick/ (not the repository)
@@ -14,7 +14,8 @@ contact span, stick-zone extent. Times: the fastest of ``--repeat`` runs of
 build + set-up + solve from scratch, with the stage times the core reports;
 the methods run side by side (interleaved) in the same process.
 
-Writes the tables and charts, and benchmarks/results/accuracy_speed.json.
+Rewrites the generated parts of docs/benchmarks.md (tables, quoted numbers; the prose
+stays), draws the charts and writes benchmarks/results/accuracy_speed.json.
 """
 
 from __future__ import annotations
@@ -30,11 +31,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _study as S  # noqa: E402
-from _common import RESULTS, ROOT, machine  # noqa: E402
+from _common import RESULTS, ROOT, machine, update_doc  # noqa: E402
 
 import tempfile  # noqa: E402
 
 QUICK = Path(tempfile.gettempdir()) / "thermocontact_quick"
+#: the prose; this script rewrites its generated parts (tables, quoted numbers)
+DOC = ROOT / "docs" / "benchmarks.md"
 
 EXAMPLES = ("example1", "example2")
 MU = 0.3
@@ -356,7 +359,23 @@ def _job_name(cmd: str) -> str:
     return " ".join(Path(x).name for x in w[:2]) if w else "?"
 
 
-def report(data: dict, files: dict[str, Path], doc: Path, cmd: str) -> str:
+def generated(data: dict, cmd: str) -> dict[str, str]:
+    """The generated parts of docs/benchmarks.md: the run header, the tables, the
+    side-by-side comparison and the numbers the prose quotes."""
+    n = {k: str(v) for k, v in reading_numbers(data).items()}
+    n.update({
+        "run": "\n".join(run_header(data, cmd)),
+        "mu": f"{MU}", "increments": f"{INCREMENTS}",
+        "ref_r": f"{data['reference']['example1']['r']}", "repeat": f"{data['repeat']}",
+        "tables": "\n".join(tables(data)).strip("\n"),
+        "side_by_side": "\n".join(reading(data)),
+    })
+    n.pop("example2_ref_r")  # equal to example1_ref_r, which the prose quotes
+    return n
+
+
+def run_header(data: dict, cmd: str) -> list[str]:
+    """Machine, date, the other jobs seen, how to regenerate."""
     info = data["machine"]
     q = data["quiet"]
     during = data.get("during") or []
@@ -367,9 +386,7 @@ def report(data: dict, files: dict[str, Path], doc: Path, cmd: str) -> str:
                                          if q["still_busy"] else " until they ended"))
     busy += (f"; other job processes running when it ended: {len(during)}" if during
              else "; none was running when it ended")
-    L = [
-        "# Accuracy against speed: Lemke, staggered, penalty; Q8 and Q4",
-        "",
+    return [
         f"- machine: {info['cpu']}, {info['cores']} cores ({info['cores_usable']} usable), "
         f"{info['memory_gb']} GB RAM, shared with other agents' jobs; {busy}",
         f"- date: {info['date']}; python {info['python']}; thermocontact {info['thermocontact']} "
@@ -377,36 +394,7 @@ def report(data: dict, files: dict[str, Path], doc: Path, cmd: str) -> str:
         f"- regenerate: `{cmd}` ({data['elapsed_s']:.0f} s of runs after the wait for a quiet "
         "machine; `--quick` for a smoke run)",
         f"- data: `benchmarks/results/{data.get('stem', 'accuracy_speed')}.json`",
-        "",
-        f"Examples 1 and 2 at μ = {MU}, {INCREMENTS} increments (the scenes' load path), meshes "
-        "refined uniformly by r = 1, 2, 4 (×1, ×4, ×16 elements; Example 1 nx = 8r, ny = 7r; "
-        "Example 2 both bodies), Q8 and the Q4 mesh with the same node spacing (2× the elements "
-        "per direction, so the same contact pairs), each method at its defaults (penalty factor "
-        "1e4). Errors are of the final increment against the Q8 Lemke solution at "
-        f"r = {data['reference']['example1']['r']}: total normal force and peak pressure "
-        "(relative), L2 of p(x) (relative, p interpolated linearly onto 200 points over the "
-        "contact span; also over the first 80 % of the span only, away from the singular end of "
-        "the contact), and the stick-zone extent (mm; `Results.stick_extent`: the last sticking "
-        "node of the zone at x = 0, so it moves in steps of the node spacing). Each case is run "
-        f"{data['repeat']} times from scratch (build + set-up + solve), the three methods "
-        "interleaved in the same process; the total is the fastest run's wall time, each stage "
-        "the minimum over the runs of the core's own stage time (`timings`), 'build' the Python "
-        "scene-to-problem step, 'other' the rest of the wall time (the part of `solve` outside "
-        "its timed stages — handing the result fields to Python — and interpreter overhead). "
-        "The reference measures discretisation error only: every case uses the "
-        "same 10 increments (see the path dependence in [stability.md](stability.md)).",
-        "",
-        "## Charts",
-        "",
     ]
-    for k, title in (("error_time", "Error against time"), ("time_dofs", "Time per stage against DOFs"),
-                     ("time_pairs", "Time per stage against contact pairs"),
-                     ("profiles", "Pressure profiles")):
-        L += [f"![{title}]({S.rel(files[k], doc.parent)})", ""]
-    L += ["## Tables", ""] + tables(data)
-    L += ["## Side by side (computed from this run)", ""] + reading(data) + [""]
-    L += [READING.strip().format(**reading_numbers(data)), ""]
-    return "\n".join(L)
 
 
 def reading_numbers(data: dict) -> dict:
@@ -494,70 +482,6 @@ def reading_numbers(data: dict) -> dict:
     return n
 
 
-READING = """
-## Reading
-
-Measured side by side in the run above (all numbers from its tables).
-
-**Who wins where.**
-
-* *Contact stage*: {lcp_winner} in most cases (cheapest per case: {lcp_wins}). Lemke's time
-  over the others' (>1: the other is faster): penalty {penalty_lcp} in the contact stage,
-  {penalty_total} in total, at the price of its penetration error (total normal force
-  {pen_dF} below Lemke's); staggered {staggered_lcp} in the contact stage, {staggered_total}
-  in total — it solves its mechanical LCP once per status iteration (two or more) and the
-  thermal block directly each time, while Lemke warm-starts one paired LCP per increment from
-  the previous basis and inverse (lcp/, docs/formulation.md §5).
-* *Example 2 (the gap closes during the load path)*: all three converge. The staggered method
-  returns Lemke's state ({stag_status}, forces within {stag_dF} relative over both examples);
-  the penalty's penetration and elastic-slip errors are in the accuracy table. (Before the
-  return-to-stick rule of stability.md §4 the penalty failed here on every mesh.)
-* *Totals*: set-up (assembly, factorisation and above all condensation, one solve of the
-  factorised body per contact DOF) is the same work for the three methods and takes
-  {setup_share} of Lemke's wall time ({setup_share_hi} at r = {hi}), so the methods' totals
-  differ by far less than their contact stages do. At r = {hi} the difference between the
-  totals is within the timing noise of this shared machine: the same condensation, timed in
-  the three methods' runs of one mesh, differs by up to {noise_hi}.
-
-**Accuracy is the mesh's, not the method's — with one exception.** Lemke and the staggered
-method return the same state. The penalty's 1e-5 force error is invisible in the pressure
-profile and the stick zone, but not in the total force of Example 1, which converges fast
-(Lemke, Q8: error {e1_force_lo} at r = {lo}, {e1_force_hi} at r = {hi}): at r = {hi} the penalty's
-force is further from the reference ({e1_force_hi_pen}) than Lemke's. A factor of 1e6 removes
-that at no cost in iterations (stability.md §3).
-
-**Q8 against Q4 at the same node spacing** (the same contact pairs, hence the same LCP; Lemke):
-
-* total normal force error, r = {lo} → {hi}: Example 1 Q8 {example1_Q8_F}, Q4 {example1_Q4_F};
-  Example 2 Q8 {example2_Q8_F}, Q4 {example2_Q4_F} — Q8 is 2–3.5× more accurate;
-* L2 of p(x) over the whole contact: Example 1 Q8 {example1_Q8_l2}, Q4 {example1_Q4_l2};
-  Example 2 Q8 {example2_Q8_l2}, Q4 {example2_Q4_l2} — dominated by the contact's end, where
-  the pressure is singular, and slow for both;
-* L2 of p(x) over the first 80 % of the span: Example 1 Q8 {example1_Q8_l2i}, Q4
-  {example1_Q4_l2i}; Example 2 Q8 {example2_Q8_l2i}, Q4 {example2_Q4_l2i} — here Q4 is the more
-  accurate: the Q8 pressure recovered from its nodal forces errs mostly at the element-corner
-  nodes (a corner/mid-side alternation, visible in the profiles chart at r = 1), the Q4 one
-  evenly;
-* time: within ±30 % per mesh with no consistent winner (Q4 has more nodes for the same
-  spacing, the centre nodes serendipity Q8 lacks, and cheaper elements).
-
-**Peak pressure does not converge**: both examples end their contact at a corner (Example 1 the
-plate's free edge on the rigid body, Example 2 the end of body 1 on the wider body 2), where the
-elastic pressure is singular. The peak keeps growing with the mesh (Example 1, Q8:
-{example1_peak_hi} MPa at r = {hi}, {example1_peak_ref} MPa at the reference r =
-{example1_ref_r}; Example 2: {example2_peak_hi} and {example2_peak_ref} MPa), so its "error" measures
-the singularity, not the method.
-
-**Stick zone**: the extent moves in steps of the node spacing and is not monotone in r; its
-error is of the order of one element at every level.
-
-**Not measured here**: the error of the load path. Every case uses the scenes' 10 increments
-and so does the reference; Example 2's total tangential force still changes by a factor of
-about 2.5 between 10 and 200 increments (160.7 against 62.6 N/mm at μ = 0.3, stability.md §6),
-far more than any discretisation error above.
-"""
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="r = 1, 2; reference r = 4; 1 repeat")
@@ -574,7 +498,7 @@ def main() -> None:
         doc = QUICK / "benchmarks.md"
         img = QUICK / "img"
     else:
-        doc = ROOT / "docs" / "benchmarks.md"
+        doc = DOC
         img = ROOT / "docs" / "img"
     stem = "accuracy_speed" + ("_quick" if a.quick else "")
     if a.from_json:
@@ -601,9 +525,9 @@ def main() -> None:
             data["reference_pressure"][ex] = {"r": ref_level, "x": np.asarray(ref.data["pair_x"]).tolist(),
                                               "p": np.asarray(ref.data["pressure"][-1]).tolist()}
     files = charts(data, img, "benchmarks")
+    assert all(f.parent == doc.parent / "img" for f in files.values()), "docs/benchmarks.md links img/"
     cmd = "python benchmarks/accuracy_speed.py" + (" --quick" if a.quick else "")
-    doc.parent.mkdir(parents=True, exist_ok=True)
-    doc.write_text(report(data, files, doc, cmd))
+    update_doc(doc, generated(data, cmd), template=DOC)
     out_json = (QUICK if a.quick else RESULTS) / f"{stem}.json"
     out_json.parent.mkdir(parents=True, exist_ok=True)
     if not a.from_json:
