@@ -315,7 +315,7 @@ def stage_cell(d: dict | None, key: str = "factor_s") -> str:
     return d["status"]
 
 
-def main() -> int:
+def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true",
@@ -333,157 +333,153 @@ def main() -> int:
     ap.add_argument("--worker", choices=sorted(WORKERS), help=argparse.SUPPRESS)
     ap.add_argument("--n", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--tmp", type=Path, help=argparse.SUPPRESS)
-    args = ap.parse_args()
+    return ap.parse_args(argv)
 
-    if args.worker:
-        out = WORKERS[args.worker](args.n, args.tmp)
-        print(MARK + json.dumps(out), flush=True)
-        return 0
 
-    sizes = args.sizes or LADDER
-    if args.quick:
-        sizes = [n for n in sizes if dofs(n) <= QUICK_MAX_DOFS]
-    sizes = sorted(set(sizes))
-    _common.ATTEMPTS = max(1, args.attempts)
-    info = machine()
-    have_scipy, scipy_note = scipy_available()
-    have_chol, chol_note = cholmod_available()
-    info["scipy"] = scipy_note if have_scipy else f"unavailable ({scipy_note})"
-    info["cholmod"] = chol_note if have_chol else f"unavailable ({chol_note})"
-    head = header_lines("FE core benchmark (benchmarks/fe_core.py)", info)
-    head += [f"- SuperLU: {info['scipy']}; CHOLMOD: {info['cholmod']}",
-             f"- command: `python benchmarks/fe_core.py{' --quick' if args.quick else ''}"
-             f"{' --sizes ' + ' '.join(map(str, args.sizes)) if args.sizes else ''}`"]
-    print("\n".join(head), flush=True)
-    print()
+class Ladder:
+    """The sizes run so far and what they decide for the next: SuperLU is skipped once
+    it failed; Problem.setup once its condensation is predicted above the limit."""
 
-    t_start = time.perf_counter()
-    rows = []
-    prev_cond = None  # (n, seconds) of the last measured condensation
-    setup_stop = None  # why Problem.setup is no longer run
-    superlu_gave_up = None
-    blas = None
-    for n in sizes:
+    def __init__(self, args: argparse.Namespace, have_scipy: bool, have_chol: bool) -> None:
+        self.args, self.have_scipy, self.have_chol = args, have_scipy, have_chol
+        self.prev_cond = None  # (n, seconds) of the last measured condensation
+        self.setup_stop = None  # why Problem.setup is no longer run
+        self.superlu_gave_up = None
+        self.blas = None
+
+    def size(self, n: int) -> dict:
+        """Every stage at n elements per side; prints a line per stage."""
         row = {"n": n, "dofs": dofs(n)}
         print(f"n = {n} ({dofs(n):,} DOFs):", flush=True)
         with tempfile.TemporaryDirectory(prefix="tc_fe_core_") as td:
-            tmp = Path(td)
-            row["faer"] = run_worker("faer", n, tmp, timeout=900)
-            f = row["faer"]
-            if f["ok"]:
-                print(f"  faer     assembly {f['assembly_s']:.3f} s, factorisation {f['factorization_s']:.3f} s, "
-                      f"peak {f['peak_mb']:.0f} MB (stiffness_csc export {f['stiffness_csc_s']:.2f} s)", flush=True)
-            else:
-                print(f"  faer     {f['status']}: {f.get('error', '')}", flush=True)
-            if f["ok"] and have_chol:
-                row["cholmod"] = c = run_worker("cholmod", n, tmp, timeout=600)
-                blas = blas or c.get("blas")
-                print(f"  CHOLMOD  {stage_cell(c)} s" + (f", peak {c['peak_mb']:.0f} MB, residual {c['residual']:.1e}"
-                                                          if c["ok"] else f" {c.get('error', '')}"), flush=True)
-            elif not have_chol:
-                row["cholmod"] = {"ok": False, "status": "unavailable"}
-            if f["ok"] and have_scipy:
-                if superlu_gave_up is not None:
-                    row["superlu"] = {"ok": False, "status": "skipped",
-                                      "reason": f"n = {superlu_gave_up} already failed/timed out"}
-                else:
-                    row["superlu"] = s = run_worker("superlu", n, tmp, timeout=args.superlu_timeout)
-                    if not s["ok"]:
-                        superlu_gave_up = n
-                    print(f"  SuperLU  {stage_cell(s)} s" + (f", peak {s['peak_mb']:.0f} MB, residual {s['residual']:.1e}"
-                                                              if s["ok"] else f" {s.get('error', '')}"), flush=True)
-        # Problem.setup with condensation, while it stays below the limit
-        pred = None if prev_cond is None else prev_cond[1] * (n / prev_cond[0]) ** 3.5
-        if setup_stop is None and (pred is None or pred <= args.condense_limit):
-            row["setup"] = st = run_worker("setup", n, Path(tempfile.gettempdir()),
-                                           timeout=max(3 * args.condense_limit, 120))
-            if st["ok"]:
-                prev_cond = (n, st["condensation_s"])
-                print(f"  setup    {st['pairs']} pairs: assembly {st['assembly_s']:.3f} s, factorisation "
-                      f"{st['factorization_s']:.3f} s, condensation {st['condensation_s']:.3f} s, "
-                      f"peak {st['peak_mb']:.0f} MB", flush=True)
-            else:
-                setup_stop = f"n = {n} failed ({st['status']})"
-                print(f"  setup    {st['status']} {st.get('error', '')}", flush=True)
-        else:
-            if setup_stop is None:
-                setup_stop = f"condensation predicted {pred:.0f} s > {args.condense_limit:.0f} s"
-                reason = setup_stop
-            else:
-                reason = f"stopped at a smaller size: {setup_stop}"
-            row["setup"] = {"ok": False, "status": "skipped", "predicted_condensation_s": pred,
-                            "reason": reason}
-            print(f"  setup    skipped ({reason})", flush=True)
+            self.factorisations(row, n, Path(td))
+        self.setup(row, n)
         f = row["faer"]
         if f["ok"]:
             row["faer_over_superlu"] = ratio(f["factorization_s"], row.get("superlu", {}).get("factor_s"))
             row["faer_over_cholmod"] = ratio(f["factorization_s"], row.get("cholmod", {}).get("factor_s"))
-        rows.append(row)
-    total = time.perf_counter() - t_start
-    measured = sum(r[k]["child_wall_s"] for r in rows for k in ("faer", "superlu", "cholmod", "setup")
-                   if isinstance(r.get(k), dict) and "child_wall_s" in r[k])
-    core_end = _common.core_fingerprint()
-    if core_end != info["core"]:
-        info["core_at_end"] = core_end
-        head.append(f"- WARNING: the extension changed during the run (now {core_end}): "
-                    "sizes/cases measured before and after may differ")
-    info["cholmod_blas"] = blas
+        return row
 
-    md = head + ([f"- CHOLMOD's BLAS/LAPACK: {blas}"] if blas else []) + [
-        f"- total wall time: {total:.0f} s, of which {measured:.0f} s in the measured child processes "
-        "(the rest waiting for builds / re-running disturbed stages)", "",
-        "## Factorisation of K_uu: faer (core) vs SuperLU vs CHOLMOD", "",
-        "All times in seconds: one run each, best of 3 (per column) for a stage under 1 s. faer = `Body.solve` timings of the plate without its",
-        "temperature condition (so only K_uu is factorised); its *factorisation* time includes building",
-        "the constrained matrix K_ff from the assembled K, the rigid-mode support search and the symbolic",
-        "analysis (ordering), not only the numeric LL^T. SuperLU = `splu(K, permc_spec=\"COLAMD\")`;",
-        "CHOLMOD = `analyze` + `cholesky_inplace` (default ordering, supernodal). Same K_uu",
-        "(from `Body.stiffness_csc()`) for SuperLU and CHOLMOD. Peak = ru_maxrss of the stage's own",
-        "child process, MB. Ratios < 1: faer is faster.", "",
-        "| n | DOFs (free) | nnz(K_uu) | assembly | faer factor | SuperLU | CHOLMOD | faer/SuperLU | faer/CHOLMOD "
-        "| peak faer | peak SuperLU | peak CHOLMOD |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-    ]
-    for r in rows:
-        f = r["faer"]
-        s, c = r.get("superlu"), r.get("cholmod")
-        if not f["ok"]:
-            md.append(f"| {r['n']} | {r['dofs']:,} | - | {f['status']} | | | | | | | | |")
-            continue
-        fs = r.get("faer_over_superlu")
-        if fs is None and s and s["status"] == "timeout":
-            fs_txt = f"< {fmt(f['factorization_s'] / s['timeout_s'])}"
+    def factorisations(self, row: dict, n: int, tmp: Path) -> None:
+        """faer, then CHOLMOD and SuperLU on the same K_uu."""
+        args, have_chol, have_scipy = self.args, self.have_chol, self.have_scipy
+        row["faer"] = run_worker("faer", n, tmp, timeout=900)
+        f = row["faer"]
+        if f["ok"]:
+            print(f"  faer     assembly {f['assembly_s']:.3f} s, factorisation {f['factorization_s']:.3f} s, "
+                  f"peak {f['peak_mb']:.0f} MB (stiffness_csc export {f['stiffness_csc_s']:.2f} s)", flush=True)
         else:
-            fs_txt = fmt(fs)
-        md.append(
-            f"| {r['n']} | {r['dofs']:,} ({f['n_free']:,}) | {f['nnz_full']:,} | {fmt(f['assembly_s'])}{mark(f)} "
+            print(f"  faer     {f['status']}: {f.get('error', '')}", flush=True)
+        if f["ok"] and have_chol:
+            row["cholmod"] = c = run_worker("cholmod", n, tmp, timeout=600)
+            self.blas = self.blas or c.get("blas")
+            print(f"  CHOLMOD  {stage_cell(c)} s" + (f", peak {c['peak_mb']:.0f} MB, residual {c['residual']:.1e}"
+                                                      if c["ok"] else f" {c.get('error', '')}"), flush=True)
+        elif not have_chol:
+            row["cholmod"] = {"ok": False, "status": "unavailable"}
+        if f["ok"] and have_scipy:
+            if self.superlu_gave_up is not None:
+                row["superlu"] = {"ok": False, "status": "skipped",
+                                  "reason": f"n = {self.superlu_gave_up} already failed/timed out"}
+            else:
+                row["superlu"] = s = run_worker("superlu", n, tmp, timeout=args.superlu_timeout)
+                if not s["ok"]:
+                    self.superlu_gave_up = n
+                print(f"  SuperLU  {stage_cell(s)} s" + (f", peak {s['peak_mb']:.0f} MB, residual {s['residual']:.1e}"
+                                                          if s["ok"] else f" {s.get('error', '')}"), flush=True)
+
+    def setup(self, row: dict, n: int) -> None:
+        """Problem.setup with condensation, while it stays below the limit."""
+        args = self.args
+        prev_cond = self.prev_cond
+        pred = None if prev_cond is None else prev_cond[1] * (n / prev_cond[0]) ** 3.5
+        if self.setup_stop is None and (pred is None or pred <= args.condense_limit):
+            row["setup"] = st = run_worker("setup", n, Path(tempfile.gettempdir()),
+                                           timeout=max(3 * args.condense_limit, 120))
+            if st["ok"]:
+                self.prev_cond = (n, st["condensation_s"])
+                print(f"  setup    {st['pairs']} pairs: assembly {st['assembly_s']:.3f} s, factorisation "
+                      f"{st['factorization_s']:.3f} s, condensation {st['condensation_s']:.3f} s, "
+                      f"peak {st['peak_mb']:.0f} MB", flush=True)
+            else:
+                self.setup_stop = f"n = {n} failed ({st['status']})"
+                print(f"  setup    {st['status']} {st.get('error', '')}", flush=True)
+        else:
+            if self.setup_stop is None:
+                self.setup_stop = f"condensation predicted {pred:.0f} s > {args.condense_limit:.0f} s"
+                reason = self.setup_stop
+            else:
+                reason = f"stopped at a smaller size: {self.setup_stop}"
+            row["setup"] = {"ok": False, "status": "skipped", "predicted_condensation_s": pred,
+                            "reason": reason}
+            print(f"  setup    skipped ({reason})", flush=True)
+
+
+FACTOR_INTRO = [
+    "## Factorisation of K_uu: faer (core) vs SuperLU vs CHOLMOD", "",
+    "All times in seconds: one run each, best of 3 (per column) for a stage under 1 s. faer = `Body.solve` timings of the plate without its",
+    "temperature condition (so only K_uu is factorised); its *factorisation* time includes building",
+    "the constrained matrix K_ff from the assembled K, the rigid-mode support search and the symbolic",
+    "analysis (ordering), not only the numeric LL^T. SuperLU = `splu(K, permc_spec=\"COLAMD\")`;",
+    "CHOLMOD = `analyze` + `cholesky_inplace` (default ordering, supernodal). Same K_uu",
+    "(from `Body.stiffness_csc()`) for SuperLU and CHOLMOD. Peak = ru_maxrss of the stage's own",
+    "child process, MB. Ratios < 1: faer is faster.", "",
+    "| n | DOFs (free) | nnz(K_uu) | assembly | faer factor | SuperLU | CHOLMOD | faer/SuperLU | faer/CHOLMOD "
+    "| peak faer | peak SuperLU | peak CHOLMOD |",
+    "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+]
+SETUP_INTRO = [
+    "", "## Problem.setup of the thermo-mechanical plate with rigid top pairs", "",
+    "`Problem.setup()` of the plate with T ramped on 'bottom' and node-to-node pairs against a",
+    "rigid 0 degC body at the n+1 corner nodes of 'top'. Its factorisation covers K_uu *and*",
+    "K_thetatheta (plus building both constrained matrices); condensation is the core's",
+    "'condensation' stage. Sizes whose condensation was predicted above the limit are skipped.", "",
+    "| n | DOFs | pairs | assembly | factorisation | condensation | setup wall | peak MB |",
+    "|---:|---:|---:|---:|---:|---:|---:|---:|",
+]
+
+
+def factor_row(r: dict) -> str:
+    f = r["faer"]
+    s, c = r.get("superlu"), r.get("cholmod")
+    if not f["ok"]:
+        return f"| {r['n']} | {r['dofs']:,} | - | {f['status']} | | | | | | | | |"
+    fs = r.get("faer_over_superlu")
+    if fs is None and s and s["status"] == "timeout":
+        fs_txt = f"< {fmt(f['factorization_s'] / s['timeout_s'])}"
+    else:
+        fs_txt = fmt(fs)
+    return (f"| {r['n']} | {r['dofs']:,} ({f['n_free']:,}) | {f['nnz_full']:,} | {fmt(f['assembly_s'])}{mark(f)} "
             f"| {fmt(f['factorization_s'])}{mark(f)} | {stage_cell(s)} | {stage_cell(c)} | {fs_txt} "
             f"| {fmt(r.get('faer_over_cholmod'))} | {f['peak_mb']:.0f} "
             f"| {mb(s)} | {mb(c)} |")
-    md += ["", "## Problem.setup of the thermo-mechanical plate with rigid top pairs", "",
-           "`Problem.setup()` of the plate with T ramped on 'bottom' and node-to-node pairs against a",
-           "rigid 0 degC body at the n+1 corner nodes of 'top'. Its factorisation covers K_uu *and*",
-           "K_thetatheta (plus building both constrained matrices); condensation is the core's",
-           "'condensation' stage. Sizes whose condensation was predicted above the limit are skipped.", "",
-           "| n | DOFs | pairs | assembly | factorisation | condensation | setup wall | peak MB |",
-           "|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for r in rows:
-        st = r.get("setup") or {}
-        if st.get("ok"):
-            md.append(f"| {r['n']} | {r['dofs']:,} | {st['pairs']} | {fmt(st['assembly_s'])}{mark(st)} "
-                      f"| {fmt(st['factorization_s'])}{mark(st)} | {fmt(st['condensation_s'])}{mark(st)} "
-                      f"| {fmt(st['setup_wall_s'])} | {st['peak_mb']:.0f} |")
-        else:
-            why = st.get("reason") or st.get("error") or ""
-            md.append(f"| {r['n']} | {r['dofs']:,} | - | - | - | {st.get('status', 'n/a')}"
-                      f"{' (' + why + ')' if why else ''} | - | - |")
 
+
+def setup_row(r: dict) -> str:
+    st = r.get("setup") or {}
+    if st.get("ok"):
+        return (f"| {r['n']} | {r['dofs']:,} | {st['pairs']} | {fmt(st['assembly_s'])}{mark(st)} "
+                f"| {fmt(st['factorization_s'])}{mark(st)} | {fmt(st['condensation_s'])}{mark(st)} "
+                f"| {fmt(st['setup_wall_s'])} | {st['peak_mb']:.0f} |")
+    why = st.get("reason") or st.get("error") or ""
+    return (f"| {r['n']} | {r['dofs']:,} | - | - | - | {st.get('status', 'n/a')}"
+            f"{' (' + why + ')' if why else ''} | - | - |")
+
+
+def table_lines(rows: list[dict]) -> list[str]:
+    md = list(FACTOR_INTRO) + [factor_row(r) for r in rows]
+    md += list(SETUP_INTRO) + [setup_row(r) for r in rows]
     if any(mark(r.get(k)) for r in rows for k in ("faer", "superlu", "cholmod", "setup")):
         md += ["", "† measured while cargo/rustc/maturin builds or other processes (> 15 % of the CPUs) "
                "were running, after all attempts to "
                "find a quiet moment: the number is suspect (too slow); a timeout marked † is no valid "
                "lower bound."]
-    # targets (stated, not asserted)
+    return md
+
+
+def target_lines(rows: list[dict]) -> tuple[list[str], dict]:
+    """The stated targets (not asserted) at the largest size run, and whether they were met."""
+    md: list[str] = []
     big = [r for r in rows if r["faer"]["ok"]]
     last = big[-1] if big else None
     tg = {}
@@ -525,6 +521,53 @@ def main() -> int:
                      f"NOT met at n = {', '.join(map(str, slow))} ("
                      + "; ".join(f"n = {r['n']}: assembly {fmt(r['faer']['assembly_s'])} s vs factorisation "
                                  f"{fmt(r['faer']['factorization_s'])} s" for r in big if r['n'] in slow) + ")"))
+    return md, tg
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    if args.worker:
+        out = WORKERS[args.worker](args.n, args.tmp)
+        print(MARK + json.dumps(out), flush=True)
+        return 0
+
+    sizes = args.sizes or LADDER
+    if args.quick:
+        sizes = [n for n in sizes if dofs(n) <= QUICK_MAX_DOFS]
+    sizes = sorted(set(sizes))
+    _common.ATTEMPTS = max(1, args.attempts)
+    info = machine()
+    have_scipy, scipy_note = scipy_available()
+    have_chol, chol_note = cholmod_available()
+    info["scipy"] = scipy_note if have_scipy else f"unavailable ({scipy_note})"
+    info["cholmod"] = chol_note if have_chol else f"unavailable ({chol_note})"
+    head = header_lines("FE core benchmark (benchmarks/fe_core.py)", info)
+    head += [f"- SuperLU: {info['scipy']}; CHOLMOD: {info['cholmod']}",
+             f"- command: `python benchmarks/fe_core.py{' --quick' if args.quick else ''}"
+             f"{' --sizes ' + ' '.join(map(str, args.sizes)) if args.sizes else ''}`"]
+    print("\n".join(head), flush=True)
+    print()
+
+    t_start = time.perf_counter()
+    ladder = Ladder(args, have_scipy, have_chol)
+    rows = [ladder.size(n) for n in sizes]
+    total = time.perf_counter() - t_start
+    measured = sum(r[k]["child_wall_s"] for r in rows for k in ("faer", "superlu", "cholmod", "setup")
+                   if isinstance(r.get(k), dict) and "child_wall_s" in r[k])
+    core_end = _common.core_fingerprint()
+    if core_end != info["core"]:
+        info["core_at_end"] = core_end
+        head.append(f"- WARNING: the extension changed during the run (now {core_end}): "
+                    "sizes/cases measured before and after may differ")
+    blas = ladder.blas
+    info["cholmod_blas"] = blas
+
+    md = head + ([f"- CHOLMOD's BLAS/LAPACK: {blas}"] if blas else []) + [
+        f"- total wall time: {total:.0f} s, of which {measured:.0f} s in the measured child processes "
+        "(the rest waiting for builds / re-running disturbed stages)", ""]
+    md += table_lines(rows)
+    targets, tg = target_lines(rows)
+    md += targets
     md.append("")
     text = "\n".join(md)
     print()

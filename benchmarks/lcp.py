@@ -188,7 +188,7 @@ def ms(v) -> str:
     return fmt(v * 1e3)
 
 
-def main() -> int:
+def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="refined meshes only up to ~200 pairs")
@@ -213,45 +213,38 @@ def main() -> int:
                          "this many times in all (default 5)")
     ap.add_argument("--no-write", action="store_true", help="do not write benchmarks/results/")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
-    args = ap.parse_args()
-    if args.worker:
-        worker(json.loads(args.worker))
-        return 0
+    return ap.parse_args(argv)
 
-    nxs = sorted(set(args.nx or REFINED_NX))
-    if args.quick:
-        nxs = [n for n in nxs if 2 * n + 1 <= QUICK_MAX_PAIRS]
-    _common.ATTEMPTS = max(1, args.attempts)
-    info = machine()
-    cmd = "python benchmarks/lcp.py" + (" --quick" if args.quick else "") + \
-        (f" --nx {' '.join(map(str, args.nx))}" if args.nx else "")
-    head = header_lines("LCP benchmark (benchmarks/lcp.py)", info)
-    head += [f"- mu = {MU}, {INCREMENTS} increments; refined Example 1: ny = {args.ny}, "
-             f"grading_y = {args.grading_y}",
-             f"- command: `{cmd}`"]
-    print("\n".join(head), flush=True)
-    print()
 
-    t_start = time.perf_counter()
+def case_list(args: argparse.Namespace, nxs: list[int]) -> list[tuple[str, dict]]:
+    """The paper's two scenes, then the refined Example 1 ladder."""
     cases = [("Example 1", {"kind": "scene", "scene": "example1"}),
              ("Example 2", {"kind": "scene", "scene": "example2"})]
     cases += [(f"Ex. 1 refined nx={nx}", {"kind": "refined", "nx": nx, "ny": args.ny,
                                           "grading_y": args.grading_y,
                                           "memory_limit_mb": args.memory_limit_mb}) for nx in nxs]
+    return cases
+
+
+def predict(history: list[tuple[int, float]], pairs: int) -> float | None:
+    """One cold increment at `pairs`, from a power law through the last two refined cases
+    of ``history`` ((pairs, seconds of one cold increment) of the refined cases run)."""
+    import math
+
+    if len(history) < 2:
+        return None
+    (n1, t1), (n2, t2) = history[-2], history[-1]
+    e = math.log(t2 / t1) / math.log(n2 / n1) if t1 > 0 and t2 > 0 and n2 != n1 else 3.0
+    return t2 * (pairs / n2) ** e
+
+
+def run_ladder(cases: list[tuple[str, dict]], args: argparse.Namespace) -> tuple[list[dict], str | None, float]:
+    """Run the cases in order within the time budget; the refined ladder stops growing
+    once a case is too slow (or predicted to be). Returns (results, why it stopped or
+    None, seconds of the accepted child runs)."""
     results = []
     stopped = None
-    history = []  # (pairs, seconds of one cold increment) of the refined cases run
-
-    def predict(pairs: int) -> float | None:
-        """One cold increment at `pairs`, from a power law through the last two refined cases."""
-        import math
-
-        if len(history) < 2:
-            return None
-        (n1, t1), (n2, t2) = history[-2], history[-1]
-        e = math.log(t2 / t1) / math.log(n2 / n1) if t1 > 0 and t2 > 0 and n2 != n1 else 3.0
-        return t2 * (pairs / n2) ** e
-
+    history: list[tuple[int, float]] = []
     used = 0.0  # seconds of the accepted (undisturbed or last) child runs
     for label, spec in cases:
         if stopped and spec["kind"] == "refined":
@@ -260,7 +253,7 @@ def main() -> int:
             continue
         left = args.budget - used
         spec = dict(spec, budget_s=max(left - 5.0, 1.0))
-        pred = predict(2 * spec["nx"] + 1) if spec["kind"] == "refined" else None
+        pred = predict(history, 2 * spec["nx"] + 1) if spec["kind"] == "refined" else None
         if pred is not None and pred > left - 5.0:
             stopped = (f"nx = {spec['nx']} ({2 * spec['nx'] + 1} pairs) not run: one cold increment is "
                        f"predicted to take ~{pred:.0f} s (power law through the last two refined cases)"
@@ -283,83 +276,69 @@ def main() -> int:
         used += r["child_wall_s"]
         r["label"] = label
         results.append(r)
-        s, w, c, pr = r.get("setup"), r.get("warm"), r.get("cold"), r.get("probe")
-        line = f"{label}: " + (f"{s['pairs']} pairs, " if s else "")
-        if w:
-            line += f"LCP n = {w['lcp_size']}, warm {w['total_pivots']} pivots / mean {ms(w['mean_s'])} ms"
-        if c:
-            line += f", cold {c['total_pivots']} pivots / mean {ms(c['mean_s'])} ms"
-        if "cold_skipped" in r:
-            line += f", cold skipped ({r['cold_skipped']['reason']})"
-        if pr:
-            line += (f"LCP n = {pr['lcp_size']}, single-increment probe ({spec['probe_reason']}): "
-                     f"{pr['first_s']:.2f} s, {pr['total_pivots']} pivots")
-        if "error" in r:
-            line += f"  [{r['error']}]"
-        print(line, flush=True)
+        print(case_line(label, r, spec), flush=True)
         if spec["kind"] == "refined":
-            one = (c or {}).get("first_s") or (pr or {}).get("first_s") or (w or {}).get("first_s")
-            if one and s:
-                history.append((s["pairs"], one))
-            worst = max([d["max_s"] for d in (w, c, pr) if d] or [0.0])
-            if not stopped:
-                if worst > args.stop_after:
-                    stopped = (f"an increment at {s['pairs'] if s else '?'} pairs (nx = {spec['nx']}) took "
-                               f"{worst:.1f} s > {args.stop_after:.0f} s")
-                elif r.get("timed_out") or "error" in r:
-                    stopped = f"nx = {spec['nx']}: {r.get('error', 'failed')}"
-                elif pr:
-                    stopped = f"nx = {spec['nx']} could only be probed ({spec['probe_reason']})"
-                r["stop_reason"] = stopped
-    total = time.perf_counter() - t_start
-    core_end = _common.core_fingerprint()
-    if core_end != info["core"]:
-        info["core_at_end"] = core_end
-        head.append(f"- WARNING: the extension changed during the run (now {core_end}): "
-                    "sizes/cases measured before and after may differ")
+            stopped = _ladder_step(r, spec, args, history, stopped)
+    return results, stopped, used
 
-    md = head + [f"- total wall time: {total:.0f} s, of which {used:.0f} s in the measured child "
-                 f"processes (the rest waiting for builds / re-running disturbed cases); budget "
-                 f"{args.budget:.0f} s for the measured part", "",
-                 "## Time and pivots per increment, warm vs cold start", "",
-                 "Times are the core's `lcp_seconds` (Lemke alone) per increment, in ms. 'first w/c' is",
-                 "increment 1 of the warm / the cold run, which starts cold in both. A case whose warm + cold",
-                 "solves take under 1 s is repeated up to 5 times and the per-increment minimum is shown;",
-                 "'1st call' is increment 1 of the very first solve on the freshly set-up Problem (the warm",
-                 "run, solved first), which carries a one-off overhead. Pivot ratio = cold / warm total pivots",
-                 "over the 10 increments. 'n' is the LCP size; 'closed' the pairs in contact at the last",
-                 "increment; 'setup' is `Problem.setup()` wall time in s.",
-                 "",
-                 "| case | pairs | n | closed | pivots warm | pivots cold | ratio | restarts w/c "
-                 "| mean warm | max warm | mean cold | max cold | first w/c | 1st call | setup |",
-                 "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    probes = []
+
+def case_line(label: str, r: dict, spec: dict) -> str:
+    """The progress line of one case."""
+    s, w, c, pr = r.get("setup"), r.get("warm"), r.get("cold"), r.get("probe")
+    line = f"{label}: " + (f"{s['pairs']} pairs, " if s else "")
+    if w:
+        line += f"LCP n = {w['lcp_size']}, warm {w['total_pivots']} pivots / mean {ms(w['mean_s'])} ms"
+    if c:
+        line += f", cold {c['total_pivots']} pivots / mean {ms(c['mean_s'])} ms"
+    if "cold_skipped" in r:
+        line += f", cold skipped ({r['cold_skipped']['reason']})"
+    if pr:
+        line += (f"LCP n = {pr['lcp_size']}, single-increment probe ({spec['probe_reason']}): "
+                 f"{pr['first_s']:.2f} s, {pr['total_pivots']} pivots")
+    if "error" in r:
+        line += f"  [{r['error']}]"
+    return line
+
+
+def _ladder_step(r: dict, spec: dict, args: argparse.Namespace, history: list, stopped: str | None) -> str | None:
+    """Record a refined case's cold increment time; why the ladder stops here, if it does."""
+    s, w, c, pr = r.get("setup"), r.get("warm"), r.get("cold"), r.get("probe")
+    one = (c or {}).get("first_s") or (pr or {}).get("first_s") or (w or {}).get("first_s")
+    if one and s:
+        history.append((s["pairs"], one))
+    worst = max([d["max_s"] for d in (w, c, pr) if d] or [0.0])
+    if not stopped:
+        if worst > args.stop_after:
+            stopped = (f"an increment at {s['pairs'] if s else '?'} pairs (nx = {spec['nx']}) took "
+                       f"{worst:.1f} s > {args.stop_after:.0f} s")
+        elif r.get("timed_out") or "error" in r:
+            stopped = f"nx = {spec['nx']}: {r.get('error', 'failed')}"
+        elif pr:
+            stopped = f"nx = {spec['nx']} could only be probed ({spec['probe_reason']})"
+        r["stop_reason"] = stopped
+    return stopped
+
+
+TABLE_INTRO = [
+    "## Time and pivots per increment, warm vs cold start", "",
+    "Times are the core's `lcp_seconds` (Lemke alone) per increment, in ms. 'first w/c' is",
+    "increment 1 of the warm / the cold run, which starts cold in both. A case whose warm + cold",
+    "solves take under 1 s is repeated up to 5 times and the per-increment minimum is shown;",
+    "'1st call' is increment 1 of the very first solve on the freshly set-up Problem (the warm",
+    "run, solved first), which carries a one-off overhead. Pivot ratio = cold / warm total pivots",
+    "over the 10 increments. 'n' is the LCP size; 'closed' the pairs in contact at the last",
+    "increment; 'setup' is `Problem.setup()` wall time in s.",
+    "",
+    "| case | pairs | n | closed | pivots warm | pivots cold | ratio | restarts w/c "
+    "| mean warm | max warm | mean cold | max cold | first w/c | 1st call | setup |",
+    "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+
+
+def table_lines(results: list[dict], stopped: str | None) -> list[str]:
+    """The table of every case, its footnotes and the per-increment detail."""
+    md = list(TABLE_INTRO)
     for r in results:
-        if "skipped" in r:
-            md.append(f"| {r['label']} | {2 * r['spec']['nx'] + 1 if 'nx' in r['spec'] else '-'} | | | skipped: {r['skipped']} "
-                      "| | | | | | | | | | |")
-            continue
-        s, w, c, pr = r.get("setup"), r.get("warm"), r.get("cold"), r.get("probe")
-        if pr:
-            probes.append(r)
-            md.append(f"| {r['label']} | {cell(s, 'pairs')} | {pr['lcp_size']} | {pr['closed_pairs_last']} "
-                      f"| probe only: 1 cold increment at lambda = 1, {pr['total_pivots']} pivots, "
-                      f"{fmt(pr['first_s'])} s | | | | | | | | | | {fmt(s['setup_wall_s']) if s else '-'} |")
-            continue
-        ratio = (c["total_pivots"] / w["total_pivots"]) if (w and c and w["total_pivots"]) else None
-        cold_txt = "skipped" if "cold_skipped" in r else "-"
-        cc = (lambda key, f=fmt: cell(c, key, f)) if c else (lambda key, f=fmt: cold_txt)
-        row = (f"| {r['label']} | {cell(s, 'pairs')} | {cell(w or c, 'lcp_size')} | {cell(w or c, 'closed_pairs_last')} "
-               f"| {cell(w, 'total_pivots')} | {cc('total_pivots')} | {fmt(ratio)} "
-               f"| {cell(w, 'total_restarts')}/{cc('total_restarts')} "
-               f"| {cell(w, 'mean_s', ms)} | {cell(w, 'max_s', ms)} | {cc('mean_s', ms)} "
-               f"| {cc('max_s', ms)} | {cell(w, 'first_s', ms)}/{cc('first_s', ms)} "
-               f"| {cell(w, 'first_call_s', ms)} | {fmt(s['setup_wall_s']) if s else '-'} |")
-        if r.get("disturbed_by_builds"):
-            row += " †"
-        if "error" in r:
-            row += " ‡"
-        md.append(row)
+        md.append(table_row(r))
     failed = [r for r in results if "error" in r]
     if failed:
         md.append("")
@@ -383,9 +362,37 @@ def main() -> int:
                           + ", ".join(f"{ms(t)}/{p}" for t, p in zip(d["lcp_seconds"], d["pivots"])))
     if stopped:
         md += ["", f"Refined ladder stopped: {stopped}."]
+    return md
 
-    # targets (stated, not asserted)
-    md += ["", "## Targets (stated, not asserted)", ""]
+
+def table_row(r: dict) -> str:
+    if "skipped" in r:
+        return (f"| {r['label']} | {2 * r['spec']['nx'] + 1 if 'nx' in r['spec'] else '-'} | | | skipped: {r['skipped']} "
+                "| | | | | | | | | | |")
+    s, w, c, pr = r.get("setup"), r.get("warm"), r.get("cold"), r.get("probe")
+    if pr:
+        return (f"| {r['label']} | {cell(s, 'pairs')} | {pr['lcp_size']} | {pr['closed_pairs_last']} "
+                f"| probe only: 1 cold increment at lambda = 1, {pr['total_pivots']} pivots, "
+                f"{fmt(pr['first_s'])} s | | | | | | | | | | {fmt(s['setup_wall_s']) if s else '-'} |")
+    ratio = (c["total_pivots"] / w["total_pivots"]) if (w and c and w["total_pivots"]) else None
+    cold_txt = "skipped" if "cold_skipped" in r else "-"
+    cc = (lambda key, f=fmt: cell(c, key, f)) if c else (lambda key, f=fmt: cold_txt)
+    row = (f"| {r['label']} | {cell(s, 'pairs')} | {cell(w or c, 'lcp_size')} | {cell(w or c, 'closed_pairs_last')} "
+           f"| {cell(w, 'total_pivots')} | {cc('total_pivots')} | {fmt(ratio)} "
+           f"| {cell(w, 'total_restarts')}/{cc('total_restarts')} "
+           f"| {cell(w, 'mean_s', ms)} | {cell(w, 'max_s', ms)} | {cc('mean_s', ms)} "
+           f"| {cc('max_s', ms)} | {cell(w, 'first_s', ms)}/{cc('first_s', ms)} "
+           f"| {cell(w, 'first_call_s', ms)} | {fmt(s['setup_wall_s']) if s else '-'} |")
+    if r.get("disturbed_by_builds"):
+        row += " †"
+    if "error" in r:
+        row += " ‡"
+    return row
+
+
+def target_lines(results: list[dict], quick: bool) -> tuple[list[str], dict]:
+    """The stated targets (not asserted) and whether this run met them."""
+    md = ["", "## Targets (stated, not asserted)", ""]
     tg = {}
     paper = [r for r in results if r.get("spec", {}).get("kind") == "scene" and r.get("warm")]
     for r in paper:
@@ -417,7 +424,7 @@ def main() -> int:
                       + (f" ({r.get('error')})" if r.get("error") else ""))
     else:
         md.append("- <= 2 s per increment at 1000 pairs from a cold start: no case with ~1000 pairs was run"
-                  + (" (--quick)" if args.quick else ""))
+                  + (" (--quick)" if quick else ""))
     bad, good = [], []
     for r in results:
         w, c = r.get("warm"), r.get("cold")
@@ -429,6 +436,44 @@ def main() -> int:
               + (f"met in {', '.join(good)}" if good else "met in none")
               + (f"; NOT met in {', '.join(bad)}" if bad else ""))
     md.append("")
+    return md, tg
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    if args.worker:
+        worker(json.loads(args.worker))
+        return 0
+
+    nxs = sorted(set(args.nx or REFINED_NX))
+    if args.quick:
+        nxs = [n for n in nxs if 2 * n + 1 <= QUICK_MAX_PAIRS]
+    _common.ATTEMPTS = max(1, args.attempts)
+    info = machine()
+    cmd = "python benchmarks/lcp.py" + (" --quick" if args.quick else "") + \
+        (f" --nx {' '.join(map(str, args.nx))}" if args.nx else "")
+    head = header_lines("LCP benchmark (benchmarks/lcp.py)", info)
+    head += [f"- mu = {MU}, {INCREMENTS} increments; refined Example 1: ny = {args.ny}, "
+             f"grading_y = {args.grading_y}",
+             f"- command: `{cmd}`"]
+    print("\n".join(head), flush=True)
+    print()
+
+    t_start = time.perf_counter()
+    results, stopped, used = run_ladder(case_list(args, nxs), args)
+    total = time.perf_counter() - t_start
+    core_end = _common.core_fingerprint()
+    if core_end != info["core"]:
+        info["core_at_end"] = core_end
+        head.append(f"- WARNING: the extension changed during the run (now {core_end}): "
+                    "sizes/cases measured before and after may differ")
+
+    md = head + [f"- total wall time: {total:.0f} s, of which {used:.0f} s in the measured child "
+                 f"processes (the rest waiting for builds / re-running disturbed cases); budget "
+                 f"{args.budget:.0f} s for the measured part", ""]
+    md += table_lines(results, stopped)
+    targets, tg = target_lines(results, args.quick)
+    md += targets
     text = "\n".join(md)
     print()
     print("\n".join(md[len(head):]))
