@@ -9,8 +9,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "python" / "thermocontact" / "scenes"
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -19,10 +17,6 @@ try:
     from thermocontact import _core  # noqa: F401
 except ModuleNotFoundError as e:  # pragma: no cover - set-up error
     raise RuntimeError("thermocontact is not installed: run `pip install .[test]` (or `bash .ci/run`) first") from e
-
-REAL_CORE = True
-# kept so the test modules read naturally; the core is always required
-requires_core = pytest.mark.skipif(False, reason="")
 
 
 def pytest_report_header(config):

@@ -4,7 +4,7 @@ message names the key, body, element, node, pair or increment concerned.
 Cases that tests elsewhere already cover exactly are not repeated here; the
 table in docs/errors.md points to them (e.g. mu < 0 and increments <= 0 in a
 scene: tests/test_scene.py CASES; unmatched and unequal contact boundaries:
-tests/test_build.py; a floating body through the core: tests/test_core.py).
+tests/test_build.py; a floating body through the core: tests/test_bindings.py).
 """
 
 from __future__ import annotations

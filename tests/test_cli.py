@@ -11,7 +11,7 @@ import pytest
 
 import thermocontact
 
-from conftest import ROOT, SCENES, requires_core
+from conftest import ROOT, SCENES
 from thermocontact.cli import main
 
 
@@ -94,7 +94,6 @@ def test_usage_error_exit_code(capsys):
     assert e.value.code == 2
 
 
-@requires_core
 def test_python_m_thermocontact(tmp_path):
     # the package under test is the installed one (a source tree has no compiled core)
     env = dict(os.environ, PYTHONPATH=str(Path(thermocontact.__file__).resolve().parents[1]))

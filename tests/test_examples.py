@@ -7,11 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from conftest import SCENES, requires_core
+from conftest import SCENES
 import thermocontact as tc
 from thermocontact import load_scene, run_scene
 
-pytestmark = requires_core
 
 E, NU, ALPHA = 206000.0, 0.3, 1.7e-5
 
