@@ -1,4 +1,4 @@
-"""Speed of the paper examples (issue: Python layer, item 7).
+"""Speed of the paper examples.
 
     python benchmarks/speed.py [--repeat 20]
 

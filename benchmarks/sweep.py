@@ -1,4 +1,4 @@
-"""Sweep benchmark (issue 7, item 7): a 64-point sweep on this machine.
+"""Sweep benchmark: a 64-point sweep on this machine.
 
     python benchmarks/sweep.py [--workers 2] [--configs full,light]
 

@@ -1,4 +1,4 @@
-"""Outputs are atomic (issue 6, item 5): an error or an interrupt while a case
+"""Outputs are atomic: an error or an interrupt while a case
 folder is written leaves no ``mu_*`` folder and no temporary folder, and the
 command line says, in one line, that the run failed and what was written.
 

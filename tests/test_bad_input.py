@@ -1,4 +1,4 @@
-"""Bad input, each a test (issue 6, item 2): the exception class, and that the
+"""Bad input, each a test: the exception class, and that the
 message names the key, body, element, node, pair or increment concerned.
 
 Cases that tests elsewhere already cover exactly are not repeated here; the

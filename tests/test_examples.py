@@ -87,3 +87,17 @@ def test_free_mode_with_thermal_rigid_contact():
     })
     with pytest.raises(tc.CyclingError, match="increment 1.*Barber"):
         run_scene(scene, progress=False)
+
+
+def test_examples_folder_holds_the_packaged_scenes():
+    """examples/ holds real copies of the scenes the package ships (python/thermocontact/scenes,
+    which the wheel includes): byte for byte the same, so either can be edited and this test
+    says when the other was forgotten."""
+    examples = SCENES.parents[2] / "examples"
+    packaged = sorted(p.name for p in SCENES.glob("*.toml"))
+    assert packaged, SCENES
+    for name in packaged:
+        mine = examples / name
+        assert mine.is_file() and not mine.is_symlink(), f"examples/{name} must be a real file"
+        assert mine.read_bytes() == (SCENES / name).read_bytes(), \
+            f"examples/{name} differs from python/thermocontact/scenes/{name}: copy one onto the other"

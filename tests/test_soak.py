@@ -1,4 +1,4 @@
-"""The short soak (issue 6, item 4): 50 random scenes end to end, no defects.
+"""The short soak: 50 random scenes end to end, no defects.
 
 The full soak is ``python benchmarks/soak.py`` (1000 scenes, report in
 docs/robustness.md); this runs the same generator and checks in-process on a
@@ -56,8 +56,8 @@ def test_short_soak_outcomes_are_classified(cases):
 
 
 def test_short_soak_has_no_false_verification_alarms(cases):
-    """Once an xfail (VerificationError on solvable scenes with round-off entries in r);
-    passes since the block-triangular solver of lcp/."""
+    """VerificationError must not reject a solution that satisfies every check (as it
+    did on solvable scenes with round-off entries in r)."""
     out, _ = cases
     fa = [c["seed"] for c in out if c.get("false_alarm")]
     assert not fa, f"VerificationError rejected a valid solution at seeds {fa}"

@@ -262,7 +262,7 @@ def build_problem(scene: Scene, *,
     return BuiltProblem(scene, problem, bodies, pairs)
 
 
-#: the names these had first (scripts import them)
+#: the same under their shorter names, which scripts import
 Built = BuiltProblem
 build = build_problem
 
