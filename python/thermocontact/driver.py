@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Callable, Sequence
 
-from .build import BuiltProblem, build_problem
+from .build import Built, BuiltProblem, build, build_problem  # noqa: F401  (Built, build: re-exported)
 from .errors import OutputError
 from .results import MeshInfo, Results
 from .scene import Scene, load_scene

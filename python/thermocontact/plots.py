@@ -24,7 +24,7 @@ from matplotlib.ticker import MaxNLocator
 from matplotlib.tri import Triangulation
 
 from .figures import new_figure, save_png
-from .files import profile_filename
+from .files import atomic_file, profile_filename  # noqa: F401  (atomic_file: re-exported)
 from .results import MeshInfo, Results
 from .sweep_plots import (  # noqa: F401  (re-exported: thermocontact.plots.X keeps working)
     SWEEP_QUANTITIES, axis_label, outcome_map, sweep_figures, sweep_lines,

@@ -25,6 +25,7 @@ from typing import Any, Mapping, Sequence
 
 from .errors import SceneError
 from .keypaths import set_path
+from .meshfile import MeshData, MeshFileError, read_mesh  # noqa: F401  (re-exported)
 from .scene_model import (  # noqa: F401  (re-exported: thermocontact.scene.X keeps working)
     FREE_MODES, MAX_BUDGET, MAX_DIVISIONS, MAX_GAUSS, MAX_GRADING_RATIO, MAX_INCREMENTS, METHODS,
     RECTANGLE_BOUNDARIES, BodySpec, ContactSpec, Convection, Displacement, FileMesh, Friction,
