@@ -1,10 +1,10 @@
-"""Bad input, each a test (issue 6, item 2): the exception class, and that the
+"""Bad input, each a test: the exception class, and that the
 message names the key, body, element, node, pair or increment concerned.
 
 Cases that tests elsewhere already cover exactly are not repeated here; the
 table in docs/errors.md points to them (e.g. mu < 0 and increments <= 0 in a
 scene: tests/test_scene.py CASES; unmatched and unequal contact boundaries:
-tests/test_build.py; a floating body through the core: tests/test_core.py).
+tests/test_build.py; a floating body through the core: tests/test_bindings.py).
 """
 
 from __future__ import annotations
@@ -34,26 +34,17 @@ from thermocontact import (
     _core as c,
     run_scene,
 )
-from thermocontact.build import build
+from thermocontact.build import build_problem
+from thermocontact.catalogue import pressed_block
 from thermocontact.cli import main
 from thermocontact.scene import MAX_INCREMENTS, Scene
 
-STEEL = {"E": 206000.0, "nu": 0.3, "k": 0.052, "alpha": 1.7e-5}
+from thermocontact.catalogue import STEEL  # noqa: E402
 STEEL_CORE = dict(E=206e3, nu=0.3, k=0.052, alpha=1.7e-5)
 
 
-def block(**body) -> dict:
-    """A small plate above a rigid plane, pushed down by its top."""
-    b = {"material": "steel",
-         "mesh": {"type": "rectangle", "x": [0.0, 4.0], "y": [0.01, 2.0], "nx": 4, "ny": 2},
-         "displacement": [{"boundary": "top", "x": 0.0, "y": -0.02, "ramp": True}]}
-    b.update(body)
-    return {"scene": {"name": "block"}, "materials": {"steel": dict(STEEL)},
-            "bodies": {"plate": b},
-            "rigid": {"floor": {"shape": "plane", "point": [0.0, 0.0], "normal": [0.0, 1.0]}},
-            "contact": {"pairs": [{"body1": "plate", "boundary1": "bottom", "rigid": "floor"}],
-                        "friction": {"mu": 0.2}},
-            "load": {"increments": 2}}
+#: a small plate above a rigid plane, pushed down by its top (thermocontact.catalogue)
+block = pressed_block
 
 
 def scene_error(d, key: str, *words: str) -> SceneError:
@@ -275,7 +266,7 @@ def test_core_huge_increment_count_does_not_abort_the_process():
 def test_floating_body_without_declared_motion_names_body_and_mode():
     # only the top's y is held: x-translation is free and not declared
     d = block(displacement=[{"boundary": "top", "y": -0.02, "ramp": True}])
-    built = build(Scene.from_dict(d, "bad.toml"))
+    built = build_problem(Scene.from_dict(d, "bad.toml"))
     with pytest.raises(RigidBodyError) as e:
         built.problem.setup()
     msg = str(e.value)
@@ -401,7 +392,7 @@ def test_default_memory_limit_rejects_90_gb_before_allocating():
     # 20000 Q8 elements: 40001 contact nodes, ~90 GB of dense condensed matrices
     d = block()
     d["bodies"]["plate"]["mesh"].update(x=[0.0, 20000.0], nx=20000, ny=1)
-    built = build(Scene.from_dict(d, "bad.toml"))
+    built = build_problem(Scene.from_dict(d, "bad.toml"))
     t0 = time.perf_counter()
     with pytest.raises(MemoryLimitError) as e:
         built.problem.setup()
@@ -452,7 +443,7 @@ def test_output_folder_under_a_regular_file(tmp_path, monkeypatch):
     def no_build(*a, **k):
         raise AssertionError("built before checking the output folder")
 
-    monkeypatch.setattr(drv, "build", no_build)
+    monkeypatch.setattr(drv, "build_problem", no_build)
     with pytest.raises(OutputError) as e:
         run_scene(Scene.from_dict(block(), "bad.toml"), out=f / "out", progress=False)
     assert str(e.value) == f"{f / 'out'}: cannot write the output folder: '{f}' is not a folder"

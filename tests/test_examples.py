@@ -7,11 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from conftest import SCENES, requires_core
+from conftest import SCENES
 import thermocontact as tc
 from thermocontact import load_scene, run_scene
 
-pytestmark = requires_core
 
 E, NU, ALPHA = 206000.0, 0.3, 1.7e-5
 
@@ -57,10 +56,10 @@ def test_hertz():
 
 
 def test_check_builds_every_scene():
-    from thermocontact.build import build
+    from thermocontact.build import build_problem
 
     for name in ("example1", "example1_long", "example2", "hertz"):
-        b = build(load_scene(SCENES / f"{name}.toml"))
+        b = build_problem(load_scene(SCENES / f"{name}.toml"))
         assert b.problem.n_pairs == b.n_pairs > 0
 
 
@@ -88,3 +87,17 @@ def test_free_mode_with_thermal_rigid_contact():
     })
     with pytest.raises(tc.CyclingError, match="increment 1.*Barber"):
         run_scene(scene, progress=False)
+
+
+def test_examples_folder_holds_the_packaged_scenes():
+    """examples/ holds real copies of the scenes the package ships (python/thermocontact/scenes,
+    which the wheel includes): byte for byte the same, so either can be edited and this test
+    says when the other was forgotten."""
+    examples = SCENES.parents[2] / "examples"
+    packaged = sorted(p.name for p in SCENES.glob("*.toml"))
+    assert packaged, SCENES
+    for name in packaged:
+        mine = examples / name
+        assert mine.is_file() and not mine.is_symlink(), f"examples/{name} must be a real file"
+        assert mine.read_bytes() == (SCENES / name).read_bytes(), \
+            f"examples/{name} differs from python/thermocontact/scenes/{name}: copy one onto the other"
