@@ -21,14 +21,18 @@ from ._core import (
     Mesh,
     MeshError,
     Material,
+    NewtonDivergence,
     NoEquilibrium,
+    PenetrationError,
     PivotLimit,
     Problem,
     RigidBodyError,
     SolverError,
+    StatusOscillation,
     ThermocontactError,
     VerificationError,
     __version__,
+    check_options,
 )
 from .errors import OutputError, SceneError
 from .scene import Scene, load_scene
@@ -41,6 +45,7 @@ __all__ = [
     "ThermocontactError", "InputError", "MaterialError", "MeshError", "BoundaryError",
     "ContactError", "RigidBodyError", "MemoryLimitError", "SolverError", "FactorizationError",
     "LcpRayTermination", "PivotLimit", "CyclingError", "NoEquilibrium", "VerificationError",
+    "StatusOscillation", "NewtonDivergence", "PenetrationError", "check_options",
     "SceneError", "OutputError", "Scene", "load_scene", "run_scene", "Results", "__version__",
     "BuiltProblem", "build_problem",
 ]
