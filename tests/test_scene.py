@@ -541,3 +541,24 @@ def test_random_toml_values_give_scene_error(tmp_path_factory, path, literal):
         load_scene(f)
     except SceneError as e:
         assert str(e).startswith(f"{f}: ")
+
+
+def test_solver_options_go_through_the_core_validator():
+    """The scene loader and the bindings share one validator of solver options
+    (the core's SolveOptions::validate): its verdict lands on the key."""
+    import copy
+
+    from thermocontact import Scene, SceneError, _core
+
+    d = {"scene": {"name": "s"}, "materials": {"m": {"E": 1e5, "nu": 0.3, "k": 0.05, "alpha": 1e-5}},
+         "bodies": {"b": {"material": "m", "mesh": {"type": "rectangle", "x": [0, 1], "y": [0, 1],
+                                                   "nx": 1, "ny": 1}}},
+         "solver": {"method": "penalty", "penalty_factor": 1e300}}
+    Scene.from_dict(d)
+    _core.check_options({"penalty_factor": 1e300})
+    with pytest.raises(_core.InputError, match="'kn'"):
+        _core.check_options({"kn": 0.0})
+    bad = copy.deepcopy(d)
+    bad["solver"]["max_iterations"] = 0
+    with pytest.raises(SceneError, match=r"solver\.max_iterations"):
+        Scene.from_dict(bad)

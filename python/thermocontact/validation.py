@@ -16,6 +16,7 @@ import tomllib
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from . import _core
 from .errors import SceneError
 from .keypaths import join_key
 from .meshfile import MeshFileError, read_mesh
@@ -247,6 +248,7 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
         penalty_factor=v.opt_num(so, "penalty_factor", "solver", gt=0.0),
         penetration_tol=v.opt_num(so, "penetration_tol", "solver", gt=0.0),
     )
+    _check_solver_options(v, solver)
 
     ou = v.table(d.get("output", {}), "output", ("profiles", "fields", "figures"))
     profiles = []
@@ -469,3 +471,16 @@ def _friction(v: TableValidator, x: Any, literals: list[str] | None) -> Friction
 
 def _clean_label(s: str) -> str:
     return s.strip().lstrip("+").replace("_", "")
+
+
+_OPTION_KEY = re.compile(r"solver option '(\w+)'")
+
+
+def _check_solver_options(v: TableValidator, solver: SolverSpec) -> None:
+    """The core's one validator of solver options, with its message placed at
+    the offending key (``solver.<option>``)."""
+    try:
+        _core.check_options(solver.options())
+    except _core.InputError as e:
+        m = _OPTION_KEY.search(str(e))
+        raise v.fail(f"solver.{m.group(1)}" if m else "solver", str(e)) from None
