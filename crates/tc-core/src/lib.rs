@@ -21,14 +21,16 @@ pub mod contact;
 pub mod error;
 pub mod fe;
 pub mod lcp;
+pub mod load;
 pub mod methods;
 pub mod mode;
 pub mod problem;
 
-pub use body::{Bc, Body, BodySpec, Load};
+pub use body::{Bc, Body, BodySpec};
 pub use contact::{ContactState, NodeRef, Pair, Status};
 pub use error::{Error, Result};
 pub use fe::material::Material;
 pub use fe::mesh::{ElementKind, Mesh};
+pub use load::{History, HistoryPoint, Load};
 pub use mode::RigidMode;
 pub use problem::{Increment, Method, Problem, Solution, SolveOptions};

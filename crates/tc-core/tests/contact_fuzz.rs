@@ -68,13 +68,7 @@ fn problem(s: &Scene) -> Problem {
     let bottom = spec.mesh.boundary_nodes("", "bottom").unwrap();
     let pairs = bottom
         .iter()
-        .map(|&v| Pair {
-            a: NodeRef { body: 0, node: v },
-            b: None,
-            normal: [0.0, -1.0],
-            gap0: spec.mesh.coords()[v][1],
-            rigid_temperature: if s.thermal { Some(Load::default()) } else { None },
-        })
+        .map(|&v| Pair::rigid(NodeRef { body: 0, node: v }, [0.0, -1.0], spec.mesh.coords()[v][1], s.thermal.then(Load::default)))
         .collect();
     Problem::new(vec![spec], pairs, 4096.0).unwrap()
 }
@@ -89,17 +83,18 @@ fn first_lcp(pb: &Problem, s: &Scene) -> (Mat<f64>, Vec<f64>, Vec<(usize, usize)
             contact.insert(NodeRef { body: k, node });
         }
     }
-    let ops = operators(&pb.bodies, &flex, &contact, &pb.pairs, pb.thermal);
+    let ops = operators(&pb.bodies, &flex, &contact, &pb.pairs, &pb.areas, pb.thermal);
     let lay = Layout::new(&ops, s.mu, pb.modes.len());
     let m = lcp_matrix(&ops, &lay, s.mu);
     let lam = 1.0 / s.n as f64;
-    let ext: Vec<_> = pb.bodies.iter().map(|b| b.solve(lam, None, None)).collect();
+    let amps = [1.0, lam];
+    let ext: Vec<_> = pb.bodies.iter().map(|b| b.solve(&amps, None, None)).collect();
     let ubar: Vec<Vec<f64>> =
         ext.iter().zip(&flex).map(|(f, fl)| fl.nodes.iter().flat_map(|&v| [f.u[2 * v], f.u[2 * v + 1]]).collect()).collect();
     let tbar: Vec<Vec<f64>> = ext.iter().zip(&flex).map(|(f, fl)| fl.nodes.iter().map(|&v| f.t[v]).collect()).collect();
-    let h: Vec<f64> = pb.bodies.iter().flat_map(|b| b.mode_loads(lam)).collect();
-    let lt = load_terms(&pb.pairs, &contact, &ubar, &tbar, h, lam);
-    let r = lcp_rhs(&lay, &pb.pairs, &lt, &vec![0.0; pb.pairs.len()]);
+    let h: Vec<f64> = pb.bodies.iter().flat_map(|b| b.mode_loads(&amps)).collect();
+    let lt = load_terms(&pb.pairs, &contact, &pb.positions, &ubar, &tbar, h, &amps);
+    let r = lcp_rhs(&lay, &lt, &vec![0.0; pb.pairs.len()]);
     (m, r, lay.groups())
 }
 

@@ -45,7 +45,7 @@ fn patch_test_linear_displacement_and_temperature() {
         s.bcs.push(Bc::Temperature { nodes: vec![v], value: Load::new(tt(p), false) });
     }
     let b = Body::new(s, true, &vec![false; mesh.n_nodes()]).unwrap();
-    let f = b.solve(1.0, None, None);
+    let f = b.solve(&[1.0, 1.0], None, None);
     for (v, p) in mesh.coords().iter().enumerate() {
         assert!((f.u[2 * v] - ux(*p)).abs() < 1e-10 * 1e-3);
         assert!((f.u[2 * v + 1] - uy(*p)).abs() < 1e-10 * 1e-3);
@@ -76,7 +76,7 @@ fn free_plate_under_uniform_temperature_rise() {
     s.bcs.push(Bc::Displacement { nodes: vec![*nodes(&mesh, "bottom").last().unwrap()], comp: 1, value: Load::default() });
     s.bcs.push(Bc::Temperature { nodes: (0..mesh.n_nodes()).collect(), value: Load::new(dt, true) });
     let b = Body::new(s, true, &vec![false; mesh.n_nodes()]).unwrap();
-    let f = b.solve(1.0, None, None);
+    let f = b.solve(&[1.0, 1.0], None, None);
     let e = (1.0 + STEEL.nu) * STEEL.alpha * dt;
     let st = b.recover(&f).stress;
     for (v, p) in mesh.coords().iter().enumerate() {
@@ -87,7 +87,7 @@ fn free_plate_under_uniform_temperature_rise() {
         }
         assert!((st[v][3] + STEEL.e * STEEL.alpha * dt).abs() < 1e-9 * STEEL.e * STEEL.alpha * dt, "σ_zz = −EαΔT");
     }
-    let (r, _) = b.reactions(&f, 1.0, None);
+    let (r, _) = b.reactions(&f, &[1.0, 1.0], None);
     assert!(r[0].abs() < 1e-8 && r[1].abs() < 1e-8);
 }
 
@@ -101,7 +101,7 @@ fn conduction_with_a_convective_end() {
     temp(&mut s, "left", Load::new(t0, false));
     s.bcs.push(Bc::Convection { boundary: "right".into(), h, t_inf: Load::new(tinf, false) });
     let b = Body::new(s, true, &vec![false; mesh.n_nodes()]).unwrap();
-    let f = b.solve(1.0, None, None);
+    let f = b.solve(&[1.0, 1.0], None, None);
     for (v, p) in mesh.coords().iter().enumerate() {
         let exact = t0 + (tinf - t0) * h * p[0] / (k + h * l);
         assert!((f.t[v] - exact).abs() < 1e-10 * t0, "node {v}: {} vs {exact}", f.t[v]);
@@ -124,7 +124,7 @@ fn manufactured_solution_converges_at_third_order() {
             }
         }
         let b = Body::new(s, false, &vec![false; m.n_nodes()]).unwrap();
-        let f = b.solve(1.0, None, None);
+        let f = b.solve(&[1.0, 1.0], None, None);
         let mut e2 = 0.0;
         for e in 0..m.n_elements() {
             let el = m.element(e);
@@ -215,14 +215,14 @@ fn condensation_matches_dense_inverse_and_superposition() {
     assert!(rel(&fl.ut, &but) < 1e-10, "B_uθ {}", rel(&fl.ut, &but));
     // u_c = B f_c + B_uθ q_c + ū (eq 34) against a full solve with those loads
     let lam = 0.7;
-    let base = b.solve(lam, None, None);
+    let base = b.solve(&[1.0, lam], None, None);
     let mut fx = vec![0.0; 2 * mesh.n_nodes()];
     let mut qx = vec![0.0; mesh.n_nodes()];
     let fc: Vec<f64> = (0..cu.len()).map(|i| ((i * 7 % 5) as f64 - 2.0) * 10.0).collect();
     let qc: Vec<f64> = (0..cn.len()).map(|i| ((i * 3 % 4) as f64 - 1.5) * 0.1).collect();
     cu.iter().zip(&fc).for_each(|(&d, &v)| fx[d] = v);
     cn.iter().zip(&qc).for_each(|(&d, &v)| qx[d] = v);
-    let full = b.solve(lam, Some(&fx), Some(&qx));
+    let full = b.solve(&[1.0, lam], Some(&fx), Some(&qx));
     for (i, &d) in cu.iter().enumerate() {
         let pred = base.u[d]
             + (0..cu.len()).map(|j| fl.uu[(i, j)] * fc[j]).sum::<f64>()

@@ -66,7 +66,7 @@ fn corpus_problems_end_as_expected() {
 /// The LCP of increment `k` of `pb.solve(mu, n)`, as the solve builds it.
 fn lcp_of(pb: &Problem, mu: f64, n: usize, k: usize) -> (Mat<f64>, Vec<f64>, Vec<(usize, usize)>) {
     let mut got = None;
-    let _ = pb.solve_observed(mu, n, &SolveOptions::default(), &mut |i, form, r| {
+    let _ = pb.solve_observed(mu, &tc_core::History::ramp(n), &SolveOptions::default(), &mut |i, form, r| {
         if i == k {
             got = Some((form.m.clone(), r.to_vec(), form.layout.groups()));
         }

@@ -185,7 +185,7 @@ fn run_mesh(raw: Raw, what: Perturb) -> Result<String, String> {
         spec.bcs.push(Bc::Temperature { nodes: spec.mesh.boundary_nodes("fuzz", "top")?, value: Load::new(50.0, true) });
         let n = spec.mesh.n_nodes();
         let body = Body::new(spec, true, &vec![false; n])?;
-        let f = body.solve(1.0, None, None);
+        let f = body.solve(&[1.0, 1.0], None, None);
         if f.u.iter().chain(&f.t).any(|v| !v.is_finite()) {
             return Ok("solved with non-finite fields".into());
         }
@@ -306,7 +306,7 @@ proptest! {
         prop_assert!(body.is_ok(), "panic");
         let body = body.unwrap();
         prop_assert!(body.is_ok(), "valid mesh rejected: {:?}", body.err());
-        let f = body.unwrap().solve(1.0, None, None);
+        let f = body.unwrap().solve(&[1.0, 1.0], None, None);
         prop_assert!(f.u.iter().chain(&f.t).all(|v| v.is_finite()));
         // T = 100 on the bottom and no other thermal load: uniform 100 (conduction only)
         prop_assert!(f.t.iter().all(|t| (t - 100.0).abs() < 1e-8), "temperature not uniform");

@@ -116,15 +116,12 @@ impl Problem {
             return Err(contact_err("rigid_temperature applies to a rigid body (body2=None) only".into()));
         }
         let new: Vec<Pair> = (0..p)
-            .map(|i| Pair {
-                a: NodeRef { body: body1, node: n1[i] },
-                b: match (&body2, &n2) {
-                    (Some(b), Some(v)) => Some(NodeRef { body: *b, node: v[i] }),
-                    _ => None,
-                },
-                normal: [nrv[2 * i], nrv[2 * i + 1]],
-                gap0: g[i],
-                rigid_temperature: rigid_temperature.map(|t| Load::new(t, rigid_temperature_ramp)),
+            .map(|i| {
+                let (a, normal) = (NodeRef { body: body1, node: n1[i] }, [nrv[2 * i], nrv[2 * i + 1]]);
+                match (&body2, &n2) {
+                    (Some(b), Some(v)) => Pair::node_to_node(a, NodeRef { body: *b, node: v[i] }, normal, g[i]),
+                    _ => Pair::rigid(a, normal, g[i], rigid_temperature.map(|t| Load::new(t, rigid_temperature_ramp))),
+                }
             })
             .collect();
         py.detach(|| {

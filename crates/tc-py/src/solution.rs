@@ -16,7 +16,11 @@ pub fn solution_dict<'py>(py: Python<'py>, pb: &CoreProblem, sol: &Solution) -> 
     d.set_item("mu", sol.mu)?;
     d.set_item("method", sol.method.name())?;
     d.set_item("increments", k)?;
-    d.set_item("load_factor", Array1::from_iter(sol.increments.iter().map(|i| i.lam)).into_pyarray(py))?;
+    let end = sol.history.end_time();
+    let end = if end > 0.0 { end } else { 1.0 };
+    d.set_item("load_factor", Array1::from_iter(sol.increments.iter().map(|i| i.time / end)).into_pyarray(py))?;
+    d.set_item("time", Array1::from_iter(sol.increments.iter().map(|i| i.time)).into_pyarray(py))?;
+    d.set_item("step", Array1::from_iter(sol.increments.iter().map(|i| i.step as i64 + 1)).into_pyarray(py))?;
     let xy: Vec<[f64; 2]> = pb.pairs.iter().map(|q| pb.bodies[q.a.body].spec.mesh.coords()[q.a.node]).collect();
     d.set_item("pair_x", Array1::from_iter(xy.iter().map(|c| c[0])).into_pyarray(py))?;
     d.set_item("pair_y", Array1::from_iter(xy.iter().map(|c| c[1])).into_pyarray(py))?;

@@ -19,7 +19,7 @@ use crate::fe::sparse::{self, Sparse};
 
 /// A prescribed DOF: its index, its value, and whether it is an artificial
 /// support (one that removes a declared rigid-body mode, eq 1).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Prescribed {
     pub dof: usize,
     pub value: Load,
@@ -58,14 +58,14 @@ impl Constrained {
         split(&self.k, &self.free, self.n_free, self.prescribed.len()).0
     }
 
-    /// Values of the prescribed DOFs at load factor λ.
-    pub fn prescribed_values(&self, lam: f64) -> Vec<f64> {
-        self.prescribed.iter().map(|p| p.value.at(lam)).collect()
+    /// Values of the prescribed DOFs for the channel amplitudes `amps`.
+    pub fn prescribed_values(&self, amps: &[f64]) -> Vec<f64> {
+        self.prescribed.iter().map(|p| p.value.at(amps)).collect()
     }
 
-    /// Solves K u = f with the prescribed values at λ; `f` has full length.
-    pub fn solve(&self, f: &[f64], lam: f64) -> Vec<f64> {
-        let up = self.prescribed_values(lam);
+    /// Solves K u = f with the prescribed values for `amps`; `f` has full length.
+    pub fn solve(&self, f: &[f64], amps: &[f64]) -> Vec<f64> {
+        let up = self.prescribed_values(amps);
         let mut rhs = Mat::<f64>::zeros(self.n_free, 1);
         for (d, &fi) in self.free.iter().zip(f) {
             if let Some(d) = d {

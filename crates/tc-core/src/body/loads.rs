@@ -1,7 +1,7 @@
 //! From boundary conditions to nodal data: prescribed values (eqs 7, 9),
 //! consistent nodal forces of tractions and pressures (eq 8), heat inputs of
 //! fluxes (eq 10) and the convection matrix and load (eqs 11, 19, 27), each
-//! split into its constant and ramped part (`constant + ramped·λ`).
+//! split by amplitude channel ([`Load`]): f = Σ_c a_c f_c.
 
 use faer::sparse::Triplet;
 
@@ -11,10 +11,10 @@ use crate::fe::element::{edge_mass, edge_shape, gauss_1d};
 
 /// Nodal data of one body's boundary conditions.
 pub struct NodalLoads {
-    /// External mechanical loads (2n): constant and ramped parts.
-    pub f: [Vec<f64>; 2],
-    /// Heat inputs (n): constant and ramped parts.
-    pub q: [Vec<f64>; 2],
+    /// External mechanical loads (2n) of each amplitude channel.
+    pub f: Vec<Vec<f64>>,
+    /// Heat inputs (n) of each amplitude channel.
+    pub q: Vec<Vec<f64>>,
     /// Convection's contribution to K_θθ: ∫ h N Nᵀ ds.
     pub convection: Vec<Triplet<usize, usize, f64>>,
     /// Prescribed displacement of each DOF (2n) and temperature of each node (n).
@@ -28,9 +28,10 @@ impl NodalLoads {
         let mesh = &spec.mesh;
         let n = mesh.n_nodes();
         let k = mesh.kind().edge_nodes();
+        let channels = spec.max_channel().max(Load::RAMP) + 1;
         let mut out = NodalLoads {
-            f: [vec![0.0; 2 * n], vec![0.0; 2 * n]],
-            q: [vec![0.0; n], vec![0.0; n]],
+            f: vec![vec![0.0; 2 * n]; channels],
+            q: vec![vec![0.0; n]; channels],
             convection: Vec::new(),
             u_prescribed: vec![None; 2 * n],
             t_prescribed: vec![None; n],
@@ -40,14 +41,14 @@ impl NodalLoads {
             match bc {
                 Bc::Displacement { nodes, comp, value } => {
                     for &v in nodes {
-                        set_once(&mut out.u_prescribed[2 * v + comp], *value, || {
+                        set_once(&mut out.u_prescribed[2 * v + comp], value, || {
                             format!("body '{name}': node {v}: displacement {} prescribed twice with different values", ["x", "y"][*comp])
                         })?;
                     }
                 }
                 Bc::Temperature { nodes, value } => {
                     for &v in nodes {
-                        set_once(&mut out.t_prescribed[v], *value, || {
+                        set_once(&mut out.t_prescribed[v], value, || {
                             format!("body '{name}': node {v}: temperature prescribed twice with different values")
                         })?;
                     }
@@ -57,8 +58,9 @@ impl NodalLoads {
                         let (_, fe) = edge_mass(&edge_x(ed));
                         for (a, &v) in ed.iter().enumerate() {
                             for (c, l) in [tx, ty].iter().enumerate() {
-                                out.f[0][2 * v + c] += fe[a] * l.constant;
-                                out.f[1][2 * v + c] += fe[a] * l.ramped;
+                                for &(ch, val) in l.terms() {
+                                    out.f[ch][2 * v + c] += fe[a] * val;
+                                }
                             }
                         }
                     }
@@ -78,9 +80,9 @@ impl NodalLoads {
                                 dy += dn[a] * x[a][1];
                             }
                             for (a, &v) in ed.iter().enumerate() {
-                                for (part, val) in [(0, p.constant), (1, p.ramped)] {
-                                    out.f[part][2 * v] -= val * nsh[a] * sgn * dy * w;
-                                    out.f[part][2 * v + 1] += val * nsh[a] * sgn * dx * w;
+                                for &(ch, val) in p.terms() {
+                                    out.f[ch][2 * v] -= val * nsh[a] * sgn * dy * w;
+                                    out.f[ch][2 * v + 1] += val * nsh[a] * sgn * dx * w;
                                 }
                             }
                         }
@@ -90,8 +92,9 @@ impl NodalLoads {
                     for ed in mesh.boundary(name, boundary)?.chunks(k) {
                         let (_, fe) = edge_mass(&edge_x(ed));
                         for (a, &v) in ed.iter().enumerate() {
-                            out.q[0][v] += fe[a] * q.constant;
-                            out.q[1][v] += fe[a] * q.ramped;
+                            for &(ch, val) in q.terms() {
+                                out.q[ch][v] += fe[a] * val;
+                            }
                         }
                     }
                 }
@@ -99,8 +102,9 @@ impl NodalLoads {
                     for ed in mesh.boundary(name, boundary)?.chunks(k) {
                         let (me, fe) = edge_mass(&edge_x(ed));
                         for (a, &v) in ed.iter().enumerate() {
-                            out.q[0][v] += h * fe[a] * t_inf.constant;
-                            out.q[1][v] += h * fe[a] * t_inf.ramped;
+                            for &(ch, val) in t_inf.terms() {
+                                out.q[ch][v] += h * fe[a] * val;
+                            }
                             for (b, &w) in ed.iter().enumerate() {
                                 out.convection.push(Triplet::new(v, w, h * me[a][b]));
                             }
@@ -113,11 +117,11 @@ impl NodalLoads {
     }
 }
 
-fn set_once(slot: &mut Option<Load>, v: Load, msg: impl Fn() -> String) -> Result<()> {
+fn set_once(slot: &mut Option<Load>, v: &Load, msg: impl Fn() -> String) -> Result<()> {
     match slot {
-        Some(old) if *old != v => Err(Error::Input { what: msg() }),
+        Some(old) if old != v => Err(Error::Input { what: msg() }),
         _ => {
-            *slot = Some(v);
+            *slot = Some(v.clone());
             Ok(())
         }
     }

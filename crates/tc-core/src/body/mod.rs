@@ -35,9 +35,9 @@ pub struct Body {
     /// `None` when the problem carries no thermal load (θ ≡ 0).
     pub therm: Option<Constrained>,
     pub kut: Sparse,
-    /// External mechanical loads (2n) and heat inputs (n): constant and ramped parts.
-    pub f_ext: [Vec<f64>; 2],
-    pub q_ext: [Vec<f64>; 2],
+    /// External mechanical loads (2n) and heat inputs (n) of each amplitude channel.
+    pub f_ext: Vec<Vec<f64>>,
+    pub q_ext: Vec<Vec<f64>>,
     pub modes: Modes,
     pub timings: SetupTimings,
 }
@@ -123,9 +123,10 @@ impl Body {
         let thermal = spec.has_thermal_load();
         let b = Body::new(spec, thermal, &vec![false; n])?;
         let t0 = Instant::now();
-        let fields = b.solve(lam, None, None);
+        let amps = [1.0, lam];
+        let fields = b.solve(&amps, None, None);
         let recovered = b.recover(&fields);
-        let (reaction, _) = b.reactions(&fields, lam, None);
+        let (reaction, _) = b.reactions(&fields, &amps, None);
         Ok(Standalone { fields, recovered, reaction, timings: b.timings, solve_seconds: t0.elapsed().as_secs_f64() })
     }
 
@@ -136,21 +137,25 @@ impl Body {
         self.spec.mesh.n_nodes()
     }
 
-    /// External loads at λ: (f, q).
-    pub fn loads(&self, lam: f64) -> (Vec<f64>, Vec<f64>) {
-        let f = self.f_ext[0].iter().zip(&self.f_ext[1]).map(|(c, r)| c + r * lam).collect();
-        let q = self.q_ext[0].iter().zip(&self.q_ext[1]).map(|(c, r)| c + r * lam).collect();
-        (f, q)
+    /// External loads for the channel amplitudes `amps`: (f, q) = Σ_c a_c (f_c, q_c).
+    pub fn loads(&self, amps: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        (combine(&self.f_ext, amps), combine(&self.q_ext, amps))
     }
 
-    /// Solves the body at load factor λ with extra nodal forces (2n) and heat inputs (n).
-    pub fn solve(&self, lam: f64, f_extra: Option<&[f64]>, q_extra: Option<&[f64]>) -> Fields {
-        let (mut f, mut q) = self.loads(lam);
+    /// Highest amplitude channel the body's loads use.
+    pub fn max_channel(&self) -> usize {
+        self.spec.max_channel()
+    }
+
+    /// Solves the body for the channel amplitudes `amps` with extra nodal
+    /// forces (2n) and heat inputs (n).
+    pub fn solve(&self, amps: &[f64], f_extra: Option<&[f64]>, q_extra: Option<&[f64]>) -> Fields {
+        let (mut f, mut q) = self.loads(amps);
         if let Some(x) = q_extra {
             q.iter_mut().zip(x).for_each(|(a, b)| *a += b);
         }
         let t = match &self.therm {
-            Some(th) => th.solve(&q, lam),
+            Some(th) => th.solve(&q, amps),
             None => vec![0.0; self.n_nodes()],
         };
         if let Some(x) = f_extra {
@@ -158,13 +163,13 @@ impl Body {
         }
         // f − K_uθ θ: the thermal load of eq 24
         sparse::sub_mul(&self.kut, &t, &mut f);
-        let u = self.mech.solve(&f, lam);
+        let u = self.mech.solve(&f, amps);
         Fields { u, t }
     }
 
     /// Reaction forces at the supports: (sum over real supports (x, y), max |reaction| at artificial supports).
-    pub fn reactions(&self, fields: &Fields, lam: f64, f_extra: Option<&[f64]>) -> ([f64; 2], f64) {
-        let (f, _) = self.loads(lam);
+    pub fn reactions(&self, fields: &Fields, amps: &[f64], f_extra: Option<&[f64]>) -> ([f64; 2], f64) {
+        let (f, _) = self.loads(amps);
         let mut r = sparse::mul(&self.mech.k, &fields.u);
         let kt = sparse::mul(&self.kut, &fields.t);
         r.iter_mut().zip(&kt).zip(&f).for_each(|((a, b), c)| *a += b - c);
@@ -189,15 +194,24 @@ impl Body {
         Recovered { stress, flux }
     }
 
-    /// Generalised external force of each declared free mode at λ: Hᵀ(F + dF) (eq 1).
-    pub fn mode_loads(&self, lam: f64) -> Vec<f64> {
-        let (f, _) = self.loads(lam);
+    /// Generalised external force of each declared free mode: Hᵀ(F + dF) (eq 1).
+    pub fn mode_loads(&self, amps: &[f64]) -> Vec<f64> {
+        let (f, _) = self.loads(amps);
         self.spec
             .free_modes
             .iter()
             .map(|&m| (0..f.len()).map(|d| f[d] * self.modes.value(m, self.spec.mesh.coords()[d / 2], d % 2)).sum())
             .collect()
     }
+}
+
+/// Σ_c a_c v_c over the channels of a per-channel table.
+fn combine(per_channel: &[Vec<f64>], amps: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; per_channel[0].len()];
+    for (v, a) in per_channel.iter().zip(amps) {
+        out.iter_mut().zip(v).for_each(|(o, x)| *o += x * a);
+    }
+    out
 }
 
 /// The prescribed displacements and the artificial supports, in DOF order.
@@ -210,5 +224,5 @@ fn mechanical_prescribed(loads: &NodalLoads, supports: &[usize]) -> Vec<Prescrib
 
 /// The prescribed entries of a per-DOF table, in DOF order.
 fn prescribed(values: &[Option<Load>]) -> Vec<Prescribed> {
-    values.iter().enumerate().filter_map(|(dof, v)| v.map(|value| Prescribed { dof, value, artificial: false })).collect()
+    values.iter().enumerate().filter_map(|(dof, v)| v.clone().map(|value| Prescribed { dof, value, artificial: false })).collect()
 }

@@ -4,30 +4,8 @@
 use crate::error::{check_finite, Error, Result};
 use crate::fe::material::Material;
 use crate::fe::mesh::Mesh;
+pub use crate::load::Load;
 use crate::mode::RigidMode;
-
-/// A load value as a function of the load factor λ ∈ [0, 1]: `constant + ramped·λ`.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Load {
-    pub constant: f64,
-    pub ramped: f64,
-}
-
-impl Load {
-    pub fn new(value: f64, ramp: bool) -> Self {
-        if ramp {
-            Load { constant: 0.0, ramped: value }
-        } else {
-            Load { constant: value, ramped: 0.0 }
-        }
-    }
-    pub fn at(&self, lam: f64) -> f64 {
-        self.constant + self.ramped * lam
-    }
-    pub fn is_zero(&self) -> bool {
-        self.constant == 0.0 && self.ramped == 0.0
-    }
-}
 
 /// A boundary condition. Node lists are mesh node indices; edge-based loads name a boundary.
 #[derive(Debug, Clone, PartialEq)]
@@ -80,23 +58,23 @@ impl BodySpec {
                     if *comp > 1 {
                         return Err(Error::Input { what: format!("{what}: displacement component {comp} (expected 0 or 1)") });
                     }
-                    (Some(nodes), vec![value.constant, value.ramped])
+                    (Some(nodes), value.values())
                 }
-                Bc::Temperature { nodes, value } => (Some(nodes), vec![value.constant, value.ramped]),
+                Bc::Temperature { nodes, value } => (Some(nodes), value.values()),
                 Bc::Traction { boundary, tx, ty } => {
                     self.mesh.boundary(&self.name, boundary)?;
-                    (None, vec![tx.constant, tx.ramped, ty.constant, ty.ramped])
+                    (None, [tx.values(), ty.values()].concat())
                 }
                 Bc::Pressure { boundary, p } | Bc::HeatFlux { boundary, q: p } => {
                     self.mesh.boundary(&self.name, boundary)?;
-                    (None, vec![p.constant, p.ramped])
+                    (None, p.values())
                 }
                 Bc::Convection { boundary, h, t_inf } => {
                     self.mesh.boundary(&self.name, boundary)?;
                     if !(*h >= 0.0) {
                         return Err(Error::Input { what: format!("{what}: convection coefficient h = {h} must be >= 0") });
                     }
-                    (None, vec![*h, t_inf.constant, t_inf.ramped])
+                    (None, [vec![*h], t_inf.values()].concat())
                 }
             };
             check_finite(&what, &vals)?;
@@ -107,6 +85,20 @@ impl BodySpec {
             }
         }
         Ok(())
+    }
+
+    /// Highest amplitude channel any of the body's loads uses.
+    pub fn max_channel(&self) -> usize {
+        self.bcs
+            .iter()
+            .map(|bc| match bc {
+                Bc::Displacement { value, .. } | Bc::Temperature { value, .. } => value.max_channel(),
+                Bc::Traction { tx, ty, .. } => tx.max_channel().max(ty.max_channel()),
+                Bc::Pressure { p, .. } | Bc::HeatFlux { q: p, .. } => p.max_channel(),
+                Bc::Convection { t_inf, .. } => t_inf.max_channel(),
+            })
+            .max()
+            .unwrap_or(0)
     }
 
     /// True when some thermal load of this body is non-zero.

@@ -6,7 +6,7 @@ use faer::Mat;
 
 use super::layout::Layout;
 use super::operators::Operators;
-use super::pair::{ContactNodes, Pair};
+use super::pair::{ContactNodes, Pair, Partner};
 
 /// M of eq 60 for friction coefficient μ, derived column by column from the
 /// affine map w → (P, S, Q, φ): S = T⁺ − μP on friction pairs (eq 40), φ = φ⁺ − φ⁻.
@@ -71,25 +71,29 @@ pub fn lcp_matrix(ops: &Operators, lay: &Layout, mu: f64) -> Mat<f64> {
         for (jr, &ir) in lay.therm.iter().enumerate() {
             m[(lay.q(jr), col)] = ops.t[(ir, iq)];
         }
+        // a finite conductance h: the closed pair's row reads Θ − Q/(hA) = 0
+        m[(col, col)] -= ops.resistance[iq];
     }
     m
 }
 
-/// Load terms of one increment: c (2p), c_θ (p), h (modes).
+/// Load terms of one increment: D_n⁰ (p), c (2p), c_θ (p), h (modes).
 pub struct LoadTerms {
+    /// The initial gap of each pair at this increment (it may follow a load).
+    pub gap0: Vec<f64>,
     pub c: Vec<f64>,
     pub c_theta: Vec<f64>,
     pub h: Vec<f64>,
 }
 
 /// r of eq 61, corrected (formulation.md §6, items 1–3): D_n⁰ − c_n; c_t − δ_t,prev; 0; −h; h; c_θ.
-pub fn lcp_rhs(lay: &Layout, pairs: &[Pair], lt: &LoadTerms, dt_prev: &[f64]) -> Vec<f64> {
+pub fn lcp_rhs(lay: &Layout, lt: &LoadTerms, dt_prev: &[f64]) -> Vec<f64> {
     let p = lay.p;
     let f = lay.fric.len();
     let nm = lay.n_modes;
     let mut r = vec![0.0; lay.n()];
     for i in 0..p {
-        r[i] = pairs[i].gap0 - lt.c[2 * i];
+        r[i] = lt.gap0[i] - lt.c[2 * i];
     }
     for (j, &i) in lay.fric.iter().enumerate() {
         r[p + j] = lt.c[2 * i + 1] - dt_prev[i];
@@ -105,7 +109,7 @@ pub fn lcp_rhs(lay: &Layout, pairs: &[Pair], lt: &LoadTerms, dt_prev: &[f64]) ->
     // (e.g. the tangential row of an open pair at rest): left as ±1e-19 they
     // would be data for the LCP, whose solution is then judged relative to them.
     let amax = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, |a, x| a.max(x.abs()));
-    let dscale = amax(&mut lt.c.iter().copied().chain(pairs.iter().map(|q| q.gap0)).chain(dt_prev.iter().copied()));
+    let dscale = amax(&mut lt.c.iter().copied().chain(lt.gap0.iter().copied()).chain(dt_prev.iter().copied()));
     let tscale = amax(&mut lt.c_theta.iter().copied());
     let hscale = amax(&mut lt.h.iter().copied());
     for (i, v) in r.iter_mut().enumerate() {
@@ -124,8 +128,18 @@ pub fn lcp_rhs(lay: &Layout, pairs: &[Pair], lt: &LoadTerms, dt_prev: &[f64]) ->
 }
 
 /// c and c_θ from each body's contact-node values ū, θ̄ (eqs 35, 37), in the
-/// order of `contact.nodes`; `h` is the free modes' external load.
-pub fn load_terms(pairs: &[Pair], contact: &ContactNodes, ubar: &[Vec<f64>], tbar: &[Vec<f64>], h: Vec<f64>, lam: f64) -> LoadTerms {
+/// order of `contact.nodes`, with the rigid obstacles' temperatures and
+/// motions at the channel amplitudes `amps` (`x[i]`: pair i's slave node
+/// position); `h` is the free modes' external load.
+pub fn load_terms(
+    pairs: &[Pair],
+    contact: &ContactNodes,
+    x: &[[f64; 2]],
+    ubar: &[Vec<f64>],
+    tbar: &[Vec<f64>],
+    h: Vec<f64>,
+    amps: &[f64],
+) -> LoadTerms {
     let p = pairs.len();
     let mut c = vec![0.0; 2 * p];
     let mut ct = vec![0.0; p];
@@ -138,11 +152,19 @@ pub fn load_terms(pairs: &[Pair], contact: &ContactNodes, ubar: &[Vec<f64>], tba
             }
             ct[i] += sg * tbar[s.body][l];
         }
-        if q.b.is_none() {
-            if let Some(t) = q.rigid_temperature {
-                ct[i] -= t.at(lam);
+        if let Partner::Rigid { temperature, motion } = &q.partner {
+            if let Some(t) = temperature {
+                ct[i] -= t.at(amps);
+            }
+            // body 2 is the obstacle: δ = (u_a − u_obstacle)·(n, t)
+            if let Some(mv) = motion {
+                let ur = mv.displacement(x[i], amps);
+                for (al, e) in fr.iter().enumerate() {
+                    c[2 * i + al] -= e[0] * ur[0] + e[1] * ur[1];
+                }
             }
         }
     }
-    LoadTerms { c, c_theta: ct, h }
+    let gap0 = pairs.iter().map(|q| q.gap_at(amps)).collect();
+    LoadTerms { gap0, c, c_theta: ct, h }
 }

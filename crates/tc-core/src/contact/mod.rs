@@ -20,9 +20,11 @@ pub mod lcp_form;
 pub mod operators;
 pub mod pair;
 pub mod state;
+pub mod thermal;
 
 pub use layout::Layout;
 pub use lcp_form::{lcp_matrix, lcp_rhs, load_terms, LoadTerms};
 pub use operators::{operators, Operators};
-pub use pair::{free_modes, ContactNodes, NodeRef, Pair};
+pub use pair::{free_modes, ContactNodes, NodeRef, Pair, Partner, RigidMotion};
 pub use state::{ContactState, Formulation, SolveStats, Status};
+pub use thermal::{Conductance, ThermalLaw};

@@ -11,6 +11,7 @@
 use faer::Mat;
 
 use super::pair::{free_modes, ContactNodes, Pair};
+use super::thermal::{Conductance, ThermalLaw};
 use crate::body::Body;
 use crate::condensation::Flexibility;
 
@@ -28,10 +29,13 @@ pub struct Operators {
     pub thermal: Vec<bool>,
     /// Pairs whose tangential relative motion is blocked (no friction row needed).
     pub tangent_blocked: Vec<bool>,
+    /// Contact resistance R = 1/(hA) of each thermal pair while closed (0: perfect contact).
+    pub resistance: Vec<f64>,
 }
 
-/// The operators of `pairs`; `flex[k]` is body k's flexibility at `contact.nodes[k]`.
-pub fn operators(bodies: &[Body], flex: &[Flexibility], contact: &ContactNodes, pairs: &[Pair], thermal: bool) -> Operators {
+/// The operators of `pairs`; `flex[k]` is body k's flexibility at
+/// `contact.nodes[k]`, `areas` the pairs' tributary areas.
+pub fn operators(bodies: &[Body], flex: &[Flexibility], contact: &ContactNodes, pairs: &[Pair], areas: &[f64], thermal: bool) -> Operators {
     let p = pairs.len();
     let modes = free_modes(bodies);
     let mut w = Mat::<f64>::zeros(2 * p, 2 * p);
@@ -39,7 +43,7 @@ pub fn operators(bodies: &[Body], flex: &[Flexibility], contact: &ContactNodes, 
     let mut a = Mat::<f64>::zeros(2 * p, modes.len());
     let mut t = Mat::<f64>::zeros(p, p);
     let frames: Vec<[[f64; 2]; 2]> = pairs.iter().map(|q| [q.normal, q.tangent()]).collect();
-    let th: Vec<bool> = pairs.iter().map(|q| thermal && (q.b.is_some() || q.rigid_temperature.is_some())).collect();
+    let th: Vec<bool> = pairs.iter().map(|q| thermal && q.conducts()).collect();
     for i in 0..p {
         for (si, ssi) in pairs[i].sides() {
             let (k, li) = (si.body, contact.local(si));
@@ -86,5 +90,13 @@ pub fn operators(bodies: &[Body], flex: &[Flexibility], contact: &ContactNodes, 
     let wmax = (0..p).fold(0.0f64, |m, i| m.max(w[(2 * i, 2 * i)]).max(w[(2 * i + 1, 2 * i + 1)]));
     let tangent_blocked =
         (0..p).map(|i| w[(2 * i + 1, 2 * i + 1)] <= 1e-10 * wmax && (0..modes.len()).all(|m| a[(2 * i + 1, m)].abs() <= 1e-10)).collect();
-    Operators { w, c, a, t, thermal: th, tangent_blocked }
+    let resistance = pairs
+        .iter()
+        .zip(areas)
+        .map(|(q, &area)| match &q.thermal {
+            ThermalLaw::Conductance { closed: Conductance::Constant(h), open: None } => 1.0 / (h * area),
+            _ => 0.0,
+        })
+        .collect();
+    Operators { w, c, a, t, thermal: th, tangent_blocked, resistance }
 }

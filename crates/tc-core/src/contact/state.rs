@@ -130,7 +130,7 @@ impl<'a> Formulation<'a> {
             }
             delta[r] += v;
         }
-        let gap: Vec<f64> = (0..p).map(|i| self.pairs[i].gap0 - delta[2 * i]).collect();
+        let gap: Vec<f64> = (0..p).map(|i| lt.gap0[i] - delta[2 * i]).collect();
         let mut slip: Vec<f64> = (0..p).map(|i| delta[2 * i + 1] - dt_prev[i]).collect();
         let mut fric_slip = vec![None; p];
         let dmax = delta.iter().fold(1e-300f64, |a, d| a.max(d.abs()));
@@ -146,7 +146,7 @@ impl<'a> Formulation<'a> {
             slip[i] = v;
             fric_slip[i] = Some(v);
         }
-        let dscale = delta.iter().chain(self.pairs.iter().map(|q| &q.gap0)).fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+        let dscale = delta.iter().chain(&lt.gap0).fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
         let status: Vec<Status> = (0..p)
             .map(|i| Status::classify(sol.basis[i], fric_slip[i].map(|v: f64| v.abs() > 1e-12 * dscale), slip[i], mu, dscale))
             .collect();

@@ -121,7 +121,7 @@ impl ActiveSet {
             closed: (0..p)
                 .map(|i| match st.prev {
                     Some(s) => s[i] != Status::Open,
-                    None => st.pairs[i].gap0 - st.lt.c[2 * i] <= 0.0,
+                    None => st.lt.gap0[i] - st.lt.c[2 * i] <= 0.0,
                 })
                 .collect(),
             stick: (0..p).map(|i| st.prev.is_none_or(|s| s[i] != Status::Slip)).collect(),
@@ -187,7 +187,7 @@ impl System<'_> {
                 for col in 0..n {
                     a[(ci, col)] -= kn * self.jrow(cn, col);
                 }
-                b[ci] = kn * (st.lt.c[cn] - st.pairs[i].gap0);
+                b[ci] = kn * (st.lt.c[cn] - st.lt.gap0[i]);
             }
             let rs = p + i;
             a[(rs, p + i)] = 1.0;
@@ -258,7 +258,7 @@ fn solve(st: &Increment<'_>, opt: &PenaltyOptions) -> Result<ContactState> {
             detail: "singular penalty system (a free rigid mode with no closed pair?)".into(),
         })?;
         let delta = sys.delta(&y);
-        let gap: Vec<f64> = (0..st.pairs.len()).map(|i| st.pairs[i].gap0 - delta[2 * i]).collect();
+        let gap: Vec<f64> = (0..st.pairs.len()).map(|i| st.lt.gap0[i] - delta[2 * i]).collect();
         let new = sys.next(&set, &delta, &gap);
         if set.settled(&new, st.friction) {
             let res = (&a * &y - &b).amax() / b.amax().max(1e-300);

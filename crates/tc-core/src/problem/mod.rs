@@ -20,6 +20,7 @@ pub mod solve;
 use crate::body::{Body, Fields};
 use crate::condensation::Flexibility;
 use crate::contact::{ContactNodes, ContactState, Operators, Pair};
+use crate::load::History;
 use crate::mode::RigidMode;
 
 pub use options::{Method, SolveOptions};
@@ -39,13 +40,15 @@ pub struct Timings {
 /// Result of one increment: the contact state and what recovery adds to it.
 #[derive(Debug, Clone)]
 pub struct Increment {
-    /// Load factor λ.
-    pub lam: f64,
+    /// Load time at the end of the increment, and its 0-based step.
+    pub time: f64,
+    pub step: usize,
     pub contact: ContactState,
     /// Contact pressure and shear traction on body 1 (MPa), consistent recovery.
     pub pressure: Vec<f64>,
     pub shear: Vec<f64>,
-    /// Temperatures of each pair's two sides (°C); NaN for an adiabatic rigid side.
+    /// Temperatures of each pair's two sides (°C; the partner side weighted like
+    /// its nodes); NaN for an adiabatic rigid side.
     pub t1: Vec<f64>,
     pub t2: Vec<f64>,
     pub fields: Vec<Fields>,
@@ -61,6 +64,8 @@ pub struct Increment {
 #[derive(Debug, Clone)]
 pub struct Solution {
     pub mu: f64,
+    /// The load history that was run.
+    pub history: History,
     pub method: Method,
     pub increments: Vec<Increment>,
     pub lcp_size: usize,
@@ -81,6 +86,10 @@ pub struct Problem {
     flex: Vec<Flexibility>,
     ops: Operators,
     tractions: Vec<TractionRecovery>,
+    /// Tributary area of each pair's slave node (mm per unit thickness).
+    pub areas: Vec<f64>,
+    /// Position of each pair's slave node.
+    pub positions: Vec<[f64; 2]>,
     pub setup_timings: Timings,
     memory_limit_mb: f64,
 }

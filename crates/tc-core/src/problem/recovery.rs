@@ -19,10 +19,11 @@ use faer::{Mat, Side};
 
 use super::{Increment, Problem};
 use crate::body::Body;
-use crate::contact::{ContactState, Pair};
+use crate::contact::{ContactState, Pair, Partner};
 use crate::error::{Error, Result};
 use crate::fe::element::edge_mass;
 use crate::fe::sparse;
+use crate::load::HistoryPoint;
 
 /// The consistent edge mass matrix of one body's contact edges, factorised.
 pub(super) struct TractionRecovery {
@@ -33,8 +34,10 @@ pub(super) struct TractionRecovery {
 }
 
 impl Problem {
-    /// Fields, reactions, temperatures and tractions of a contact state at λ.
-    pub(super) fn recover(&self, lam: f64, contact: ContactState) -> Increment {
+    /// Fields, reactions, temperatures and tractions of a contact state at
+    /// history point `at`.
+    pub(super) fn recover(&self, at: &HistoryPoint, contact: ContactState) -> Increment {
+        let amps = &at.amps;
         let (pv, s, q, phi) = (&contact.normal_force, &contact.tangential_force, &contact.heat_flow, &contact.phi);
         let mut fields = Vec::with_capacity(self.bodies.len());
         let mut reactions = Vec::new();
@@ -55,7 +58,7 @@ impl Problem {
                     qx[sd.node] += -sg * q[i];
                 }
             }
-            let mut fl = b.solve(lam, Some(&fx), Some(&qx));
+            let mut fl = b.solve(amps, Some(&fx), Some(&qx));
             for (m, &(mk, mode)) in self.modes.iter().enumerate() {
                 if mk == kb {
                     for v in 0..nn {
@@ -65,7 +68,7 @@ impl Problem {
                     }
                 }
             }
-            let (rt, art) = b.reactions(&fl, lam, Some(&fx));
+            let (rt, art) = b.reactions(&fl, amps, Some(&fx));
             reactions.push(rt);
             support_residual.push(art);
             fields.push(fl);
@@ -74,13 +77,13 @@ impl Problem {
         let t2: Vec<f64> = self
             .pairs
             .iter()
-            .map(|pr| match pr.b {
-                Some(b) => fields[b.body].t[b.node],
-                None => pr.rigid_temperature.map_or(f64::NAN, |t| t.at(lam)),
+            .map(|pr| match &pr.partner {
+                Partner::Nodes(v) => v.iter().map(|(b, w)| w * fields[b.body].t[b.node]).sum(),
+                Partner::Rigid { temperature, .. } => temperature.as_ref().map_or(f64::NAN, |t| t.at(amps)),
             })
             .collect();
         let (pressure, shear) = self.tractions(pv, s);
-        Increment { lam, contact, pressure, shear, t1, t2, fields, reactions, support_residual, lcp_seconds: 0.0 }
+        Increment { time: at.time, step: at.step, contact, pressure, shear, t1, t2, fields, reactions, support_residual, lcp_seconds: 0.0 }
     }
 
     /// Pressure and shear (MPa) at the pairs from their forces (NaN where no
@@ -104,9 +107,12 @@ impl Problem {
     }
 }
 
-/// The edge mass matrices of body-1 sides: edges of any boundary whose nodes are all paired.
-pub(super) fn traction_recovery(bodies: &[Body], pairs: &[Pair]) -> Result<Vec<TractionRecovery>> {
+/// The edge mass matrices of body-1 sides (edges of any boundary whose nodes
+/// are all paired), and each pair's tributary area ∫N ds over those edges
+/// (NaN for a slave node on none of them).
+pub(super) fn traction_recovery(bodies: &[Body], pairs: &[Pair]) -> Result<(Vec<TractionRecovery>, Vec<f64>)> {
     let mut out = Vec::new();
+    let mut areas = vec![f64::NAN; pairs.len()];
     let mut sides: Vec<usize> = pairs.iter().map(|q| q.a.body).collect();
     sides.sort_unstable();
     sides.dedup();
@@ -140,7 +146,11 @@ pub(super) fn traction_recovery(bodies: &[Body], pairs: &[Pair]) -> Result<Vec<T
                     }
                 }
                 let x: Vec<[f64; 2]> = ed.iter().map(|&v| mesh.coords()[v]).collect();
-                let (me, _) = edge_mass(&x);
+                let (me, fe) = edge_mass(&x);
+                for (a, &v) in ed.iter().enumerate() {
+                    let i = pair_of[v].expect("paired");
+                    areas[i] = if areas[i].is_nan() { fe[a] } else { areas[i] + fe[a] };
+                }
                 for a in 0..k {
                     for b in 0..k {
                         trip.push(Triplet::new(row[ed[a]].expect("set above"), row[ed[b]].expect("set above"), me[a][b]));
@@ -158,5 +168,5 @@ pub(super) fn traction_recovery(bodies: &[Body], pairs: &[Pair]) -> Result<Vec<T
         let factor = Llt::try_new_with_symbolic(sym, mm.as_ref(), Side::Lower).map_err(|e| fail(format!("{e:?}")))?;
         out.push(TractionRecovery { rows, factor, n });
     }
-    Ok(out)
+    Ok((out, areas))
 }

@@ -3,14 +3,14 @@
 //! each body, condensation onto the contact nodes, the contact operators and
 //! the traction recovery.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::time::Instant;
 
 use super::recovery::traction_recovery;
 use super::{Problem, Timings};
 use crate::body::{Body, BodySpec};
 use crate::condensation::{bytes_needed, condense, Flexibility};
-use crate::contact::{free_modes, operators, ContactNodes, Pair};
+use crate::contact::{free_modes, operators, ContactNodes, NodeRef, Pair, Partner, ThermalLaw};
 use crate::error::{check_finite, Error, Result};
 
 impl Problem {
@@ -29,7 +29,8 @@ impl Problem {
                 return Err(Error::Input { what: format!("two bodies are named '{}'", s.name) });
             }
         }
-        let thermal = specs.iter().any(|s| s.has_thermal_load()) || pairs.iter().any(|p| p.rigid_temperature.is_some_and(|t| !t.is_zero()));
+        let thermal =
+            specs.iter().any(|s| s.has_thermal_load()) || pairs.iter().any(|p| p.rigid_temperature().is_some_and(|t| !t.is_zero()));
         let contact = contact_nodes(&specs, &pairs)?;
         let n_modes: usize = specs.iter().map(|s| s.free_modes.len()).sum();
         let p = pairs.len();
@@ -49,13 +50,28 @@ impl Problem {
             timings.factorization += b.timings.factorization;
             bodies.push(b);
         }
+        let (tractions, edge_areas) = traction_recovery(&bodies, &pairs)?;
+        let areas = pair_areas(&pairs, &edge_areas)?;
         let t0 = Instant::now();
         let flex: Vec<Flexibility> = bodies.iter().zip(&contact.nodes).map(|(b, n)| condense(b, n)).collect();
-        let ops = operators(&bodies, &flex, &contact, &pairs, thermal);
+        let ops = operators(&bodies, &flex, &contact, &pairs, &areas, thermal);
         timings.condensation = t0.elapsed().as_secs_f64();
-        let tractions = traction_recovery(&bodies, &pairs)?;
         let modes = free_modes(&bodies);
-        Ok(Problem { bodies, pairs, thermal, modes, contact, flex, ops, tractions, setup_timings: timings, memory_limit_mb })
+        let positions = pairs.iter().map(|q| bodies[q.a.body].spec.mesh.coords()[q.a.node]).collect();
+        Ok(Problem {
+            bodies,
+            pairs,
+            thermal,
+            modes,
+            contact,
+            flex,
+            ops,
+            tractions,
+            areas,
+            positions,
+            setup_timings: timings,
+            memory_limit_mb,
+        })
     }
 }
 
@@ -63,29 +79,88 @@ impl Problem {
 fn contact_nodes(specs: &[BodySpec], pairs: &[Pair]) -> Result<ContactNodes> {
     let counts: Vec<usize> = specs.iter().map(|s| s.mesh.n_nodes()).collect();
     let mut contact = ContactNodes::new(&counts);
+    #[derive(PartialEq)]
+    enum Role {
+        Slave,
+        Partner,
+    }
+    let mut role: HashMap<NodeRef, Role> = HashMap::new();
     for (i, q) in pairs.iter().enumerate() {
         check_finite(&format!("contact pair {i}"), &[q.normal[0], q.normal[1], q.gap0])?;
         let nl = (q.normal[0].powi(2) + q.normal[1].powi(2)).sqrt();
         if (nl - 1.0).abs() > 1e-6 {
             return Err(Error::Pair { pair: i, reason: format!("normal ({}, {}) is not a unit vector", q.normal[0], q.normal[1]) });
         }
-        if let Some(t) = q.rigid_temperature {
-            check_finite(&format!("contact pair {i}: rigid temperature"), &[t.constant, t.ramped])?;
+        check_finite(&format!("contact pair {i}: gap load"), &q.gap_load.values())?;
+        if let Partner::Rigid { temperature, motion } = &q.partner {
+            if let Some(t) = temperature {
+                check_finite(&format!("contact pair {i}: rigid temperature"), &t.values())?;
+            }
+            if let Some(m) = motion {
+                let v = [m.ux.values(), m.uy.values(), m.rotation.values(), m.center.to_vec()].concat();
+                check_finite(&format!("contact pair {i}: rigid motion"), &v)?;
+            }
         }
-        for (s, _) in q.sides() {
+        if let Partner::Nodes(v) = &q.partner {
+            if v.is_empty() {
+                return Err(Error::Pair { pair: i, reason: "no partner node".into() });
+            }
+            check_finite(&format!("contact pair {i}: partner weights"), &v.iter().map(|x| x.1).collect::<Vec<_>>())?;
+        }
+        if let Some(a) = q.area {
+            if !(a > 0.0 && a.is_finite()) {
+                return Err(Error::Pair { pair: i, reason: format!("tributary area {a} must be finite and > 0") });
+            }
+        }
+        q.thermal.check(&format!("contact pair {i}: thermal law")).map_err(|reason| Error::Pair { pair: i, reason })?;
+        let node_to_node = matches!(&q.partner, Partner::Nodes(v) if v.len() == 1);
+        for (k, (s, _)) in q.sides().enumerate() {
             let Some(spec) = specs.get(s.body) else {
                 return Err(Error::Pair { pair: i, reason: format!("body index {} out of range", s.body) });
             };
             if s.node >= spec.mesh.n_nodes() {
                 return Err(Error::Pair { pair: i, reason: format!("node {} out of range for body '{}'", s.node, spec.name) });
             }
-            if !contact.insert(s) {
+            if k > 0 && s.body == q.a.body {
+                return Err(Error::Pair { pair: i, reason: "both sides on the same body".into() });
+            }
+            // a slave node belongs to one pair, and so does a node-to-node partner;
+            // mortar partners are shared by the slave nodes around them
+            let taken = match role.get(&s) {
+                Some(Role::Slave) => true,
+                Some(Role::Partner) => k == 0 || node_to_node,
+                None => false,
+            };
+            if taken {
                 return Err(Error::Pair { pair: i, reason: format!("node {} of body '{}' is already in another pair", s.node, spec.name) });
             }
-        }
-        if q.b.is_some_and(|b| b.body == q.a.body) {
-            return Err(Error::Pair { pair: i, reason: "both sides on the same body".into() });
+            role.insert(s, if k == 0 { Role::Slave } else { Role::Partner });
+            contact.insert(s);
         }
     }
     Ok(contact)
+}
+
+/// Each pair's tributary area: given, or ∫N ds of its slave node over body 1's
+/// contact edges (`edge_areas`, NaN where the node is on no such edge).
+fn pair_areas(pairs: &[Pair], edge_areas: &[f64]) -> Result<Vec<f64>> {
+    pairs
+        .iter()
+        .zip(edge_areas)
+        .enumerate()
+        .map(|(i, (q, &e))| {
+            let a = q.area.unwrap_or(e);
+            if matches!(q.thermal, ThermalLaw::Conductance { .. }) {
+                if !(a > 0.0) {
+                    return Err(Error::Pair {
+                        pair: i,
+                        reason: "a conductance law needs the pair's tributary area, but its slave node is on no edge whose nodes \
+                                 are all paired (give the area)"
+                            .into(),
+                    });
+                }
+            }
+            Ok(a)
+        })
+        .collect()
 }

@@ -1,10 +1,11 @@
-//! The load loop: increments k = 1..N at λ = k/N for one friction coefficient.
+//! The load loop: the increments of a load [`History`] for one friction
+//! coefficient.
 //!
-//! Every load is `constant + ramped·λ`, so the contact-node values ū, θ̄ of a
-//! solve with the external loads alone (eq 35) are affine in λ: two solves per
-//! body serve every increment. Per increment: the load terms and r (eq 61),
-//! the equilibrium check of free rigid modes, the method's contact state, and
-//! its recovery.
+//! Every load is a sum over amplitude channels (`crate::load`), so the
+//! contact-node values ū, θ̄ of a solve with the external loads alone (eq 35)
+//! are affine in the amplitudes: one solve per body and channel serves every
+//! increment. Per increment: the load terms and r (eq 61), the equilibrium
+//! check of free rigid modes, the method's contact state, and its recovery.
 
 use std::time::Instant;
 
@@ -13,55 +14,74 @@ use super::{Problem, Solution};
 use crate::body::Fields;
 use crate::contact::{lcp_rhs, load_terms, ContactState, Formulation};
 use crate::error::{Error, Result};
+use crate::load::History;
 use crate::methods::lemke::Lemke;
 use crate::methods::penalty::Penalty;
 use crate::methods::staggered::Staggered;
 use crate::methods::{ContactMethod, Step};
 
-/// Contact-node values of each body at two load factors, interpolated in between.
+/// Contact-node values of each body: the response `base` to the constant
+/// channel, and per further channel c the change `per_channel[c−1]` that a
+/// unit amplitude adds: ū = base + Σ_c a_c·Δ_c.
 struct AffineLoads {
-    u: [Vec<Vec<f64>>; 2],
-    t: [Vec<Vec<f64>>; 2],
+    base: (Vec<Vec<f64>>, Vec<Vec<f64>>),
+    per_channel: Vec<(Vec<Vec<f64>>, Vec<Vec<f64>>)>,
 }
 
 impl AffineLoads {
-    fn at(a: &[Vec<f64>], b: &[Vec<f64>], lam: f64) -> Vec<Vec<f64>> {
-        a.iter().zip(b).map(|(x, y)| x.iter().zip(y).map(|(p, q)| p + lam * (q - p)).collect()).collect()
-    }
-    /// (ū, θ̄) at λ.
-    fn values(&self, lam: f64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
-        (Self::at(&self.u[0], &self.u[1], lam), Self::at(&self.t[0], &self.t[1], lam))
+    /// (ū, θ̄) for the channel amplitudes `amps`.
+    fn values(&self, amps: &[f64]) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+        let (mut u, mut t) = self.base.clone();
+        for ((du, dt), &a) in self.per_channel.iter().zip(&amps[1..]) {
+            if a == 0.0 {
+                continue;
+            }
+            for (x, d) in u.iter_mut().zip(du).chain(t.iter_mut().zip(dt)) {
+                x.iter_mut().zip(d).for_each(|(p, q)| *p += a * q);
+            }
+        }
+        (u, t)
     }
 }
 
 impl Problem {
-    /// Solves increments 1..=n at λ = k/n.
+    /// Solves increments 1..=n at λ = k/n (one step, every load on its ramp or constant).
     pub fn solve(&self, mu: f64, n: usize, opt: &SolveOptions) -> Result<Solution> {
-        self.solve_observed(mu, n, opt, &mut |_, _, _| {})
+        if n == 0 {
+            return Err(Error::Input { what: "the number of increments must be >= 1".into() });
+        }
+        // checked before the history of n points is built
+        self.check_result_memory(n)?;
+        self.solve_history(mu, &History::ramp(n), opt)
     }
 
-    /// [`Problem::solve`], showing `observe(k, formulation, r)` each
+    /// Solves the increments of a load history.
+    pub fn solve_history(&self, mu: f64, history: &History, opt: &SolveOptions) -> Result<Solution> {
+        self.solve_observed(mu, history, opt, &mut |_, _, _| {})
+    }
+
+    /// [`Problem::solve_history`], showing `observe(k, formulation, r)` each
     /// increment's LCP before it is solved (to store test problems, say).
     pub fn solve_observed(
         &self,
         mu: f64,
-        n: usize,
+        history: &History,
         opt: &SolveOptions,
         observe: &mut dyn FnMut(usize, &Formulation<'_>, &[f64]),
     ) -> Result<Solution> {
         if !(mu >= 0.0) || !mu.is_finite() {
             return Err(Error::Input { what: format!("friction coefficient mu = {mu} must be finite and >= 0") });
         }
-        if n == 0 {
-            return Err(Error::Input { what: "the number of increments must be >= 1".into() });
+        history.check().map_err(|what| Error::Input { what })?;
+        let needed = self.max_channel() + 1;
+        if history.channels() < needed {
+            return Err(Error::Input {
+                what: format!("the loads use {needed} amplitude channels but the history gives {}", history.channels()),
+            });
         }
         opt.validate()?;
-        // every increment keeps its fields: bound the results before running
-        let nodes: usize = self.bodies.iter().map(|b| b.n_nodes()).sum();
-        let per_increment = 8.0 * (3 * nodes + 12 * self.pairs.len()) as f64;
-        if n as f64 * per_increment / 1e6 > self.memory_limit_mb {
-            return Err(Error::MemoryLimit { needed_mb: n as f64 * per_increment / 1e6, limit_mb: self.memory_limit_mb });
-        }
+        let n = history.len();
+        self.check_result_memory(n)?;
         let mut timings = self.setup_timings.clone();
         let t0 = Instant::now();
         let form = Formulation::new(&self.pairs, &self.ops, mu, self.modes.len());
@@ -72,19 +92,18 @@ impl Problem {
         };
         timings.lcp_build += t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
-        let affine = self.affine_loads();
+        let affine = self.affine_loads(history.channels());
         timings.lcp_build += t1.elapsed().as_secs_f64();
         let p = self.pairs.len();
         let mut dt_prev = vec![0.0; p];
         let mut prev: Option<ContactState> = None;
         let mut out = Vec::with_capacity(n.min(4096)); // n comes from the user: no blind preallocation
-        for k in 1..=n {
-            let lam = k as f64 / n as f64;
+        for (k, at) in (1..=n).zip(&history.points) {
             let t1 = Instant::now();
-            let (ubar, tbar) = affine.values(lam);
-            let h: Vec<f64> = self.bodies.iter().flat_map(|b| b.mode_loads(lam)).collect();
-            let lt = load_terms(&self.pairs, &self.contact, &ubar, &tbar, h, lam);
-            let r = lcp_rhs(&form.layout, &self.pairs, &lt, &dt_prev);
+            let (ubar, tbar) = affine.values(&at.amps);
+            let h: Vec<f64> = self.bodies.iter().flat_map(|b| b.mode_loads(&at.amps)).collect();
+            let lt = load_terms(&self.pairs, &self.contact, &self.positions, &ubar, &tbar, h, &at.amps);
+            let r = lcp_rhs(&form.layout, &lt, &dt_prev);
             timings.lcp_build += t1.elapsed().as_secs_f64();
             if !self.modes.is_empty() {
                 self.check_equilibrium(k, mu, &lt.h)?;
@@ -97,13 +116,14 @@ impl Problem {
             let t3 = Instant::now();
             dt_prev.clone_from(&state.delta_t);
             prev = Some(state.clone());
-            let mut inc = self.recover(lam, state);
+            let mut inc = self.recover(at, state);
             inc.lcp_seconds = lcp_seconds;
             timings.recovery += t3.elapsed().as_secs_f64();
             out.push(inc);
         }
         Ok(Solution {
             mu,
+            history: history.clone(),
             method: opt.method,
             increments: out,
             lcp_size: form.layout.n(),
@@ -113,10 +133,30 @@ impl Problem {
         })
     }
 
-    /// ū, θ̄ at the contact nodes for λ = 0 and 1.
-    fn affine_loads(&self) -> AffineLoads {
-        let contact_values = |lam: f64| -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
-            let ext: Vec<Fields> = self.bodies.iter().map(|b| b.solve(lam, None, None)).collect();
+    /// Every increment keeps its fields: the results of `n` increments are
+    /// bounded by the memory limit before anything is run.
+    fn check_result_memory(&self, n: usize) -> Result<()> {
+        let nodes: usize = self.bodies.iter().map(|b| b.n_nodes()).sum();
+        let per_increment = 8.0 * (3 * nodes + 12 * self.pairs.len()) as f64;
+        let needed_mb = n as f64 * per_increment / 1e6;
+        if needed_mb > self.memory_limit_mb {
+            return Err(Error::MemoryLimit { needed_mb, limit_mb: self.memory_limit_mb });
+        }
+        Ok(())
+    }
+
+    /// Highest amplitude channel of any load of the problem.
+    pub fn max_channel(&self) -> usize {
+        let b = self.bodies.iter().map(|b| b.max_channel()).max().unwrap_or(0);
+        b.max(self.pairs.iter().map(|q| q.max_channel()).max().unwrap_or(0))
+    }
+
+    /// ū, θ̄ at the contact nodes: for the constant channel alone, and the
+    /// change each further channel's unit amplitude adds (bodies whose loads
+    /// do not use a channel need no solve for it).
+    fn affine_loads(&self, channels: usize) -> AffineLoads {
+        let contact_values = |amps: &[f64]| -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+            let ext: Vec<Fields> = self.bodies.iter().map(|b| b.solve(amps, None, None)).collect();
             let u = ext
                 .iter()
                 .zip(&self.contact.nodes)
@@ -125,8 +165,25 @@ impl Problem {
             let t = ext.iter().zip(&self.contact.nodes).map(|(f, nodes)| nodes.iter().map(|&v| f.t[v]).collect()).collect();
             (u, t)
         };
-        let (u0, t0) = contact_values(0.0);
-        let (u1, t1) = contact_values(1.0);
-        AffineLoads { u: [u0, u1], t: [t0, t1] }
+        let mut amps = vec![0.0; channels];
+        amps[0] = 1.0;
+        let base = contact_values(&amps);
+        let used = self.bodies.iter().map(|b| b.max_channel()).max().unwrap_or(0);
+        let per_channel = (1..channels)
+            .map(|c| {
+                if c > used {
+                    let zero = |v: &Vec<Vec<f64>>| v.iter().map(|x| vec![0.0; x.len()]).collect::<Vec<_>>();
+                    return (zero(&base.0), zero(&base.1));
+                }
+                amps[c] = 1.0;
+                let (u, t) = contact_values(&amps);
+                amps[c] = 0.0;
+                let diff = |a: Vec<Vec<f64>>, b: &Vec<Vec<f64>>| -> Vec<Vec<f64>> {
+                    a.into_iter().zip(b).map(|(x, y)| x.iter().zip(y).map(|(p, q)| p - q).collect()).collect()
+                };
+                (diff(u, &base.0), diff(t, &base.1))
+            })
+            .collect();
+        AffineLoads { base, per_channel }
     }
 }

@@ -36,16 +36,7 @@ pub fn example1_graded(lx: f64, nx: usize, ny: usize, grading_y: f64, kind: Elem
     fix(&mut s, "bottom", 1);
     temp(&mut s, "bottom", Load::new(100.0, true));
     let top = nodes(&s.mesh, "top");
-    let pairs = top
-        .iter()
-        .map(|&v| Pair {
-            a: NodeRef { body: 0, node: v },
-            b: None,
-            normal: [0.0, 1.0],
-            gap0: 0.0,
-            rigid_temperature: Some(Load::new(0.0, false)),
-        })
-        .collect();
+    let pairs = top.iter().map(|&v| Pair::rigid(NodeRef { body: 0, node: v }, [0.0, 1.0], 0.0, Some(Load::new(0.0, false)))).collect();
     Problem::new(vec![s], pairs, 4096.0).unwrap()
 }
 
@@ -68,13 +59,7 @@ pub fn example2() -> Problem {
         .map(|&v| {
             let x = b1.mesh.coords()[v][0];
             let w = *top.iter().find(|&&w| (b2.mesh.coords()[w][0] - x).abs() < 1e-9).unwrap();
-            Pair {
-                a: NodeRef { body: 0, node: v },
-                b: Some(NodeRef { body: 1, node: w }),
-                normal: [0.0, -1.0],
-                gap0: 0.05,
-                rigid_temperature: None,
-            }
+            Pair::node_to_node(NodeRef { body: 0, node: v }, NodeRef { body: 1, node: w }, [0.0, -1.0], 0.05)
         })
         .collect();
     Problem::new(vec![b1, b2], pairs, 4096.0).unwrap()
@@ -93,7 +78,7 @@ pub fn hertz(nx: usize, ny: usize, g: f64) -> Problem {
         .filter(|&&v| s.mesh.coords()[v][0] <= 4.0)
         .map(|&v| {
             let x = s.mesh.coords()[v][0];
-            Pair { a: NodeRef { body: 0, node: v }, b: None, normal: [0.0, -1.0], gap0: x * x / 200.0, rigid_temperature: None }
+            Pair::rigid(NodeRef { body: 0, node: v }, [0.0, -1.0], x * x / 200.0, None)
         })
         .collect();
     Problem::new(vec![s], pairs, 4096.0).unwrap()
@@ -110,13 +95,7 @@ pub fn barber_block() -> Problem {
     temp(&mut s, "top", Load::new(100.0, true));
     let pairs = nodes(&s.mesh, "bottom")
         .iter()
-        .map(|&v| Pair {
-            a: NodeRef { body: 0, node: v },
-            b: None,
-            normal: [0.0, -1.0],
-            gap0: 0.0,
-            rigid_temperature: Some(Load::new(0.0, false)),
-        })
+        .map(|&v| Pair::rigid(NodeRef { body: 0, node: v }, [0.0, -1.0], 0.0, Some(Load::new(0.0, false))))
         .collect();
     Problem::new(vec![s], pairs, 1024.0).unwrap()
 }
