@@ -11,6 +11,7 @@ Units: mm, N, MPa, degC, W.
 from ._core import (
     Body,
     BoundaryError,
+    ConductanceDivergence,
     ContactError,
     CyclingError,
     FactorizationError,
@@ -45,7 +46,8 @@ __all__ = [
     "ThermocontactError", "InputError", "MaterialError", "MeshError", "BoundaryError",
     "ContactError", "RigidBodyError", "MemoryLimitError", "SolverError", "FactorizationError",
     "LcpRayTermination", "PivotLimit", "CyclingError", "NoEquilibrium", "VerificationError",
-    "StatusOscillation", "NewtonDivergence", "PenetrationError", "check_options",
+    "StatusOscillation", "NewtonDivergence", "PenetrationError", "ConductanceDivergence",
+    "check_options",
     "SceneError", "OutputError", "Scene", "load_scene", "run_scene", "Results", "__version__",
     "BuiltProblem", "build_problem",
 ]

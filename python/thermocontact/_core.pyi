@@ -37,6 +37,7 @@ class VerificationError(SolverError): ...
 class StatusOscillation(SolverError): ...
 class NewtonDivergence(SolverError): ...
 class PenetrationError(SolverError): ...
+class ConductanceDivergence(SolverError): ...
 
 class Mesh:
     """2-D mesh of Q8 (8-node serendipity) or Q4 quadrilaterals.
@@ -150,11 +151,19 @@ class Problem:
         gaps: ArrayLike,
         rigid_temperature: float | None = None,
         rigid_temperature_ramp: bool = False,
+        *,
+        thermal: dict[str, Any] | None = None,
+        areas: ArrayLike | None = None,
     ) -> None:
         """Pairs between body1's nodes and body2's (or a rigid fixed body when
         body2 is None). normals (p,2) or one (2,) for all: outward unit normal of
         body1 at each pair; gaps (p,) or one value. Array-likes are accepted.
-        Q is the heat flowing from body 1 into body 2 (either sign)."""
+        Q is the heat flowing from body 1 into body 2 (either sign). ``thermal``:
+        the thermal contact law, a dict: ``{"law": "perfect"}`` (default),
+        ``{"law": "insulated"}``, ``{"law": "conductance", "h": h}`` (W/(mm^2 degC))
+        or ``h0, p0, m`` (h = h0 (p/p0)^m) or ``table`` ([[p, h], ...]), optionally
+        with ``"gap": {"h": ..} | {"k_gas": .., "g0": ..} | {"table": [[g, h], ...]}``.
+        ``areas``: each pair's tributary area (mm), default from body 1's contact edges."""
     @property
     def n_pairs(self) -> int: ...
     @property
@@ -172,6 +181,7 @@ class Problem:
         penalty_factor: float | None = None, kn: float | None = None,
         kt: float | None = None, hc: float | None = None,
         penetration_tol: float | None = None,
+        thermal_tol: float | None = None, max_thermal_iterations: int | None = None,
     ) -> dict[str, Any]:
         """Solve the load increments k = 1..increments (load factor k/increments).
 
@@ -179,5 +189,7 @@ class Problem:
         max_restarts (int), warm_start (bool, True), pairing (bool, True),
         verify_tol (float, 1e-9), max_iterations (int, 50: staggered/penalty),
         penalty_factor (float, 1e4), kn, kt, hc (explicit penalty stiffnesses),
-        penetration_tol (mm). Unknown or invalid options raise InputError naming the option.
+        penetration_tol (mm), thermal_tol (1e-10) and max_thermal_iterations (200) of the
+        outer iteration on pressure- or gap-dependent conductances.
+        Unknown or invalid options raise InputError naming the option.
         Returns a dict: see python/thermocontact/results.py for the keys."""

@@ -47,6 +47,8 @@ pub enum Error {
     StatusOscillation { increment: usize, iterations: usize, pairs: Vec<usize> },
     /// The penalty method's Newton (active-set) iteration did not converge.
     NewtonDivergence { increment: usize, iterations: usize, detail: String },
+    /// The outer iteration on pressure- or gap-dependent conductances did not converge.
+    ConductanceIteration { increment: usize, iterations: usize, change: f64 },
     /// The penalty method's penetration exceeds the admissible one.
     Penetration { increment: usize, pair: usize, penetration: f64, tolerance: f64 },
 }
@@ -126,6 +128,11 @@ impl fmt::Display for Error {
             Error::NewtonDivergence { increment, iterations, detail } => {
                 write!(f, "increment {increment}: penalty method: Newton did not converge in {iterations} iterations: {detail}")
             }
+            Error::ConductanceIteration { increment, iterations, change } => write!(
+                f,
+                "increment {increment}: the thermal contact conductances did not settle in {iterations} iterations \
+                 (last change {change:.3e} W/degC); try more increments, or a conductance law that varies less steeply"
+            ),
             Error::Penetration { increment, pair, penetration, tolerance } => write!(
                 f,
                 "increment {increment}: penalty method: penetration {penetration:.3e} mm at pair {pair} exceeds the tolerance {tolerance:.3e} mm"

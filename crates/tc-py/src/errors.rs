@@ -42,6 +42,7 @@ exceptions! {
     StatusOscillation(SolverError): "The staggered method's contact status cycles.",
     NewtonDivergence(SolverError): "The penalty method's Newton iteration did not converge.",
     PenetrationError(SolverError): "The penalty method's penetration exceeds its tolerance.",
+    ConductanceDivergence(SolverError): "The outer iteration on pressure- or gap-dependent thermal conductances did not settle.",
 }
 
 /// The Python exception of a core error, with the core's message.
@@ -61,6 +62,7 @@ pub fn to_py(e: Error) -> PyErr {
         Error::StatusOscillation { .. } => StatusOscillation::new_err(msg),
         Error::NewtonDivergence { .. } => NewtonDivergence::new_err(msg),
         Error::Penetration { .. } => PenetrationError::new_err(msg),
+        Error::ConductanceIteration { .. } => ConductanceDivergence::new_err(msg),
         Error::Lcp { failure, .. } => match failure {
             LcpFailure::RayTermination { .. } => LcpRayTermination::new_err(msg),
             LcpFailure::PivotLimit { .. } => PivotLimit::new_err(msg),

@@ -14,6 +14,7 @@ mod mesh;
 mod options;
 mod problem;
 mod solution;
+mod thermal;
 
 use pyo3::prelude::*;
 

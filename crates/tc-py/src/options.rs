@@ -10,7 +10,7 @@ use tc_core::problem::{Method, SolveOptions};
 use crate::errors::{input, to_py};
 
 /// The option names, as Python spells them.
-pub const KEYS: [&str; 12] = [
+pub const KEYS: [&str; 14] = [
     "method",
     "max_pivots",
     "max_restarts",
@@ -23,6 +23,8 @@ pub const KEYS: [&str; 12] = [
     "kt",
     "hc",
     "penetration_tol",
+    "thermal_tol",
+    "max_thermal_iterations",
 ];
 
 /// Extracts a value of type `$t`, naming the option in the error.
@@ -50,6 +52,8 @@ pub fn set(opt: &mut SolveOptions, key: &str, v: &Bound<'_, PyAny>) -> PyResult<
         "kt" => opt.penalty.kt = Some(get!(key, v, f64)),
         "hc" => opt.penalty.hc = Some(get!(key, v, f64)),
         "penetration_tol" => opt.penalty.penetration_tol = Some(get!(key, v, f64)),
+        "thermal_tol" => opt.conductance.tol = get!(key, v, f64),
+        "max_thermal_iterations" => opt.conductance.max_iterations = get!(key, v, usize),
         _ => return Err(input(format!("unknown solver option '{key}' (known: {})", KEYS.join(", ")))),
     }
     Ok(())

@@ -88,8 +88,12 @@ impl Problem {
     /// Pairs between body1's nodes and body2's (or a rigid fixed body when
     /// body2 is None). normals (p,2) or one (2,) for all: outward unit normal of
     /// body1 at each pair; gaps (p,) or one value, mm. Array-likes are accepted.
-    /// Q is the heat flowing from body 1 into body 2 (either sign).
-    #[pyo3(signature = (body1, nodes1, body2, nodes2, normals, gaps, rigid_temperature=None, rigid_temperature_ramp=false))]
+    /// Q is the heat flowing from body 1 into body 2 (either sign). ``thermal``:
+    /// the thermal contact law as a dict (``{"law": "perfect"}``, the default;
+    /// ``"insulated"``; ``{"law": "conductance", "h": ...}`` or ``h0, p0, m``
+    /// or ``table``, optionally with ``"gap": {...}``); ``areas``: each pair's
+    /// tributary area (mm; default ∫N ds of its node over body 1's contact edges).
+    #[pyo3(signature = (body1, nodes1, body2, nodes2, normals, gaps, rigid_temperature=None, rigid_temperature_ramp=false, *, thermal=None, areas=None))]
     #[allow(clippy::too_many_arguments)]
     fn add_pairs(
         &self,
@@ -102,7 +106,10 @@ impl Problem {
         gaps: &Bound<'_, PyAny>,
         rigid_temperature: Option<f64>,
         rigid_temperature_ramp: bool,
+        thermal: Option<&Bound<'_, PyDict>>,
+        areas: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
+        let law = crate::thermal::law(thermal)?;
         let n1 = convert::indices(nodes1, "nodes1", contact_err)?;
         let p = n1.len();
         // a single normal or gap is broadcast to every pair
@@ -115,13 +122,17 @@ impl Problem {
         if body2.is_some() && rigid_temperature.is_some() {
             return Err(contact_err("rigid_temperature applies to a rigid body (body2=None) only".into()));
         }
+        let area: Option<Vec<f64>> = areas.map(|a| convert::floats(a, &[p], "areas", contact_err)).transpose()?;
         let new: Vec<Pair> = (0..p)
             .map(|i| {
                 let (a, normal) = (NodeRef { body: body1, node: n1[i] }, [nrv[2 * i], nrv[2 * i + 1]]);
-                match (&body2, &n2) {
+                let mut pair = match (&body2, &n2) {
                     (Some(b), Some(v)) => Pair::node_to_node(a, NodeRef { body: *b, node: v[i] }, normal, g[i]),
                     _ => Pair::rigid(a, normal, g[i], rigid_temperature.map(|t| Load::new(t, rigid_temperature_ramp))),
-                }
+                };
+                pair.thermal = law.clone();
+                pair.area = area.as_ref().map(|v| v[i]);
+                pair
             })
             .collect();
         py.detach(|| {
@@ -163,11 +174,14 @@ impl Problem {
     /// "staggered" | "penalty"), max_pivots (int), max_restarts (int),
     /// warm_start (bool, True), pairing (bool, True), verify_tol (float, 1e-9),
     /// max_iterations (int, 50: staggered/penalty), penalty_factor (float,
-    /// 1e4), kn, kt, hc (explicit penalty stiffnesses), penetration_tol (mm).
+    /// 1e4), kn, kt, hc (explicit penalty stiffnesses), penetration_tol (mm),
+    /// thermal_tol (1e-10) and max_thermal_iterations (200): the outer
+    /// iteration of pressure- or gap-dependent thermal conductances.
     /// Unknown or invalid options raise InputError naming the option.
     /// Returns a dict: see thermocontact.results for the keys.
     #[pyo3(signature = (mu, increments, options=None, *, method=None, max_pivots=None, max_restarts=None, warm_start=None,
-        pairing=None, verify_tol=None, max_iterations=None, penalty_factor=None, kn=None, kt=None, hc=None, penetration_tol=None))]
+        pairing=None, verify_tol=None, max_iterations=None, penalty_factor=None, kn=None, kt=None, hc=None, penetration_tol=None,
+        thermal_tol=None, max_thermal_iterations=None))]
     #[allow(clippy::too_many_arguments)]
     fn solve<'py>(
         &self,
@@ -187,6 +201,8 @@ impl Problem {
         kt: Option<Bound<'py, PyAny>>,
         hc: Option<Bound<'py, PyAny>>,
         penetration_tol: Option<Bound<'py, PyAny>>,
+        thermal_tol: Option<Bound<'py, PyAny>>,
+        max_thermal_iterations: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         if increments < 1 {
             return Err(input(format!("increments = {increments} must be >= 1")));
@@ -204,6 +220,8 @@ impl Problem {
             ("kt", kt),
             ("hc", hc),
             ("penetration_tol", penetration_tol),
+            ("thermal_tol", thermal_tol),
+            ("max_thermal_iterations", max_thermal_iterations),
         ];
         let opt = options::parse(options, &kwargs)?;
         let pb = self.built(py)?;

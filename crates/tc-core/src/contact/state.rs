@@ -54,6 +54,9 @@ pub struct SolveStats {
     pub penetration: f64,
     /// Largest tangential displacement of a sticking pair (mm): the penalty's elastic slip.
     pub elastic_slip: f64,
+    /// Relative change of the pairs' conductances in the last outer iteration
+    /// (pressure- or gap-dependent thermal laws); 0 otherwise.
+    pub thermal_change: f64,
 }
 
 /// Contact quantities of one increment.
@@ -84,16 +87,24 @@ pub struct ContactState {
 pub struct Formulation<'a> {
     pub pairs: &'a [Pair],
     pub ops: &'a Operators,
+    /// Tributary area of each pair (for conductances and lumped pressures).
+    pub areas: &'a [f64],
     pub layout: Layout,
     pub m: Mat<f64>,
     pub mu: f64,
 }
 
 impl<'a> Formulation<'a> {
-    pub fn new(pairs: &'a [Pair], ops: &'a Operators, mu: f64, n_modes: usize) -> Self {
+    pub fn new(pairs: &'a [Pair], ops: &'a Operators, areas: &'a [f64], mu: f64, n_modes: usize) -> Self {
         let layout = Layout::new(ops, mu, n_modes);
         let m = lcp_matrix(ops, &layout, mu);
-        Formulation { pairs, ops, layout, m, mu }
+        Formulation { pairs, ops, areas, layout, m, mu }
+    }
+
+    /// True when some pair's thermal law is not linear (pressure- or
+    /// gap-dependent): the problem then needs an outer iteration.
+    pub fn nonlinear_thermal(&self) -> bool {
+        self.layout.therm.iter().any(|&i| !self.pairs[i].thermal.is_linear())
     }
 
     /// The contact state of an LCP solution in this layout; `dt_prev` is the
@@ -170,6 +181,7 @@ impl<'a> Formulation<'a> {
                 iterations: 1,
                 penetration: 0.0,
                 elastic_slip: 0.0,
+                thermal_change: 0.0,
             },
         }
     }

@@ -5,7 +5,9 @@
 //! (from a [`Formulation`]) and then called once per increment; whatever it
 //! carries between increments (an LCP basis, say) stays inside it.
 
+pub mod conductance;
 pub mod lemke;
+pub mod mechanical;
 pub mod penalty;
 pub mod staggered;
 

@@ -204,6 +204,8 @@ impl System<'_> {
             let rq = 2 * p + i;
             a[(rq, 2 * p + i)] = 1.0;
             if set.closed[i] && ops.thermal[i] {
+                // a pair with a constant conductance conducts with its own h·A
+                let hc = if ops.resistance[i] > 0.0 { 1.0 / ops.resistance[i] } else { hc };
                 for j in 0..p {
                     a[(rq, 2 * p + j)] -= hc * ops.t[(i, j)];
                 }
@@ -314,6 +316,15 @@ fn state(
         delta_t: (0..p).map(|i| delta[2 * i + 1]).collect(),
         status,
         heat_reversed,
-        stats: SolveStats { pivots: 0, restarts: 0, start: StartKind::Cold, residual: res, iterations: it, penetration, elastic_slip },
+        stats: SolveStats {
+            pivots: 0,
+            restarts: 0,
+            start: StartKind::Cold,
+            residual: res,
+            iterations: it,
+            penetration,
+            elastic_slip,
+            thermal_change: 0.0,
+        },
     })
 }

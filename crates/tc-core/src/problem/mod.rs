@@ -51,6 +51,9 @@ pub struct Increment {
     /// its nodes); NaN for an adiabatic rigid side.
     pub t1: Vec<f64>,
     pub t2: Vec<f64>,
+    /// The thermal contact conductance h each pair had, W/(mm²·°C): ∞ for a
+    /// closed pair in perfect contact, 0 for an open or insulated one.
+    pub conductance: Vec<f64>,
     pub fields: Vec<Fields>,
     /// Total reaction at the real supports of each body (x, y).
     pub reactions: Vec<[f64; 2]>,

@@ -3,6 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::lcp::LcpOptions;
+use crate::methods::conductance::ConductanceOptions;
 use crate::methods::penalty::PenaltyOptions;
 
 /// Solution method of the contact conditions (docs/methods.md).
@@ -52,6 +53,8 @@ pub struct SolveOptions {
     /// Iteration limit of the staggered and penalty methods.
     pub max_iterations: usize,
     pub penalty: PenaltyOptions,
+    /// The outer iteration of pressure- or gap-dependent thermal laws.
+    pub conductance: ConductanceOptions,
 }
 
 impl Default for SolveOptions {
@@ -63,6 +66,7 @@ impl Default for SolveOptions {
             pairing: true,
             max_iterations: 50,
             penalty: Default::default(),
+            conductance: Default::default(),
         }
     }
 }
@@ -86,6 +90,10 @@ impl SolveOptions {
         }
         if self.max_iterations == 0 {
             return Err(Error::Option { key: "max_iterations", value: "0".into(), expected: ">= 1" });
+        }
+        positive("thermal_tol", self.conductance.tol)?;
+        if self.conductance.max_iterations == 0 {
+            return Err(Error::Option { key: "max_thermal_iterations", value: "0".into(), expected: ">= 1" });
         }
         if self.lcp.refactor_every == 0 {
             return Err(Error::Option { key: "refactor_every", value: "0".into(), expected: ">= 1" });

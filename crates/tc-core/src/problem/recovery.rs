@@ -19,7 +19,7 @@ use faer::{Mat, Side};
 
 use super::{Increment, Problem};
 use crate::body::Body;
-use crate::contact::{ContactState, Pair, Partner};
+use crate::contact::{ContactState, Pair, Partner, Status};
 use crate::error::{Error, Result};
 use crate::fe::element::edge_mass;
 use crate::fe::sparse;
@@ -83,7 +83,38 @@ impl Problem {
             })
             .collect();
         let (pressure, shear) = self.tractions(pv, s);
-        Increment { time: at.time, step: at.step, contact, pressure, shear, t1, t2, fields, reactions, support_residual, lcp_seconds: 0.0 }
+        let conductance = self
+            .pairs
+            .iter()
+            .enumerate()
+            .map(|(i, pr)| {
+                if !self.ops.thermal[i] {
+                    return 0.0;
+                }
+                let a = self.areas[i];
+                let closed = contact.status[i] != Status::Open;
+                let h = pr.thermal.conductance(closed, pv[i] / a, contact.gap[i], a);
+                if h.is_infinite() {
+                    h
+                } else {
+                    h / a
+                }
+            })
+            .collect();
+        Increment {
+            time: at.time,
+            step: at.step,
+            contact,
+            pressure,
+            shear,
+            t1,
+            t2,
+            conductance,
+            fields,
+            reactions,
+            support_residual,
+            lcp_seconds: 0.0,
+        }
     }
 
     /// Pressure and shear (MPa) at the pairs from their forces (NaN where no

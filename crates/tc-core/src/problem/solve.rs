@@ -15,6 +15,7 @@ use crate::body::Fields;
 use crate::contact::{lcp_rhs, load_terms, ContactState, Formulation};
 use crate::error::{Error, Result};
 use crate::load::History;
+use crate::methods::conductance::ConductanceIteration;
 use crate::methods::lemke::Lemke;
 use crate::methods::penalty::Penalty;
 use crate::methods::staggered::Staggered;
@@ -84,10 +85,22 @@ impl Problem {
         self.check_result_memory(n)?;
         let mut timings = self.setup_timings.clone();
         let t0 = Instant::now();
-        let form = Formulation::new(&self.pairs, &self.ops, mu, self.modes.len());
+        let form = Formulation::new(&self.pairs, &self.ops, &self.areas, mu, self.modes.len());
+        // a pressure- or gap-dependent thermal law makes the LCP's thermal rows
+        // nonlinear: Lemke and the staggered method then iterate on the conductances
         let mut method: Box<dyn ContactMethod + '_> = match opt.method {
+            Method::Lemke | Method::Staggered if form.nonlinear_thermal() => {
+                Box::new(ConductanceIteration::new(&form, &opt.lcp, &opt.conductance, opt.warm_start))
+            }
             Method::Lemke => Box::new(Lemke::new(&form, &opt.lcp, opt.warm_start, opt.pairing)),
             Method::Staggered => Box::new(Staggered::new(&form, &opt.lcp, opt.warm_start, opt.max_iterations)),
+            Method::Penalty if form.nonlinear_thermal() => {
+                return Err(Error::Input {
+                    what: "the penalty method supports perfect and constant-conductance thermal contact only; \
+                           use lemke or staggered for pressure- or gap-dependent conductances"
+                        .into(),
+                })
+            }
             Method::Penalty => Box::new(Penalty::new(&form, &opt.penalty, opt.max_iterations)),
         };
         timings.lcp_build += t0.elapsed().as_secs_f64();
