@@ -115,16 +115,24 @@ class Body:
     @property
     def revision(self) -> int:
         """Number of changes made to the body since it was created."""
-    def fix(self, boundary: str, dof: Literal["x", "y"], value: float = 0.0, ramp: bool = False) -> None: ...
-    def fix_nodes(self, nodes: ArrayLike, dof: Literal["x", "y"], value: float = 0.0, ramp: bool = False) -> None: ...
-    def temperature(self, boundary: str, value: float, ramp: bool = True) -> None: ...
-    def temperature_nodes(self, nodes: ArrayLike, value: float, ramp: bool = True) -> None: ...
-    def traction(self, boundary: str, tx: float, ty: float, ramp: bool = True) -> None: ...
-    def pressure(self, boundary: str, p: float, ramp: bool = True) -> None:
+    def fix(self, boundary: str, dof: Literal["x", "y"], value: float = 0.0, ramp: bool = False, *,
+            amplitude: int | None = None, base: float = 0.0) -> None:
+        """Prescribed displacement ``base + value*a(t)``; a is the ramp, the
+        constant 1, or the history's amplitude channel ``amplitude``."""
+    def fix_nodes(self, nodes: ArrayLike, dof: Literal["x", "y"], value: float = 0.0, ramp: bool = False, *,
+                  amplitude: int | None = None, base: float = 0.0) -> None: ...
+    def temperature(self, boundary: str, value: float, ramp: bool = True, *,
+                    amplitude: int | None = None, base: float = 0.0) -> None: ...
+    def temperature_nodes(self, nodes: ArrayLike, value: float, ramp: bool = True, *,
+                          amplitude: int | None = None, base: float = 0.0) -> None: ...
+    def traction(self, boundary: str, tx: float, ty: float, ramp: bool = True, *,
+                 amplitude: int | None = None) -> None: ...
+    def pressure(self, boundary: str, p: float, ramp: bool = True, *, amplitude: int | None = None) -> None:
         """Normal pressure p (positive pushes into the body)."""
-    def heat_flux(self, boundary: str, q: float, ramp: bool = True) -> None:
+    def heat_flux(self, boundary: str, q: float, ramp: bool = True, *, amplitude: int | None = None) -> None:
         """Prescribed heat flux into the body, W/mm^2."""
-    def convection(self, boundary: str, h: float, t_inf: float, ramp: bool = False) -> None: ...
+    def convection(self, boundary: str, h: float, t_inf: float, ramp: bool = False, *,
+                   amplitude: int | None = None, base: float = 0.0) -> None: ...
     def free_modes(self, modes: Sequence[Literal["tx", "ty", "rz"]]) -> None:
         """Declare the rigid-body motions the supports leave free (eq 1, 45-49)."""
     def solve(self, load_factor: float = 1.0) -> dict[str, Any]:
@@ -149,11 +157,13 @@ class Problem:
         nodes2: ArrayLike | None,
         normals: ArrayLike,
         gaps: ArrayLike,
-        rigid_temperature: float | None = None,
+        rigid_temperature: float | Sequence[Sequence[float]] | None = None,
         rigid_temperature_ramp: bool = False,
         *,
         thermal: dict[str, Any] | None = None,
         areas: ArrayLike | None = None,
+        rigid_motion: dict[str, Any] | None = None,
+        gap_change: float | Sequence[Sequence[float]] | None = None,
     ) -> None:
         """Pairs between body1's nodes and body2's (or a rigid fixed body when
         body2 is None). normals (p,2) or one (2,) for all: outward unit normal of
@@ -163,7 +173,10 @@ class Problem:
         ``{"law": "insulated"}``, ``{"law": "conductance", "h": h}`` (W/(mm^2 degC))
         or ``h0, p0, m`` (h = h0 (p/p0)^m) or ``table`` ([[p, h], ...]), optionally
         with ``"gap": {"h": ..} | {"k_gas": .., "g0": ..} | {"table": [[g, h], ...]}``.
-        ``areas``: each pair's tributary area (mm), default from body 1's contact edges."""
+        ``areas``: each pair's tributary area (mm), default from body 1's contact edges.
+        Loads over a history are a number or ``[[channel, value], ...]``: ``rigid_motion``
+        ``{"ux", "uy", "rotation", "center"}`` moves a rigid obstacle; ``gap_change`` is
+        added to every gap (e.g. an interference ramped over a step)."""
     @property
     def n_pairs(self) -> int: ...
     @property
@@ -182,6 +195,7 @@ class Problem:
         kt: float | None = None, hc: float | None = None,
         penetration_tol: float | None = None,
         thermal_tol: float | None = None, max_thermal_iterations: int | None = None,
+        history: dict[str, Any] | None = None,
     ) -> dict[str, Any]:
         """Solve the load increments k = 1..increments (load factor k/increments).
 
@@ -191,5 +205,8 @@ class Problem:
         penalty_factor (float, 1e4), kn, kt, hc (explicit penalty stiffnesses),
         penetration_tol (mm), thermal_tol (1e-10) and max_thermal_iterations (200) of the
         outer iteration on pressure- or gap-dependent conductances.
+        ``history``: ``{"time": (K,), "step": (K,) 1-based, "amplitudes": (K, C)}``
+        with column 0 the constant 1 (channel c's amplitude per increment); then
+        ``increments`` must be K.
         Unknown or invalid options raise InputError naming the option.
         Returns a dict: see python/thermocontact/results.py for the keys."""

@@ -31,6 +31,17 @@ pub struct Body {
     pub revision: u64,
 }
 
+/// A load: `value` on the given amplitude channel (or on the ramp / constant
+/// channel by `ramp`), plus a constant `base`.
+fn load(value: f64, ramp: bool, amplitude: Option<usize>, base: f64) -> Load {
+    let l = Load::on(amplitude.unwrap_or(if ramp { Load::RAMP } else { Load::CONSTANT }), value);
+    if base != 0.0 {
+        l.plus(Load::CONSTANT, base)
+    } else {
+        l
+    }
+}
+
 fn comp(dof: &str) -> PyResult<usize> {
     match dof {
         "x" => Ok(0),
@@ -83,53 +94,64 @@ impl Body {
     fn material(&self) -> Material {
         Material { inner: self.spec.material }
     }
-    /// Prescribed displacement ``value`` (mm) of component ``dof`` on a boundary's nodes.
-    #[pyo3(signature = (boundary, dof, value=0.0, ramp=false))]
-    fn fix(&mut self, boundary: &str, dof: &str, value: f64, ramp: bool) -> PyResult<()> {
+    /// Prescribed displacement (mm) of component ``dof`` on a boundary's nodes:
+    /// ``base + value·a(t)`` where a is the ramp (``ramp``), the constant 1, or
+    /// the amplitude channel ``amplitude`` of the load history.
+    #[pyo3(signature = (boundary, dof, value=0.0, ramp=false, *, amplitude=None, base=0.0))]
+    fn fix(&mut self, boundary: &str, dof: &str, value: f64, ramp: bool, amplitude: Option<usize>, base: f64) -> PyResult<()> {
         let nodes = self.nodes(boundary)?;
-        self.push(Bc::Displacement { nodes, comp: comp(dof)?, value: Load::new(value, ramp) })
+        self.push(Bc::Displacement { nodes, comp: comp(dof)?, value: load(value, ramp, amplitude, base) })
     }
-    /// Prescribed displacement on listed nodes (any integer array-like).
-    #[pyo3(signature = (nodes, dof, value=0.0, ramp=false))]
-    fn fix_nodes(&mut self, nodes: &Bound<'_, PyAny>, dof: &str, value: f64, ramp: bool) -> PyResult<()> {
+    /// Prescribed displacement on listed nodes (any integer array-like); as ``fix``.
+    #[pyo3(signature = (nodes, dof, value=0.0, ramp=false, *, amplitude=None, base=0.0))]
+    fn fix_nodes(
+        &mut self,
+        nodes: &Bound<'_, PyAny>,
+        dof: &str,
+        value: f64,
+        ramp: bool,
+        amplitude: Option<usize>,
+        base: f64,
+    ) -> PyResult<()> {
         let nodes = self.node_list(nodes)?;
-        self.push(Bc::Displacement { nodes, comp: comp(dof)?, value: Load::new(value, ramp) })
+        self.push(Bc::Displacement { nodes, comp: comp(dof)?, value: load(value, ramp, amplitude, base) })
     }
-    /// Prescribed temperature (degC) on listed nodes (any integer array-like).
-    #[pyo3(signature = (nodes, value, ramp=true))]
-    fn temperature_nodes(&mut self, nodes: &Bound<'_, PyAny>, value: f64, ramp: bool) -> PyResult<()> {
+    /// Prescribed temperature (degC) on listed nodes (any integer array-like); as ``temperature``.
+    #[pyo3(signature = (nodes, value, ramp=true, *, amplitude=None, base=0.0))]
+    fn temperature_nodes(&mut self, nodes: &Bound<'_, PyAny>, value: f64, ramp: bool, amplitude: Option<usize>, base: f64) -> PyResult<()> {
         let nodes = self.node_list(nodes)?;
-        self.push(Bc::Temperature { nodes, value: Load::new(value, ramp) })
+        self.push(Bc::Temperature { nodes, value: load(value, ramp, amplitude, base) })
     }
-    /// Prescribed temperature (degC) on a boundary's nodes.
-    #[pyo3(signature = (boundary, value, ramp=true))]
-    fn temperature(&mut self, boundary: &str, value: f64, ramp: bool) -> PyResult<()> {
+    /// Prescribed temperature (degC) on a boundary's nodes: ``base + value·a(t)``
+    /// (T0 + dT·lambda is ``base=T0, value=dT, ramp=True``).
+    #[pyo3(signature = (boundary, value, ramp=true, *, amplitude=None, base=0.0))]
+    fn temperature(&mut self, boundary: &str, value: f64, ramp: bool, amplitude: Option<usize>, base: f64) -> PyResult<()> {
         let nodes = self.nodes(boundary)?;
-        self.push(Bc::Temperature { nodes, value: Load::new(value, ramp) })
+        self.push(Bc::Temperature { nodes, value: load(value, ramp, amplitude, base) })
     }
-    /// Surface traction (tx, ty), MPa.
-    #[pyo3(signature = (boundary, tx, ty, ramp=true))]
-    fn traction(&mut self, boundary: &str, tx: f64, ty: f64, ramp: bool) -> PyResult<()> {
+    /// Surface traction (tx, ty), MPa, times the ramp, the constant 1 or an amplitude channel.
+    #[pyo3(signature = (boundary, tx, ty, ramp=true, *, amplitude=None))]
+    fn traction(&mut self, boundary: &str, tx: f64, ty: f64, ramp: bool, amplitude: Option<usize>) -> PyResult<()> {
         self.check_boundary(boundary)?;
-        self.push(Bc::Traction { boundary: boundary.into(), tx: Load::new(tx, ramp), ty: Load::new(ty, ramp) })
+        self.push(Bc::Traction { boundary: boundary.into(), tx: load(tx, ramp, amplitude, 0.0), ty: load(ty, ramp, amplitude, 0.0) })
     }
     /// Normal pressure p (MPa, positive pushes into the body).
-    #[pyo3(signature = (boundary, p, ramp=true))]
-    fn pressure(&mut self, boundary: &str, p: f64, ramp: bool) -> PyResult<()> {
+    #[pyo3(signature = (boundary, p, ramp=true, *, amplitude=None))]
+    fn pressure(&mut self, boundary: &str, p: f64, ramp: bool, amplitude: Option<usize>) -> PyResult<()> {
         self.check_boundary(boundary)?;
-        self.push(Bc::Pressure { boundary: boundary.into(), p: Load::new(p, ramp) })
+        self.push(Bc::Pressure { boundary: boundary.into(), p: load(p, ramp, amplitude, 0.0) })
     }
     /// Prescribed heat flux into the body, W/mm^2.
-    #[pyo3(signature = (boundary, q, ramp=true))]
-    fn heat_flux(&mut self, boundary: &str, q: f64, ramp: bool) -> PyResult<()> {
+    #[pyo3(signature = (boundary, q, ramp=true, *, amplitude=None))]
+    fn heat_flux(&mut self, boundary: &str, q: f64, ramp: bool, amplitude: Option<usize>) -> PyResult<()> {
         self.check_boundary(boundary)?;
-        self.push(Bc::HeatFlux { boundary: boundary.into(), q: Load::new(q, ramp) })
+        self.push(Bc::HeatFlux { boundary: boundary.into(), q: load(q, ramp, amplitude, 0.0) })
     }
-    /// Convection h (W/(mm^2 degC)) to an ambient temperature t_inf (degC).
-    #[pyo3(signature = (boundary, h, t_inf, ramp=false))]
-    fn convection(&mut self, boundary: &str, h: f64, t_inf: f64, ramp: bool) -> PyResult<()> {
+    /// Convection h (W/(mm^2 degC)) to an ambient temperature t_inf (degC): ``base + t_inf·a(t)``.
+    #[pyo3(signature = (boundary, h, t_inf, ramp=false, *, amplitude=None, base=0.0))]
+    fn convection(&mut self, boundary: &str, h: f64, t_inf: f64, ramp: bool, amplitude: Option<usize>, base: f64) -> PyResult<()> {
         self.check_boundary(boundary)?;
-        self.push(Bc::Convection { boundary: boundary.into(), h, t_inf: Load::new(t_inf, ramp) })
+        self.push(Bc::Convection { boundary: boundary.into(), h, t_inf: load(t_inf, ramp, amplitude, base) })
     }
     /// Declare the rigid-body motions ("tx", "ty", "rz") the supports leave free (eq 1, 45-49).
     fn free_modes(&mut self, modes: Vec<String>) -> PyResult<()> {

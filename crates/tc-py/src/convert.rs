@@ -56,6 +56,24 @@ pub fn index_rows(x: &Bound<'_, PyAny>, what: &str, err: fn(String) -> PyErr) ->
     Ok((shape[0], shape[1], indices(&a, what, err)?))
 }
 
+/// A load from Python: a number (constant), or a list of ``[channel, value]``
+/// pairs (Σ value · a_channel(t)).
+pub fn load(x: &Bound<'_, PyAny>, what: &str, err: fn(String) -> PyErr) -> PyResult<tc_core::Load> {
+    if let Ok(v) = x.extract::<f64>() {
+        return Ok(tc_core::Load::on(tc_core::Load::CONSTANT, v));
+    }
+    let bad = |e: PyErr| err(format!("{what} must be a number or a list of [channel, value] pairs: {e}"));
+    let rows: Vec<Vec<f64>> = x.extract().map_err(bad)?;
+    let mut l = tc_core::Load::default();
+    for r in rows {
+        if r.len() != 2 || r[0] < 0.0 || r[0].fract() != 0.0 {
+            return Err(err(format!("{what}: {r:?} is not a [channel, value] pair")));
+        }
+        l = l.plus(r[0] as usize, r[1]);
+    }
+    Ok(l)
+}
+
 pub fn vec1<'py>(py: Python<'py>, v: impl IntoIterator<Item = f64>) -> Bound<'py, PyArray1<f64>> {
     Array1::from_iter(v).into_pyarray(py)
 }

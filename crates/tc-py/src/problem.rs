@@ -10,8 +10,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use tc_core::body::{BodySpec, Load};
-use tc_core::contact::{NodeRef, Pair};
-use tc_core::Problem as CoreProblem;
+use tc_core::contact::{NodeRef, Pair, Partner, RigidMotion};
+use tc_core::{History, HistoryPoint, Problem as CoreProblem};
 
 use crate::body::Body;
 use crate::convert;
@@ -74,6 +74,50 @@ impl Problem {
     }
 }
 
+/// A load history from its dict: ``time`` (K,), ``amplitudes`` (K, C) with
+/// column 0 the constant 1, optional ``step`` (K,) 1-based.
+fn history_of(d: &Bound<'_, PyDict>) -> PyResult<History> {
+    let get = |k: &str| d.get_item(k).ok().flatten();
+    let time = get("time").ok_or_else(|| input("history: missing 'time'"))?;
+    let amps = get("amplitudes").ok_or_else(|| input("history: missing 'amplitudes'"))?;
+    let times: Vec<f64> = time.extract().map_err(|e| input(format!("history.time: {e}")))?;
+    let amps: Vec<Vec<f64>> = amps.extract().map_err(|e| input(format!("history.amplitudes: {e}")))?;
+    let steps: Vec<usize> = match get("step") {
+        Some(s) => s.extract().map_err(|e| input(format!("history.step: {e}")))?,
+        None => vec![1; times.len()],
+    };
+    if amps.len() != times.len() || steps.len() != times.len() {
+        return Err(input("history: time, step and amplitudes must have one entry per increment"));
+    }
+    if steps.contains(&0) {
+        return Err(input("history.step: steps are numbered from 1"));
+    }
+    let h = History {
+        points: times.into_iter().zip(steps).zip(amps).map(|((time, step), amps)| HistoryPoint { time, step: step - 1, amps }).collect(),
+    };
+    h.check().map_err(|e| input(format!("history: {e}")))?;
+    Ok(h)
+}
+
+/// A rigid obstacle's motion from its dict.
+fn motion_of(d: &Bound<'_, PyDict>) -> PyResult<RigidMotion> {
+    let mut m = RigidMotion::default();
+    for (k, v) in d.iter() {
+        let k: String = k.extract()?;
+        match k.as_str() {
+            "ux" => m.ux = convert::load(&v, "rigid_motion.ux", contact_err)?,
+            "uy" => m.uy = convert::load(&v, "rigid_motion.uy", contact_err)?,
+            "rotation" => m.rotation = convert::load(&v, "rigid_motion.rotation", contact_err)?,
+            "center" => {
+                let c: [f64; 2] = v.extract().map_err(|e| contact_err(format!("rigid_motion.center: {e}")))?;
+                m.center = c;
+            }
+            other => return Err(contact_err(format!("rigid_motion: unknown key '{other}' (ux, uy, rotation, center)"))),
+        }
+    }
+    Ok(m)
+}
+
 #[pymethods]
 impl Problem {
     #[new]
@@ -93,7 +137,14 @@ impl Problem {
     /// ``"insulated"``; ``{"law": "conductance", "h": ...}`` or ``h0, p0, m``
     /// or ``table``, optionally with ``"gap": {...}``); ``areas``: each pair's
     /// tributary area (mm; default ∫N ds of its node over body 1's contact edges).
-    #[pyo3(signature = (body1, nodes1, body2, nodes2, normals, gaps, rigid_temperature=None, rigid_temperature_ramp=false, *, thermal=None, areas=None))]
+    /// Loads over the history are a number (constant) or a list of ``[channel,
+    /// value]`` pairs: ``rigid_temperature`` may be one (then its ramp flag is
+    /// ignored); ``rigid_motion`` = ``{"ux": .., "uy": .., "rotation": ..,
+    /// "center": [x, y]}`` moves the rigid obstacle (small rotation about
+    /// center, rad); ``gap_change`` is added to every pair's gap (an
+    /// interference ramped over a step: ``[[channel, -delta]]``).
+    #[pyo3(signature = (body1, nodes1, body2, nodes2, normals, gaps, rigid_temperature=None, rigid_temperature_ramp=false, *,
+        thermal=None, areas=None, rigid_motion=None, gap_change=None))]
     #[allow(clippy::too_many_arguments)]
     fn add_pairs(
         &self,
@@ -104,12 +155,26 @@ impl Problem {
         nodes2: Option<&Bound<'_, PyAny>>,
         normals: &Bound<'_, PyAny>,
         gaps: &Bound<'_, PyAny>,
-        rigid_temperature: Option<f64>,
+        rigid_temperature: Option<&Bound<'_, PyAny>>,
         rigid_temperature_ramp: bool,
         thermal: Option<&Bound<'_, PyDict>>,
         areas: Option<&Bound<'_, PyAny>>,
+        rigid_motion: Option<&Bound<'_, PyDict>>,
+        gap_change: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let law = crate::thermal::law(thermal)?;
+        let rigid_temperature: Option<Load> = match rigid_temperature {
+            Some(t) => Some(match t.extract::<f64>() {
+                Ok(v) => Load::new(v, rigid_temperature_ramp),
+                Err(_) => convert::load(t, "rigid_temperature", contact_err)?,
+            }),
+            None => None,
+        };
+        let gap_load = gap_change.map(|g| convert::load(g, "gap_change", contact_err)).transpose()?.unwrap_or_default();
+        let motion = rigid_motion.map(motion_of).transpose()?;
+        if body2.is_some() && motion.is_some() {
+            return Err(contact_err("rigid_motion applies to a rigid body (body2=None) only".into()));
+        }
         let n1 = convert::indices(nodes1, "nodes1", contact_err)?;
         let p = n1.len();
         // a single normal or gap is broadcast to every pair
@@ -128,9 +193,14 @@ impl Problem {
                 let (a, normal) = (NodeRef { body: body1, node: n1[i] }, [nrv[2 * i], nrv[2 * i + 1]]);
                 let mut pair = match (&body2, &n2) {
                     (Some(b), Some(v)) => Pair::node_to_node(a, NodeRef { body: *b, node: v[i] }, normal, g[i]),
-                    _ => Pair::rigid(a, normal, g[i], rigid_temperature.map(|t| Load::new(t, rigid_temperature_ramp))),
+                    _ => {
+                        let mut q = Pair::rigid(a, normal, g[i], rigid_temperature.clone());
+                        q.partner = Partner::Rigid { temperature: rigid_temperature.clone(), motion: motion.clone() };
+                        q
+                    }
                 };
                 pair.thermal = law.clone();
+                pair.gap_load = gap_load.clone();
                 pair.area = area.as_ref().map(|v| v[i]);
                 pair
             })
@@ -181,7 +251,7 @@ impl Problem {
     /// Returns a dict: see thermocontact.results for the keys.
     #[pyo3(signature = (mu, increments, options=None, *, method=None, max_pivots=None, max_restarts=None, warm_start=None,
         pairing=None, verify_tol=None, max_iterations=None, penalty_factor=None, kn=None, kt=None, hc=None, penetration_tol=None,
-        thermal_tol=None, max_thermal_iterations=None))]
+        thermal_tol=None, max_thermal_iterations=None, history=None))]
     #[allow(clippy::too_many_arguments)]
     fn solve<'py>(
         &self,
@@ -203,9 +273,16 @@ impl Problem {
         penetration_tol: Option<Bound<'py, PyAny>>,
         thermal_tol: Option<Bound<'py, PyAny>>,
         max_thermal_iterations: Option<Bound<'py, PyAny>>,
+        history: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         if increments < 1 {
             return Err(input(format!("increments = {increments} must be >= 1")));
+        }
+        let history = history.map(history_of).transpose()?;
+        if let Some(h) = &history {
+            if h.len() as i64 != increments {
+                return Err(input(format!("increments = {increments} but the history has {} points", h.len())));
+            }
         }
         let kwargs = [
             ("method", method),
@@ -226,7 +303,10 @@ impl Problem {
         let opt = options::parse(options, &kwargs)?;
         let pb = self.built(py)?;
         let pb2 = pb.clone();
-        let sol = guarded(py, move || pb2.solve(mu, increments as usize, &opt))?;
+        let sol = guarded(py, move || match &history {
+            Some(h) => pb2.solve_history(mu, h, &opt),
+            None => pb2.solve(mu, increments as usize, &opt),
+        })?;
         solution_dict(py, &pb, &sol)
     }
 
