@@ -12,7 +12,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Collection, Mapping
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -292,17 +292,22 @@ GENERATED = re.compile(r"<!-- BEGIN generated:(?P<name>[A-Za-z0-9_.-]+) -->(?P<b
                        r"<!-- END generated:(?P=name) -->", re.S)
 
 
-def fill_generated(text: str, values: Mapping[str, Any], missing: str | None = None) -> str:
+def fill_generated(text: str, values: Mapping[str, Any], missing: str | None = None,
+                   keep: Collection[str] = ()) -> str:
     """``text`` with every generated part replaced by ``values[name]`` (as ``str``).
 
     A part whose BEGIN marker ends its line is a block: the value goes between the
     markers on lines of its own, set off by blank lines (a table stays a table);
     any other part is inline. Every value must have a part, and every part a value
-    unless ``missing`` is given (what a reduced run prints for the parts it lacks)."""
+    unless ``missing`` is given (what a reduced run prints for the parts it lacks).
+    Parts named in ``keep`` and given no value stay as they are: another script
+    writes them (e.g. ``calculix`` in benchmarks.md, by benchmarks/calculix.py)."""
     used: set[str] = set()
 
     def put(m: re.Match) -> str:
         name = m.group("name")
+        if name not in values and name in keep:
+            return m.group(0)
         if name not in values and missing is not None:
             value = missing
         else:
@@ -321,10 +326,16 @@ def fill_generated(text: str, values: Mapping[str, Any], missing: str | None = N
 
 
 def update_doc(doc: Path, values: Mapping[str, Any], template: Path | None = None,
-               missing: str | None = None) -> Path:
+               missing: str | None = None, keep: Collection[str] = ()) -> Path:
     """Rewrite only the generated parts of ``doc`` (read from ``template`` when given,
-    e.g. the repository's copy for a run that writes elsewhere); the prose stays."""
+    e.g. the repository's copy for a run that writes elsewhere); the prose stays.
+    ``keep``: parts another script owns (:func:`fill_generated`)."""
     text = (template or doc).read_text()
     doc.parent.mkdir(parents=True, exist_ok=True)
-    doc.write_text(fill_generated(text, values, missing))
+    doc.write_text(fill_generated(text, values, missing, keep))
     return doc
+
+
+def generated_names(text: str) -> list[str]:
+    """Names of the generated parts of ``text``, in order, each once."""
+    return list(dict.fromkeys(m.group("name") for m in GENERATED.finditer(text)))

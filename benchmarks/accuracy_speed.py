@@ -527,7 +527,8 @@ def main() -> None:
     files = charts(data, img, "benchmarks")
     assert all(f.parent == doc.parent / "img" for f in files.values()), "docs/benchmarks.md links img/"
     cmd = "python benchmarks/accuracy_speed.py" + (" --quick" if a.quick else "")
-    update_doc(doc, generated(data, cmd), template=DOC)
+    # the 'calculix' part of benchmarks.md is benchmarks/calculix.py's
+    update_doc(doc, generated(data, cmd), template=DOC, keep=("calculix",))
     out_json = (QUICK if a.quick else RESULTS) / f"{stem}.json"
     out_json.parent.mkdir(parents=True, exist_ok=True)
     if not a.from_json:
