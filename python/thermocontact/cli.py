@@ -1,4 +1,4 @@
-"""Command line: ``thermocontact {run,check,plot,paper,sweep}``.
+"""Command line: ``thermocontact {run,check,plot,paper,export,sweep}``.
 
 Errors of the input or the solver (ThermocontactError, SceneError) and of the
 file system (OSError) print a single line ``error: <message>`` to stderr and
@@ -65,6 +65,12 @@ def _parser() -> argparse.ArgumentParser:
     pa.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
                     help="output folder (default: results/)")
     pa.set_defaults(func=_paper)
+
+    ex = sub.add_parser("export", parents=[dbg], help="write the scene for another FE code",
+                        description="Write one CalculiX deck per friction case: DIR/mu_<mu>/<scene>.inp.")
+    ex.add_argument("scene", type=Path, metavar="SCENE.toml")
+    ex.add_argument("--calculix", type=Path, metavar="DIR", required=True, help="output folder")
+    ex.set_defaults(func=_export)
 
     sw = sub.add_parser("sweep", parents=[dbg], help="run a parameter sweep (dask.distributed)",
                         description="Run every point of a sweep file as a dask task; write "
@@ -210,6 +216,12 @@ def _paper(args) -> int:
         _solve(SCENES / f"{name}.toml", None, out, figures=True)
         print(f"figures in {out}")
     return 0
+
+
+def _export(args) -> int:
+    from .export_calculix import export_command
+
+    return export_command(args.scene, args.calculix)
 
 
 def _sweep(args) -> int:
