@@ -32,7 +32,7 @@ struct State {
 
 /// Bodies plus node-to-node contact pairs; ``setup`` factorises and condenses
 /// once, ``solve`` runs the load increments for one friction coefficient.
-#[pyclass(module = "thermocontact._core", frozen)]
+#[pyclass(module = "thermocontact._core", frozen, subclass)]
 pub struct Problem {
     bodies: Vec<Py<Body>>,
     memory_limit_mb: f64,
