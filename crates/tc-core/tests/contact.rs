@@ -166,15 +166,12 @@ fn without_pairing_example2_conducts_across_open_gaps_or_insulates_closed_pairs(
         }
     }
     // without it: the thermal complementarity alone is satisfied by Q = 0 everywhere
-    // with Θ > 0 (B_θθ is negative definite), so closed pairs stay insulated
-    let sol = sol.expect("the unpaired LCP is still solvable");
-    let bad = sol.increments.iter().any(|inc| {
-        (0..inc.contact.normal_force.len()).any(|i| inc.contact.status[i] != Status::Open && (inc.t1[i] - inc.t2[i]).abs() > 1.0)
-    });
-    let differs = sol
-        .increments
-        .iter()
-        .zip(&paired.increments)
-        .any(|(a, b)| a.contact.normal_force.iter().zip(&b.contact.normal_force).any(|(x, y)| (x - y).abs() > 1e-3 * y.abs().max(1.0)));
-    assert!(bad && differs, "without pairing a closed pair should be insulated (temperature jump) and the pressures differ");
+    // with Θ > 0 (B_θθ is negative definite), so closed pairs stay insulated — a
+    // wrong state, which the verification on the model refuses
+    match sol {
+        Err(tc_core::Error::Verification { increment: 8, detail }) => {
+            assert!(detail.contains("closed in perfect thermal contact but T1 - T2"), "{detail}")
+        }
+        other => panic!("without pairing the insulated closed pairs must be refused: {:?}", other.map(|_| ())),
+    }
 }

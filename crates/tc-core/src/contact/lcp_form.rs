@@ -84,6 +84,9 @@ pub struct LoadTerms {
     pub c: Vec<f64>,
     pub c_theta: Vec<f64>,
     pub h: Vec<f64>,
+    /// Σ |terms| of each entry of c and c_θ: the magnitude its round-off is relative to.
+    pub c_abs: Vec<f64>,
+    pub c_theta_abs: Vec<f64>,
 }
 
 /// r of eq 61, corrected (formulation.md §6, items 1–3): D_n⁰ − c_n; c_t − δ_t,prev; 0; −h; h; c_θ.
@@ -105,23 +108,31 @@ pub fn lcp_rhs(lay: &Layout, lt: &LoadTerms, dt_prev: &[f64]) -> Vec<f64> {
     for (j, &i) in lay.therm.iter().enumerate() {
         r[lay.q(j)] = lt.c_theta[i];
     }
-    // Entries at the round-off level of their block are zero in exact arithmetic
-    // (e.g. the tangential row of an open pair at rest): left as ±1e-19 they
-    // would be data for the LCP, whose solution is then judged relative to them.
-    let amax = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, |a, x| a.max(x.abs()));
-    let dscale = amax(&mut lt.c.iter().copied().chain(lt.gap0.iter().copied()).chain(dt_prev.iter().copied()));
-    let tscale = amax(&mut lt.c_theta.iter().copied());
-    let hscale = amax(&mut lt.h.iter().copied());
-    for (i, v) in r.iter_mut().enumerate() {
-        let scale = if i < p + 2 * f {
-            dscale
-        } else if i < p + 2 * f + 2 * nm {
-            hscale
-        } else {
-            tscale
-        };
-        if v.abs() <= 1e-13 * scale {
+    // Entries at the round-off level of their own terms are zero in exact
+    // arithmetic (e.g. the tangential row of an open pair at rest, a difference
+    // of two equal displacements): left as ±1e-19 they would be data for the
+    // LCP, whose solution is then judged relative to them. Each row is judged
+    // against its own terms, so that a far, large gap elsewhere does not wipe
+    // out a small one.
+    let hscale = lt.h.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    for i in 0..p {
+        if r[i].abs() <= 1e-13 * (lt.gap0[i].abs() + lt.c_abs[2 * i]) {
+            r[i] = 0.0;
+        }
+    }
+    for (j, &i) in lay.fric.iter().enumerate() {
+        if r[p + j].abs() <= 1e-13 * (lt.c_abs[2 * i + 1] + dt_prev[i].abs()) {
+            r[p + j] = 0.0;
+        }
+    }
+    for v in &mut r[p + 2 * f..p + 2 * f + 2 * nm] {
+        if v.abs() <= 1e-13 * hscale {
             *v = 0.0;
+        }
+    }
+    for (j, &i) in lay.therm.iter().enumerate() {
+        if r[lay.q(j)].abs() <= 1e-13 * lt.c_theta_abs[i] {
+            r[lay.q(j)] = 0.0;
         }
     }
     r
@@ -143,28 +154,37 @@ pub fn load_terms(
     let p = pairs.len();
     let mut c = vec![0.0; 2 * p];
     let mut ct = vec![0.0; p];
+    let mut c_abs = vec![0.0; 2 * p];
+    let mut ct_abs = vec![0.0; p];
     for (i, q) in pairs.iter().enumerate() {
         let fr = [q.normal, q.tangent()];
         for (s, sg) in q.sides() {
             let l = contact.local(s);
             for (al, e) in fr.iter().enumerate() {
-                c[2 * i + al] += sg * (e[0] * ubar[s.body][2 * l] + e[1] * ubar[s.body][2 * l + 1]);
+                let v = sg * (e[0] * ubar[s.body][2 * l] + e[1] * ubar[s.body][2 * l + 1]);
+                c[2 * i + al] += v;
+                c_abs[2 * i + al] += v.abs();
             }
             ct[i] += sg * tbar[s.body][l];
+            ct_abs[i] += (sg * tbar[s.body][l]).abs();
         }
         if let Partner::Rigid { temperature, motion } = &q.partner {
             if let Some(t) = temperature {
-                ct[i] -= t.at(amps);
+                let v = t.at(amps);
+                ct[i] -= v;
+                ct_abs[i] += v.abs();
             }
             // body 2 is the obstacle: δ = (u_a − u_obstacle)·(n, t)
             if let Some(mv) = motion {
                 let ur = mv.displacement(x[i], amps);
                 for (al, e) in fr.iter().enumerate() {
-                    c[2 * i + al] -= e[0] * ur[0] + e[1] * ur[1];
+                    let v = e[0] * ur[0] + e[1] * ur[1];
+                    c[2 * i + al] -= v;
+                    c_abs[2 * i + al] += v.abs();
                 }
             }
         }
     }
     let gap0 = pairs.iter().map(|q| q.gap_at(amps)).collect();
-    LoadTerms { gap0, c, c_theta: ct, h }
+    LoadTerms { gap0, c, c_theta: ct, h, c_abs, c_theta_abs: ct_abs }
 }

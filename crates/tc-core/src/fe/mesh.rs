@@ -121,6 +121,7 @@ impl Mesh {
         }
         check_coincident(&coords)?;
         let mesh = Mesh { coords, kind, elements, boundaries: BTreeMap::new() };
+        mesh.check_overlaps()?;
         let edge_map = mesh.edge_map();
         let mut checked = BTreeMap::new();
         for (name, edges) in boundaries {
@@ -286,6 +287,99 @@ impl Mesh {
                 [n[0] / l, n[1] / l]
             })
             .collect())
+    }
+
+    /// Duplicate elements (the same nodes), edges shared by more than two
+    /// elements, and elements whose areas sum to more than the region their
+    /// outline bounds: each is an overlap, an error naming the elements.
+    fn check_overlaps(&self) -> Result<()> {
+        let ne = self.n_elements();
+        let mut seen: HashMap<Vec<usize>, usize> = HashMap::with_capacity(ne);
+        for e in 0..ne {
+            let mut key = self.element(e).to_vec();
+            key.sort_unstable();
+            if let Some(&f) = seen.get(&key) {
+                return Err(Error::Mesh { reason: format!("elements {f} and {e} have the same nodes (an element listed twice)") });
+            }
+            seen.insert(key, e);
+        }
+        let mut users: HashMap<(usize, usize), Vec<usize>> = HashMap::with_capacity(4 * ne);
+        for e in 0..ne {
+            let el = self.element(e);
+            for le in 0..4 {
+                let loc = self.kind.local_edge(le);
+                users.entry(edge_key(el[loc[0]], el[*loc.last().expect("an edge has nodes")])).or_default().push(e);
+            }
+        }
+        if let Some((k, v)) = users.iter().find(|(_, v)| v.len() > 2) {
+            return Err(Error::Mesh {
+                reason: format!("elements {v:?} share the edge of nodes {} and {}: overlapping elements", k.0, k.1),
+            });
+        }
+        // the outline (edges used once) bounds the meshed region; Green's theorem gives its area
+        let mut outline = 0.0;
+        let mut total = 0.0;
+        for e in 0..ne {
+            let el = self.element(e);
+            total += polygon_area(&self.coords, &el[..4]);
+            for le in 0..4 {
+                let loc = self.kind.local_edge(le);
+                let (a, b) = (el[loc[0]], el[*loc.last().expect("an edge has nodes")]);
+                if users[&edge_key(a, b)].len() == 1 {
+                    let (p, q) = (self.coords[a], self.coords[b]);
+                    outline += 0.5 * (p[0] * q[1] - q[0] * p[1]);
+                }
+            }
+        }
+        if (total - outline).abs() > 1e-9 * total.abs() {
+            return Err(Error::Mesh {
+                reason: format!(
+                    "the elements overlap: their areas sum to {total:.6e} but the region their outline bounds is {outline:.6e}"
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// The outward unit normal of the mesh's outline at each node (the mean of
+    /// the outline edges meeting there); `None` for interior nodes.
+    pub fn outline_normals(&self) -> Vec<Option<[f64; 2]>> {
+        let mut count: HashMap<(usize, usize), usize> = HashMap::with_capacity(4 * self.n_elements());
+        for e in 0..self.n_elements() {
+            let el = self.element(e);
+            for le in 0..4 {
+                let loc = self.kind.local_edge(le);
+                *count.entry(edge_key(el[loc[0]], el[*loc.last().expect("an edge has nodes")])).or_default() += 1;
+            }
+        }
+        let mut acc: Vec<Option<[f64; 2]>> = vec![None; self.n_nodes()];
+        for e in 0..self.n_elements() {
+            let el = self.element(e);
+            for le in 0..4 {
+                let loc = self.kind.local_edge(le);
+                let (a, b) = (el[loc[0]], el[*loc.last().expect("an edge has nodes")]);
+                if count[&edge_key(a, b)] != 1 {
+                    continue;
+                }
+                // counter-clockwise elements: the outward normal of edge a→b is (dy, −dx)
+                let (p, q) = (self.coords[a], self.coords[b]);
+                let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+                let l = (dx * dx + dy * dy).sqrt();
+                for &v in loc {
+                    let n = acc[el[v]].get_or_insert([0.0, 0.0]);
+                    n[0] += dy / l;
+                    n[1] -= dx / l;
+                }
+            }
+        }
+        acc.into_iter()
+            .map(|n| {
+                n.map(|n| {
+                    let l = (n[0] * n[0] + n[1] * n[1]).sqrt().max(f64::MIN_POSITIVE);
+                    [n[0] / l, n[1] / l]
+                })
+            })
+            .collect()
     }
 
     /// Map from an edge's corner pair to (element, local edge).

@@ -12,10 +12,12 @@
 //! method keeps (Lemke: the LCP basis).
 
 pub mod equilibrium;
+pub mod geometry;
 pub mod options;
 pub mod recovery;
 pub mod setup;
 pub mod solve;
+pub mod verify;
 
 use crate::body::{Body, Fields};
 use crate::condensation::Flexibility;

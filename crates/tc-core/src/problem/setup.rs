@@ -6,6 +6,7 @@
 use std::collections::{HashMap, HashSet};
 use std::time::Instant;
 
+use super::geometry;
 use super::recovery::traction_recovery;
 use super::{Problem, Timings};
 use crate::body::{Body, BodySpec};
@@ -32,6 +33,7 @@ impl Problem {
         let thermal =
             specs.iter().any(|s| s.has_thermal_load()) || pairs.iter().any(|p| p.rigid_temperature().is_some_and(|t| !t.is_zero()));
         let contact = contact_nodes(&specs, &pairs)?;
+        geometry::check_pairs(&specs, &pairs, thermal)?;
         let n_modes: usize = specs.iter().map(|s| s.free_modes.len()).sum();
         let p = pairs.len();
         let needed: f64 = contact.nodes.iter().map(|n| bytes_needed(n.len(), thermal)).sum::<f64>()

@@ -108,6 +108,8 @@ impl Problem {
         let affine = self.affine_loads(history.channels());
         timings.lcp_build += t1.elapsed().as_secs_f64();
         let p = self.pairs.len();
+        let mut friction = vec![false; p];
+        form.layout.fric.iter().for_each(|&i| friction[i] = true);
         let mut dt_prev = vec![0.0; p];
         let mut prev: Option<ContactState> = None;
         let mut out = Vec::with_capacity(n.min(4096)); // n comes from the user: no blind preallocation
@@ -131,6 +133,7 @@ impl Problem {
             prev = Some(state.clone());
             let mut inc = self.recover(at, state);
             inc.lcp_seconds = lcp_seconds;
+            self.verify_state(k, at, &inc, &lt, mu, &friction, opt.method)?;
             timings.recovery += t3.elapsed().as_secs_f64();
             out.push(inc);
         }
