@@ -84,7 +84,8 @@ pub struct LoadTerms {
     pub c: Vec<f64>,
     pub c_theta: Vec<f64>,
     pub h: Vec<f64>,
-    /// Σ |terms| of each entry of c and c_θ: the magnitude its round-off is relative to.
+    /// The magnitude each entry of c and c_θ has its round-off relative to: its
+    /// bodies' largest contact-node values and its obstacle's terms.
     pub c_abs: Vec<f64>,
     pub c_theta_abs: Vec<f64>,
 }
@@ -156,6 +157,10 @@ pub fn load_terms(
     let mut ct = vec![0.0; p];
     let mut c_abs = vec![0.0; 2 * p];
     let mut ct_abs = vec![0.0; p];
+    // the round-off of ū, θ̄ at a node is relative to the body's largest values
+    let scale = |v: &Vec<f64>| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let u_scale: Vec<f64> = ubar.iter().map(scale).collect();
+    let t_scale: Vec<f64> = tbar.iter().map(scale).collect();
     for (i, q) in pairs.iter().enumerate() {
         let fr = [q.normal, q.tangent()];
         for (s, sg) in q.sides() {
@@ -163,10 +168,10 @@ pub fn load_terms(
             for (al, e) in fr.iter().enumerate() {
                 let v = sg * (e[0] * ubar[s.body][2 * l] + e[1] * ubar[s.body][2 * l + 1]);
                 c[2 * i + al] += v;
-                c_abs[2 * i + al] += v.abs();
+                c_abs[2 * i + al] += sg.abs() * u_scale[s.body];
             }
             ct[i] += sg * tbar[s.body][l];
-            ct_abs[i] += (sg * tbar[s.body][l]).abs();
+            ct_abs[i] += sg.abs() * t_scale[s.body];
         }
         if let Partner::Rigid { temperature, motion } = &q.partner {
             if let Some(t) = temperature {

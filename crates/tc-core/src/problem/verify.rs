@@ -69,7 +69,15 @@ impl Problem {
         let u_scale = amax(&mut inc.fields.iter().flat_map(|f| f.u.iter().copied()));
         let l_scale =
             amax(&mut lt.gap0.iter().copied().chain(c.gap.iter().copied()).chain(c.delta_t.iter().copied())).max(u_scale).max(1e-12 * size);
-        let f_scale = amax(&mut c.normal_force.iter().copied().chain(c.tangential_force.iter().copied())).max(self.load_scale(&at.amps));
+        // forces: the pair forces, the loads, the reactions, and at least the
+        // round-off level of the stiffest body's internal forces
+        let reactions = amax(&mut inc.reactions.iter().flat_map(|r| r.iter().copied()));
+        let stiff =
+            self.bodies.iter().fold(0.0f64, |a, b| a.max(b.spec.material.e)) * size * 1e-15 * l_scale.max(1e-300) / size.max(1e-300);
+        let f_scale = amax(&mut c.normal_force.iter().copied().chain(c.tangential_force.iter().copied()))
+            .max(self.load_scale(&at.amps))
+            .max(reactions)
+            .max(stiff);
         let t_scale = amax(&mut inc.fields.iter().flat_map(|f| f.t.iter().copied()).chain(inc.t2.iter().copied()));
         let q_scale = amax(&mut c.heat_flow.iter().copied());
         let (tol_l, tol_f, tol_t) = (REL * l_scale, REL * f_scale + f64::MIN_POSITIVE, REL * t_scale.max(1e-12));
