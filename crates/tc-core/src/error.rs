@@ -18,6 +18,8 @@ pub enum Error {
     /// An element whose Jacobian is not positive at a Gauss point, after the
     /// element was oriented counter-clockwise.
     BadElement { body: String, element: usize, det_j: f64 },
+    /// A node of an axisymmetric body left of the axis (r = x < 0).
+    NegativeRadius { body: String, node: usize, r: f64 },
     /// A boundary name that the mesh does not define.
     UnknownBoundary { body: String, boundary: String, known: Vec<String> },
     /// Any other invalid argument.
@@ -75,6 +77,9 @@ impl fmt::Display for Error {
             Error::Mesh { reason } => write!(f, "mesh: {reason}"),
             Error::BadElement { body, element, det_j } => {
                 write!(f, "body '{body}': element {element} is degenerate or inverted (Jacobian {det_j:.3e} at a Gauss point)")
+            }
+            Error::NegativeRadius { body, node, r } => {
+                write!(f, "body '{body}': node {node} has r = {r} < 0 (an axisymmetric body needs x = r >= 0 at every node)")
             }
             Error::UnknownBoundary { body, boundary, known } => {
                 write!(f, "body '{body}': unknown boundary '{boundary}' (known: {})", known.join(", "))

@@ -28,6 +28,7 @@ pub mod problem;
 pub use body::{Bc, Body, BodySpec, Load};
 pub use contact::{ContactState, NodeRef, Pair, Status};
 pub use error::{Error, Result};
+pub use fe::formulation::Formulation;
 pub use fe::material::Material;
 pub use fe::mesh::{ElementKind, Mesh};
 pub use mode::RigidMode;

@@ -238,7 +238,7 @@ fn condensation_matches_dense_inverse_and_superposition() {
 #[test]
 fn global_matrices_are_symmetric_psd_with_rigid_kernel() {
     let mesh = distorted(2);
-    let g = tc_core::fe::assembly::assemble("b", &mesh, &STEEL, 3).unwrap();
+    let g = tc_core::fe::assembly::assemble("b", &mesh, &STEEL, &tc_core::Formulation::PlaneStrain, 3).unwrap();
     let k = dense(&g.kuu);
     let t = dense(&g.ktt);
     let n = mesh.n_nodes();

@@ -49,7 +49,7 @@ pub fn to_py(e: Error) -> PyErr {
     let msg = e.to_string();
     match e {
         Error::Material { .. } => MaterialError::new_err(msg),
-        Error::Mesh { .. } | Error::BadElement { .. } => MeshError::new_err(msg),
+        Error::Mesh { .. } | Error::BadElement { .. } | Error::NegativeRadius { .. } => MeshError::new_err(msg),
         Error::UnknownBoundary { .. } | Error::FreeTemperature { .. } => BoundaryError::new_err(msg),
         Error::FreeRigidModes { .. } | Error::ConstrainedRigidMode { .. } => RigidBodyError::new_err(msg),
         Error::Pair { .. } => ContactError::new_err(msg),

@@ -54,7 +54,7 @@ impl NodalLoads {
                 }
                 Bc::Traction { boundary, tx, ty } => {
                     for ed in mesh.boundary(name, boundary)?.chunks(k) {
-                        let (_, fe) = edge_mass(&edge_x(ed));
+                        let (_, fe) = edge_mass(&edge_x(ed), &spec.formulation);
                         for (a, &v) in ed.iter().enumerate() {
                             for (c, l) in [tx, ty].iter().enumerate() {
                                 out.f[0][2 * v + c] += fe[a] * l.constant;
@@ -68,7 +68,7 @@ impl NodalLoads {
                     let nodes = mesh.boundary_nodes(name, boundary)?;
                     for ed in mesh.boundary(name, boundary)?.chunks(k) {
                         let x = edge_x(ed);
-                        // ∫ N_a (−p n) ds with n ds = s·(dy, −dx) dξ; s orients it outward
+                        // ∫ N_a (−p n) w ds with n ds = s·(dy, −dx) dξ; s orients it outward
                         let sgn = orient(&x, &nodes, &normals, ed);
                         for &(xi, w) in gauss_1d(3) {
                             let (nsh, dn) = edge_shape(k, xi);
@@ -77,6 +77,8 @@ impl NodalLoads {
                                 dx += dn[a] * x[a][0];
                                 dy += dn[a] * x[a][1];
                             }
+                            // the formulation's weight: 1, t or 2πr
+                            let w = w * spec.formulation.weight((0..k).map(|a| nsh[a] * x[a][0]).sum());
                             for (a, &v) in ed.iter().enumerate() {
                                 for (part, val) in [(0, p.constant), (1, p.ramped)] {
                                     out.f[part][2 * v] -= val * nsh[a] * sgn * dy * w;
@@ -88,7 +90,7 @@ impl NodalLoads {
                 }
                 Bc::HeatFlux { boundary, q } => {
                     for ed in mesh.boundary(name, boundary)?.chunks(k) {
-                        let (_, fe) = edge_mass(&edge_x(ed));
+                        let (_, fe) = edge_mass(&edge_x(ed), &spec.formulation);
                         for (a, &v) in ed.iter().enumerate() {
                             out.q[0][v] += fe[a] * q.constant;
                             out.q[1][v] += fe[a] * q.ramped;
@@ -97,7 +99,7 @@ impl NodalLoads {
                 }
                 Bc::Convection { boundary, h, t_inf } => {
                     for ed in mesh.boundary(name, boundary)?.chunks(k) {
-                        let (me, fe) = edge_mass(&edge_x(ed));
+                        let (me, fe) = edge_mass(&edge_x(ed), &spec.formulation);
                         for (a, &v) in ed.iter().enumerate() {
                             out.q[0][v] += h * fe[a] * t_inf.constant;
                             out.q[1][v] += h * fe[a] * t_inf.ramped;

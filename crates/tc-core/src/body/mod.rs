@@ -3,7 +3,8 @@
 //! Cholesky factors of K_uu and K_θθ ([`constrained`]), computed once and
 //! reused for every right-hand side and increment, and the artificial supports
 //! of its declared rigid-body modes ([`rigid`]). The system of eq 24 is block
-//! triangular: K_θθ θ = q first, then K_uu u = f − K_uθ θ.
+//! triangular: K_θθ θ = q first, then K_uu u = f − K_uθ (θ − T_ref 1), T_ref
+//! being the body's stress-free temperature (0 °C by default).
 
 pub mod constrained;
 pub mod loads;
@@ -54,7 +55,8 @@ pub struct Fields {
 /// Recovered nodal quantities of a body's fields.
 #[derive(Debug, Clone)]
 pub struct Recovered {
-    /// (σ_xx, σ_yy, σ_xy, σ_zz) per node, MPa.
+    /// [s_xx, s_yy, s_xy, s_out] per node, MPa; s_out is σ_zz (plane strain),
+    /// 0 (plane stress) or σ_θθ (axisymmetric, x = r, y = z).
     pub stress: Vec<[f64; 4]>,
     /// Heat flux q = −k ∇θ per node, W/mm².
     pub flux: Vec<[f64; 2]>,
@@ -81,12 +83,12 @@ impl Body {
         let mesh = &spec.mesh;
         let n = mesh.n_nodes();
         let order = spec.gauss.unwrap_or(mesh.kind().default_gauss());
-        let g = assemble(&name, mesh, &spec.material, order)?;
+        let g = assemble(&name, mesh, &spec.material, &spec.formulation, order)?;
         let loads = NodalLoads::new(&spec)?;
         let assembly = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         // rigid-body modes: the declared ones get artificial supports (eq 1, 45–49)
-        let constrained: Vec<bool> = loads.u_prescribed.iter().map(|p| p.is_some()).collect();
+        let constrained = rigid_constrained(&spec, &loads);
         let supports = rigid::supports(&name, mesh.coords(), &constrained, &spec.free_modes, avoid)?;
         let mech = Constrained::new(&name, "K_uu", g.kuu, mechanical_prescribed(&loads, &supports))?;
         let therm = if thermal {
@@ -109,9 +111,9 @@ impl Body {
     pub fn free_stiffness(spec: BodySpec) -> Result<Sparse> {
         spec.validate()?;
         let mesh = &spec.mesh;
-        let g = assemble(&spec.name, mesh, &spec.material, spec.gauss.unwrap_or(mesh.kind().default_gauss()))?;
+        let g = assemble(&spec.name, mesh, &spec.material, &spec.formulation, spec.gauss.unwrap_or(mesh.kind().default_gauss()))?;
         let loads = NodalLoads::new(&spec)?;
-        let constrained: Vec<bool> = loads.u_prescribed.iter().map(|p| p.is_some()).collect();
+        let constrained = rigid_constrained(&spec, &loads);
         let supports = rigid::supports(&spec.name, mesh.coords(), &constrained, &spec.free_modes, &vec![false; mesh.n_nodes()])?;
         Ok(constrained::free_block_of(&g.kuu, &mechanical_prescribed(&loads, &supports)))
     }
@@ -156,8 +158,8 @@ impl Body {
         if let Some(x) = f_extra {
             f.iter_mut().zip(x).for_each(|(a, b)| *a += b);
         }
-        // f − K_uθ θ: the thermal load of eq 24
-        sparse::sub_mul(&self.kut, &t, &mut f);
+        // f − K_uθ (θ − T_ref 1): the thermal load of eq 24
+        sparse::sub_mul(&self.kut, &self.excess(&t), &mut f);
         let u = self.mech.solve(&f, lam);
         Fields { u, t }
     }
@@ -166,7 +168,7 @@ impl Body {
     pub fn reactions(&self, fields: &Fields, lam: f64, f_extra: Option<&[f64]>) -> ([f64; 2], f64) {
         let (f, _) = self.loads(lam);
         let mut r = sparse::mul(&self.mech.k, &fields.u);
-        let kt = sparse::mul(&self.kut, &fields.t);
+        let kt = sparse::mul(&self.kut, &self.excess(&fields.t));
         r.iter_mut().zip(&kt).zip(&f).for_each(|((a, b), c)| *a += b - c);
         if let Some(x) = f_extra {
             r.iter_mut().zip(x).for_each(|(a, b)| *a -= b);
@@ -185,8 +187,13 @@ impl Body {
 
     /// Nodal stresses and heat fluxes of a solution.
     pub fn recover(&self, fields: &Fields) -> Recovered {
-        let (stress, flux) = recover(&self.spec.mesh, &self.spec.material, &fields.u, &fields.t);
+        let (stress, flux) = recover(&self.spec.mesh, &self.spec.material, &self.spec.formulation, &fields.u, &self.excess(&fields.t));
         Recovered { stress, flux }
+    }
+
+    /// Temperature excess θ − T_ref per node (θ itself when T_ref = 0).
+    fn excess(&self, t: &[f64]) -> Vec<f64> {
+        t.iter().map(|v| v - self.spec.t_ref).collect()
     }
 
     /// Generalised external force of each declared free mode at λ: Hᵀ(F + dF) (eq 1).
@@ -198,6 +205,14 @@ impl Body {
             .map(|&m| (0..f.len()).map(|d| f[d] * self.modes.value(m, self.spec.mesh.coords()[d / 2], d % 2)).sum())
             .collect()
     }
+}
+
+/// The DOFs that block rigid-body motion: the prescribed ones, and every u_r
+/// of an axisymmetric body (u_r = const strains the hoops: only the axial
+/// translation `ty` is rigid there, `fe::formulation`).
+fn rigid_constrained(spec: &BodySpec, loads: &NodalLoads) -> Vec<bool> {
+    let axi = spec.formulation.is_axisymmetric();
+    loads.u_prescribed.iter().enumerate().map(|(dof, p)| p.is_some() || (axi && dof % 2 == 0)).collect()
 }
 
 /// The prescribed displacements and the artificial supports, in DOF order.

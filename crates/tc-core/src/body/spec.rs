@@ -2,6 +2,7 @@
 //! and declared rigid-body modes, validated before anything is assembled.
 
 use crate::error::{check_finite, Error, Result};
+use crate::fe::formulation::Formulation;
 use crate::fe::material::Material;
 use crate::fe::mesh::Mesh;
 use crate::mode::RigidMode;
@@ -57,16 +58,31 @@ pub struct BodySpec {
     pub bcs: Vec<Bc>,
     /// Rigid-body motions the supports leave free (eq 1).
     pub free_modes: Vec<RigidMode>,
+    /// Plane strain (default), plane stress or axisymmetric (`fe::formulation`).
+    pub formulation: Formulation,
+    /// Stress-free (reference) temperature T_ref, °C: σ = C ε − β (θ − T_ref) m.
+    pub t_ref: f64,
 }
 
 impl BodySpec {
     pub fn new(name: &str, mesh: Mesh, material: Material) -> Self {
-        BodySpec { name: name.to_string(), mesh, material, gauss: None, bcs: Vec::new(), free_modes: Vec::new() }
+        BodySpec {
+            name: name.to_string(),
+            mesh,
+            material,
+            gauss: None,
+            bcs: Vec::new(),
+            free_modes: Vec::new(),
+            formulation: Formulation::PlaneStrain,
+            t_ref: 0.0,
+        }
     }
 
     /// Validates material, loads, node indices; cheap, before any assembly.
     pub fn validate(&self) -> Result<()> {
         self.material.validate(&self.name)?;
+        self.formulation.validate(&self.name, &self.mesh, &self.free_modes)?;
+        check_finite(&format!("body '{}': t_ref", self.name), &[self.t_ref])?;
         if let Some(g) = self.gauss {
             if !(1..=4).contains(&g) {
                 return Err(Error::Input { what: format!("body '{}': Gauss order {g} not in 1..=4", self.name) });

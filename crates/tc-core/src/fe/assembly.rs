@@ -1,11 +1,13 @@
 //! Global assembly of one body's matrices into faer sparse matrices:
 //! K_uu (2n×2n, eq 25), K_uθ (2n×n, eq 26), K_θθ (n×n, eq 27 without the
-//! convection term, which the boundary conditions add).
+//! convection term, which the boundary conditions add), in the body's
+//! [`Formulation`]; and the nodal recovery of stresses and heat fluxes.
 
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use nalgebra::SVector;
 
 use super::element::{element_matrices, stress_flux, Shape, Q4, Q8};
+use super::formulation::Formulation;
 use super::material::Material;
 use super::mesh::{ElementKind, Mesh};
 use super::sparse::Sparse;
@@ -77,14 +79,23 @@ impl Pattern {
     }
 }
 
-fn assemble_kind<S: Shape<N>, const N: usize, const M: usize>(body: &str, mesh: &Mesh, mat: &Material, order: usize) -> Result<Global> {
+fn assemble_kind<S: Shape<N>, const N: usize, const M: usize>(
+    body: &str,
+    mesh: &Mesh,
+    mat: &Material,
+    form: &Formulation,
+    order: usize,
+) -> Result<Global> {
     let n = mesh.n_nodes();
     let (pu, pc, pt) = (Pattern::new(mesh, 2, 2), Pattern::new(mesh, 2, 1), Pattern::new(mesh, 1, 1));
     let (mut vu, mut vc, mut vt) = (vec![0.0; pu.row_idx.len()], vec![0.0; pc.row_idx.len()], vec![0.0; pt.row_idx.len()]);
     for e in 0..mesh.n_elements() {
         let x = gather::<N>(mesh, e);
-        let em =
-            element_matrices::<S, N, M>(&x, mat, order).map_err(|det_j| Error::BadElement { body: body.to_string(), element: e, det_j })?;
+        let em = element_matrices::<S, N, M>(&x, mat, form, order).map_err(|det_j| Error::BadElement {
+            body: body.to_string(),
+            element: e,
+            det_j,
+        })?;
         let el = mesh.element(e);
         for b in 0..N {
             for a in 0..N {
@@ -107,16 +118,17 @@ fn assemble_kind<S: Shape<N>, const N: usize, const M: usize>(body: &str, mesh: 
 }
 
 /// Assembles K_uu, K_uθ, K_θθ with `order`×`order` Gauss points.
-pub fn assemble(body: &str, mesh: &Mesh, mat: &Material, order: usize) -> Result<Global> {
+pub fn assemble(body: &str, mesh: &Mesh, mat: &Material, form: &Formulation, order: usize) -> Result<Global> {
     match mesh.kind() {
-        ElementKind::Q8 => assemble_kind::<Q8, 8, 16>(body, mesh, mat, order),
-        ElementKind::Q4 => assemble_kind::<Q4, 4, 8>(body, mesh, mat, order),
+        ElementKind::Q8 => assemble_kind::<Q8, 8, 16>(body, mesh, mat, form, order),
+        ElementKind::Q4 => assemble_kind::<Q4, 4, 8>(body, mesh, mat, form, order),
     }
 }
 
 fn recover_kind<S: Shape<N>, const N: usize, const M: usize>(
     mesh: &Mesh,
     mat: &Material,
+    form: &Formulation,
     u: &[f64],
     t: &[f64],
 ) -> (Vec<[f64; 4]>, Vec<[f64; 2]>) {
@@ -131,7 +143,7 @@ fn recover_kind<S: Shape<N>, const N: usize, const M: usize>(
         let ue = SVector::<f64, M>::from_fn(|i, _| u[2 * el[i / 2] + i % 2]);
         let te = SVector::<f64, N>::from_fn(|a, _| t[el[a]]);
         for a in 0..N {
-            let (sa, qa) = stress_flux::<S, N, M>(&x, mat, &ue, &te, nat[a][0], nat[a][1]);
+            let (sa, qa) = stress_flux::<S, N, M>(&x, mat, form, &ue, &te, nat[a][0], nat[a][1]);
             let v = el[a];
             for c in 0..4 {
                 s[v][c] += sa[c];
@@ -149,11 +161,13 @@ fn recover_kind<S: Shape<N>, const N: usize, const M: usize>(
     (s, q)
 }
 
-/// Nodal stresses (σ_xx, σ_yy, σ_xy, σ_zz) and heat fluxes, evaluated at the
-/// nodes of each element and averaged over the elements sharing a node.
-pub fn recover(mesh: &Mesh, mat: &Material, u: &[f64], t: &[f64]) -> (Vec<[f64; 4]>, Vec<[f64; 2]>) {
+/// Nodal stresses [s_xx, s_yy, s_xy, s_out] (s_out = σ_zz in plane strain,
+/// 0 in plane stress, σ_θθ when axisymmetric) and heat fluxes, evaluated at
+/// the nodes of each element and averaged over the elements sharing a node.
+/// `t` holds the temperature excesses θ − T_ref.
+pub fn recover(mesh: &Mesh, mat: &Material, form: &Formulation, u: &[f64], t: &[f64]) -> (Vec<[f64; 4]>, Vec<[f64; 2]>) {
     match mesh.kind() {
-        ElementKind::Q8 => recover_kind::<Q8, 8, 16>(mesh, mat, u, t),
-        ElementKind::Q4 => recover_kind::<Q4, 4, 8>(mesh, mat, u, t),
+        ElementKind::Q8 => recover_kind::<Q8, 8, 16>(mesh, mat, form, u, t),
+        ElementKind::Q4 => recover_kind::<Q4, 4, 8>(mesh, mat, form, u, t),
     }
 }

@@ -1,11 +1,15 @@
-//! Element matrices of the plane-strain thermo-elastic quadrilaterals
-//! (nalgebra fixed-size): K_uu (eq 25), K_uθ (eq 26), K_θθ (eq 27), and the
-//! edge integrals for tractions, heat flux (eq 10) and convection (eqs 11, 19).
+//! Element matrices of the thermo-elastic quadrilaterals (nalgebra
+//! fixed-size) in each [`Formulation`] (plane strain, plane stress,
+//! axisymmetric): K_uu (eq 25), K_uθ (eq 26), K_θθ (eq 27), nodal stresses,
+//! and the edge integrals for tractions, heat flux (eq 10) and convection
+//! (eqs 11, 19), all with the formulation's weight (1, t or 2πr).
 //!
-//! DOF order inside an element: (u_x, u_y) per node, nodes in element order.
+//! DOF order inside an element: (u_x, u_y) per node — (u_r, u_z) when
+//! axisymmetric — nodes in element order.
 
-use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
+use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3, Vector4};
 
+use super::formulation::{beta_plane_stress, c_axisymmetric, c_plane_stress, Formulation, AXIS_TOL};
 use super::material::Material;
 
 /// Gauss–Legendre points and weights on [-1, 1].
@@ -133,27 +137,73 @@ pub fn strain_matrix<const N: usize, const M: usize>(grad: &SMatrix<f64, 2, N>) 
     b
 }
 
-/// Integrates the element matrices with `order`×`order` Gauss points.
+/// Axisymmetric strain–displacement matrix, Voigt (rr, zz, 2rz, θθ), 4×M,
+/// at a point of radius `r` > 0 (ε_θθ = u_r/r).
+pub fn strain_matrix_axisymmetric<const N: usize, const M: usize>(
+    n: &SVector<f64, N>,
+    grad: &SMatrix<f64, 2, N>,
+    r: f64,
+) -> SMatrix<f64, 4, M> {
+    let mut b = SMatrix::<f64, 4, M>::zeros();
+    b.fixed_rows_mut::<3>(0).copy_from(&strain_matrix::<N, M>(grad));
+    for a in 0..N {
+        b[(3, 2 * a)] = n[a] / r;
+    }
+    b
+}
+
+/// The in-plane elasticity matrix, thermal modulus and thickness weight of a
+/// plane formulation (plane strain: C, Eα/(1−2ν), 1; plane stress: C_σ, Eα/(1−ν), t).
+fn plane_law(form: &Formulation, mat: &Material) -> (nalgebra::Matrix3<f64>, f64, f64) {
+    match form {
+        Formulation::PlaneStress { thickness } => (c_plane_stress(mat), beta_plane_stress(mat), *thickness),
+        _ => (mat.c_plane_strain(), mat.beta(), 1.0),
+    }
+}
+
+/// Integrates the element matrices with `order`×`order` Gauss points, with
+/// the formulation's weight (1, t or 2πr at the Gauss point).
 /// Returns `Err(det_j)` with the offending Jacobian if it is not positive at a
 /// Gauss point (degenerate or inverted element).
 pub fn element_matrices<S: Shape<N>, const N: usize, const M: usize>(
     x: &[[f64; 2]; N],
     mat: &Material,
+    form: &Formulation,
     order: usize,
 ) -> Result<ElementMatrices<N, M>, f64> {
-    let c = mat.c_plane_strain();
-    let beta = mat.beta();
-    let m = Vector3::new(1.0, 1.0, 0.0);
     let mut out = ElementMatrices { kuu: SMatrix::zeros(), kut: SMatrix::zeros(), ktt: SMatrix::zeros() };
     let g = gauss_1d(order);
     let scale = size2(x);
+    if form.is_axisymmetric() {
+        let c = c_axisymmetric(mat);
+        let beta = mat.beta();
+        let m = Vector4::new(1.0, 1.0, 0.0, 1.0);
+        for &(xi, wi) in g {
+            for &(eta, wj) in g {
+                let p = point::<S, N>(x, xi, eta);
+                if p.det_j <= 1e-12 * scale || !p.det_j.is_finite() {
+                    return Err(p.det_j);
+                }
+                // Gauss points are interior: r > 0 even in an element touching the axis
+                let r = (0..N).map(|a| p.n[a] * x[a][0]).sum::<f64>();
+                let w = wi * wj * p.det_j * form.weight(r);
+                let b = strain_matrix_axisymmetric::<N, M>(&p.n, &p.grad, r);
+                out.kuu += b.transpose() * c * b * w;
+                out.kut -= b.transpose() * m * p.n.transpose() * (beta * w);
+                out.ktt += p.grad.transpose() * p.grad * (mat.k * w);
+            }
+        }
+        return Ok(out);
+    }
+    let (c, beta, thickness) = plane_law(form, mat);
+    let m = Vector3::new(1.0, 1.0, 0.0);
     for &(xi, wi) in g {
         for &(eta, wj) in g {
             let p = point::<S, N>(x, xi, eta);
             if p.det_j <= 1e-12 * scale || !p.det_j.is_finite() {
                 return Err(p.det_j);
             }
-            let w = wi * wj * p.det_j;
+            let w = wi * wj * p.det_j * thickness;
             let b = strain_matrix::<N, M>(&p.grad);
             out.kuu += b.transpose() * c * b * w;
             // eq 26: K_uθ = −∫ B_uᵀ β m N dV, so that K_uu u + K_uθ θ = f
@@ -175,12 +225,16 @@ fn size2<const N: usize>(x: &[[f64; 2]; N]) -> f64 {
     (hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2)
 }
 
-/// Stress (σ_xx, σ_yy, σ_xy, σ_zz) at a point from the element's nodal
-/// displacements `u` (M) and temperatures `t` (N): σ = C·ε − β·θ·(1,1,0) (eq 4),
-/// σ_zz = λ·tr ε − β·θ (plane strain). Also returns the heat flux q = −k ∇θ (eq 6).
+/// Stress [s_xx, s_yy, s_xy, s_out] at a point from the element's nodal
+/// displacements `u` (M) and temperature excesses `t` = θ − T_ref (N):
+/// σ = C·ε − β·ΔT·m (eq 4), and s_out = σ_zz = λ·tr ε − β·ΔT (plane strain),
+/// 0 (plane stress), σ_θθ (axisymmetric; on the axis with the limit
+/// ε_θθ = ∂u_r/∂r, see [`super::formulation`]). Also returns the heat flux
+/// q = −k ∇θ (eq 6).
 pub fn stress_flux<S: Shape<N>, const N: usize, const M: usize>(
     x: &[[f64; 2]; N],
     mat: &Material,
+    form: &Formulation,
     u: &SVector<f64, M>,
     t: &SVector<f64, N>,
     xi: f64,
@@ -190,11 +244,31 @@ pub fn stress_flux<S: Shape<N>, const N: usize, const M: usize>(
     let b = strain_matrix::<N, M>(&p.grad);
     let eps = b * u;
     let th = p.n.dot(t);
-    let beta = mat.beta();
-    let s = mat.c_plane_strain() * eps - Vector3::new(beta * th, beta * th, 0.0);
-    let szz = mat.lambda() * (eps[0] + eps[1]) - beta * th;
     let q: Vector2<f64> = -(p.grad * t) * mat.k;
-    ([s[0], s[1], s[2], szz], [q[0], q[1]])
+    let s = match form {
+        Formulation::PlaneStrain => {
+            let beta = mat.beta();
+            let s = mat.c_plane_strain() * eps - Vector3::new(beta * th, beta * th, 0.0);
+            let szz = mat.lambda() * (eps[0] + eps[1]) - beta * th;
+            [s[0], s[1], s[2], szz]
+        }
+        Formulation::PlaneStress { .. } => {
+            let beta = beta_plane_stress(mat);
+            let s = c_plane_stress(mat) * eps - Vector3::new(beta * th, beta * th, 0.0);
+            [s[0], s[1], s[2], 0.0]
+        }
+        Formulation::Axisymmetric => {
+            let r = (0..N).map(|a| p.n[a] * x[a][0]).sum::<f64>();
+            let ur = (0..N).map(|a| p.n[a] * u[2 * a]).sum::<f64>();
+            // on the axis u_r/r → ∂u_r/∂r (u_r = 0 there by symmetry)
+            let ett = if r <= AXIS_TOL * size2(x).sqrt() { eps[0] } else { ur / r };
+            let e4 = Vector4::new(eps[0], eps[1], eps[2], ett);
+            let beta = mat.beta();
+            let s = c_axisymmetric(mat) * e4 - Vector4::new(1.0, 1.0, 0.0, 1.0) * (beta * th);
+            [s[0], s[1], s[2], s[3]]
+        }
+    };
+    (s, [q[0], q[1]])
 }
 
 /// 1-D shape functions of an edge in `[start, (mid,) end]` order at s ∈ [-1, 1].
@@ -206,9 +280,10 @@ pub fn edge_shape(k: usize, s: f64) -> ([f64; 3], [f64; 3]) {
     }
 }
 
-/// Consistent edge matrix ∫ N Nᵀ ds (k×k, k = 2 or 3) and load vector ∫ N ds
-/// for the edge with node coordinates `x`.
-pub fn edge_mass(x: &[[f64; 2]]) -> ([[f64; 3]; 3], [f64; 3]) {
+/// Consistent edge matrix ∫ N Nᵀ w ds (k×k, k = 2 or 3) and load vector
+/// ∫ N w ds for the edge with node coordinates `x`; w is the formulation's
+/// weight (1, t, or 2πr with r interpolated along the edge).
+pub fn edge_mass(x: &[[f64; 2]], form: &Formulation) -> ([[f64; 3]; 3], [f64; 3]) {
     let k = x.len();
     let mut m = [[0.0; 3]; 3];
     let mut f = [0.0; 3];
@@ -219,7 +294,8 @@ pub fn edge_mass(x: &[[f64; 2]]) -> ([[f64; 3]; 3], [f64; 3]) {
             dx += dn[a] * x[a][0];
             dy += dn[a] * x[a][1];
         }
-        let jw = w * (dx * dx + dy * dy).sqrt();
+        let r = (0..k).map(|a| n[a] * x[a][0]).sum::<f64>();
+        let jw = w * (dx * dx + dy * dy).sqrt() * form.weight(r);
         for a in 0..k {
             f[a] += n[a] * jw;
             for b in 0..k {
@@ -270,7 +346,7 @@ mod tests {
     fn rigid_modes_give_zero_forces_and_matrices_are_symmetric_psd() {
         let x = distorted_q8();
         let mat = Material { e: 206000.0, nu: 0.3, k: 0.052, alpha: 1.7e-5 };
-        let em = element_matrices::<Q8, 8, 16>(&x, &mat, 3).unwrap();
+        let em = element_matrices::<Q8, 8, 16>(&x, &mat, &Formulation::PlaneStrain, 3).unwrap();
         let kmax = em.kuu.amax();
         assert!((em.kuu - em.kuu.transpose()).amax() < 1e-12 * kmax);
         assert!((em.ktt - em.ktt.transpose()).amax() < 1e-12 * em.ktt.amax());
@@ -297,12 +373,12 @@ mod tests {
         let mut x = distorted_q8();
         x.swap(0, 1);
         let mat = Material { e: 1.0, nu: 0.3, k: 1.0, alpha: 0.0 };
-        assert!(element_matrices::<Q8, 8, 16>(&x, &mat, 3).is_err());
+        assert!(element_matrices::<Q8, 8, 16>(&x, &mat, &Formulation::PlaneStrain, 3).is_err());
     }
 
     #[test]
     fn q8_edge_mass_matches_closed_form() {
-        let (m, f) = edge_mass(&[[0.0, 0.0], [1.5, 0.0], [3.0, 0.0]]);
+        let (m, f) = edge_mass(&[[0.0, 0.0], [1.5, 0.0], [3.0, 0.0]], &Formulation::PlaneStrain);
         let l = 3.0 / 30.0;
         let exact = [[4.0, 2.0, -1.0], [2.0, 16.0, 2.0], [-1.0, 2.0, 4.0]];
         for a in 0..3 {

@@ -5,10 +5,12 @@
 //! consistent edge matrix of body 1's contact edges,
 //!
 //! ```text
-//!   M_Γ p = P,   M_Γ = ∫ N Nᵀ ds
+//!   M_Γ p = P,   M_Γ = ∫ N Nᵀ w ds
 //! ```
 //!
-//! (lumping would give the 1:4:1 oscillation of quadratic edges).
+//! with w the body's formulation weight (1, t or 2πr: p is per unit area
+//! when P is a total over the thickness or the circumference); lumping would
+//! give the 1:4:1 oscillation of quadratic edges.
 
 use std::collections::HashSet;
 
@@ -140,7 +142,7 @@ pub(super) fn traction_recovery(bodies: &[Body], pairs: &[Pair]) -> Result<Vec<T
                     }
                 }
                 let x: Vec<[f64; 2]> = ed.iter().map(|&v| mesh.coords()[v]).collect();
-                let (me, _) = edge_mass(&x);
+                let (me, _) = edge_mass(&x, &bodies[kb].spec.formulation);
                 for a in 0..k {
                     for b in 0..k {
                         trip.push(Triplet::new(row[ed[a]].expect("set above"), row[ed[b]].expect("set above"), me[a][b]));

@@ -86,6 +86,17 @@ fn contact_nodes(specs: &[BodySpec], pairs: &[Pair]) -> Result<ContactNodes> {
         if q.b.is_some_and(|b| b.body == q.a.body) {
             return Err(Error::Pair { pair: i, reason: "both sides on the same body".into() });
         }
+        // a pair's force is per unit depth, a total over a thickness or over a circumference: both sides must agree
+        if let Some(b) = q.b.and_then(|b| specs.get(b.body)) {
+            let a = &specs[q.a.body];
+            if a.formulation != b.formulation {
+                let name = |s: &BodySpec| match s.formulation.thickness() {
+                    Some(t) => format!("'{}' is plane_stress (thickness {t})", s.name),
+                    None => format!("'{}' is {}", s.name, s.formulation.name()),
+                };
+                return Err(Error::Pair { pair: i, reason: format!("the bodies' formulations differ: {} and {}", name(a), name(b)) });
+            }
+        }
     }
     Ok(contact)
 }
