@@ -99,18 +99,37 @@ class Material:
 class Body:
     """A deformable body: mesh, material, boundary conditions.
 
+    ``formulation`` is "plane_strain" (default, per unit thickness),
+    "plane_stress" (needs ``thickness``, mm; forces are totals over it) or
+    "axisymmetric" (x = r >= 0, y = z; forces and heat flows are totals over
+    the circumference, 2*pi*r). ``t_ref`` is the stress-free temperature
+    (degC): stresses follow theta - t_ref.
+
     Every load value is ``constant + ramped * lambda`` where lambda is the
     load factor k/N of increment k; ``ramp=True`` puts ``value`` in the ramped
     part, ``ramp=False`` in the constant part.
     """
 
-    def __init__(self, name: str, mesh: Mesh, material: Material, gauss: int | None = None) -> None: ...
+    def __init__(
+        self, name: str, mesh: Mesh, material: Material, gauss: int | None = None, *,
+        formulation: Literal["plane_strain", "plane_stress", "axisymmetric"] = "plane_strain",
+        thickness: float | None = None,
+        t_ref: float = 0.0,
+    ) -> None: ...
     @property
     def name(self) -> str: ...
     @property
     def mesh(self) -> Mesh: ...
     @property
     def material(self) -> Material: ...
+    @property
+    def formulation(self) -> Literal["plane_strain", "plane_stress", "axisymmetric"]: ...
+    @property
+    def thickness(self) -> float | None:
+        """Plane-stress thickness (mm); None for the other formulations."""
+    @property
+    def t_ref(self) -> float:
+        """Stress-free (reference) temperature, degC."""
     @property
     def revision(self) -> int:
         """Number of changes made to the body since it was created."""
@@ -128,8 +147,9 @@ class Body:
         """Declare the rigid-body motions the supports leave free (eq 1, 45-49)."""
     def solve(self, load_factor: float = 1.0) -> dict[str, Any]:
         """Plain thermo-elastic solve without contact.
-        Returns u (n,2), T (n,), stress (n,4) [sxx, syy, sxy, szz], flux (n,2),
-        reaction (2,), timings (dict)."""
+        Returns u (n,2), T (n,), stress (n,4) [sxx, syy, sxy, s_out], flux (n,2),
+        reaction (2,), timings (dict). s_out is szz (plane strain), 0 (plane
+        stress) or the hoop stress s_tt (axisymmetric)."""
     def stiffness_csc(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], int]:
         """Constrained K_uu (free DOFs) as CSC (indptr, indices, data, n), full symmetric."""
 

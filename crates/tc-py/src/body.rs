@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use tc_core::body::{Bc, Body as CoreBody, BodySpec, Load};
-use tc_core::RigidMode;
+use tc_core::{Formulation, RigidMode};
 
 use crate::convert;
 use crate::errors::{guarded, input, to_py, InputError};
@@ -19,6 +19,12 @@ fn input_err(s: String) -> PyErr {
 }
 
 /// A deformable body: mesh, material, boundary conditions.
+///
+/// ``formulation`` is "plane_strain" (default, per unit thickness),
+/// "plane_stress" (needs ``thickness``, mm; forces are totals over it) or
+/// "axisymmetric" (x = r >= 0, y = z; forces and heat flows are totals over
+/// the circumference, 2*pi*r). ``t_ref`` is the stress-free temperature
+/// (degC): stresses follow theta - t_ref.
 ///
 /// Every load value is ``constant + ramped * lambda`` where lambda is the
 /// load factor k/N of increment k; ``ramp=True`` puts ``value`` in the ramped
@@ -64,10 +70,21 @@ impl Body {
 #[pymethods]
 impl Body {
     #[new]
-    #[pyo3(signature = (name, mesh, material, gauss=None))]
-    fn new(name: &str, mesh: &Mesh, material: &Material, gauss: Option<usize>) -> PyResult<Self> {
+    #[pyo3(signature = (name, mesh, material, gauss=None, *, formulation="plane_strain", thickness=None, t_ref=0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        name: &str,
+        mesh: &Mesh,
+        material: &Material,
+        gauss: Option<usize>,
+        formulation: &str,
+        thickness: Option<f64>,
+        t_ref: f64,
+    ) -> PyResult<Self> {
         let mut spec = BodySpec::new(name, mesh.inner.clone(), material.inner);
         spec.gauss = gauss;
+        spec.formulation = Formulation::parse(name, formulation, thickness).map_err(to_py)?;
+        spec.t_ref = t_ref;
         spec.validate().map_err(to_py)?;
         Ok(Body { spec, revision: 0 })
     }
@@ -82,6 +99,21 @@ impl Body {
     #[getter]
     fn material(&self) -> Material {
         Material { inner: self.spec.material }
+    }
+    /// "plane_strain", "plane_stress" or "axisymmetric".
+    #[getter]
+    fn formulation(&self) -> &'static str {
+        self.spec.formulation.name()
+    }
+    /// Plane-stress thickness (mm); None for the other formulations.
+    #[getter]
+    fn thickness(&self) -> Option<f64> {
+        self.spec.formulation.thickness()
+    }
+    /// Stress-free (reference) temperature, degC.
+    #[getter]
+    fn t_ref(&self) -> f64 {
+        self.spec.t_ref
     }
     /// Prescribed displacement ``value`` (mm) of component ``dof`` on a boundary's nodes.
     #[pyo3(signature = (boundary, dof, value=0.0, ramp=false))]
@@ -150,8 +182,9 @@ impl Body {
     }
 
     /// Plain thermo-elastic solve without contact at ``load_factor``.
-    /// Returns u (n,2), T (n,), stress (n,4) [sxx, syy, sxy, szz], flux (n,2),
-    /// reaction (2,), timings (dict of seconds).
+    /// Returns u (n,2), T (n,), stress (n,4) [sxx, syy, sxy, s_out], flux (n,2),
+    /// reaction (2,), timings (dict of seconds). s_out is szz (plane strain),
+    /// 0 (plane stress) or the hoop stress s_tt (axisymmetric).
     #[pyo3(signature = (load_factor=1.0))]
     fn solve<'py>(&self, py: Python<'py>, load_factor: f64) -> PyResult<Bound<'py, PyDict>> {
         let spec = self.spec.clone();
