@@ -55,7 +55,7 @@ impl NodalLoads {
                 }
                 Bc::Traction { boundary, tx, ty } => {
                     for ed in mesh.boundary(name, boundary)?.chunks(k) {
-                        let (_, fe) = edge_mass(&edge_x(ed));
+                        let (_, fe) = edge_mass(&edge_x(ed), &spec.formulation);
                         for (a, &v) in ed.iter().enumerate() {
                             for (c, l) in [tx, ty].iter().enumerate() {
                                 for &(ch, val) in l.terms() {
@@ -70,7 +70,7 @@ impl NodalLoads {
                     let nodes = mesh.boundary_nodes(name, boundary)?;
                     for ed in mesh.boundary(name, boundary)?.chunks(k) {
                         let x = edge_x(ed);
-                        // ∫ N_a (−p n) ds with n ds = s·(dy, −dx) dξ; s orients it outward
+                        // ∫ N_a (−p n) w ds with n ds = s·(dy, −dx) dξ; s orients it outward
                         let sgn = orient(&x, &nodes, &normals, ed);
                         for &(xi, w) in gauss_1d(3) {
                             let (nsh, dn) = edge_shape(k, xi);
@@ -79,6 +79,8 @@ impl NodalLoads {
                                 dx += dn[a] * x[a][0];
                                 dy += dn[a] * x[a][1];
                             }
+                            // the formulation's weight: 1, t or 2πr
+                            let w = w * spec.formulation.weight((0..k).map(|a| nsh[a] * x[a][0]).sum());
                             for (a, &v) in ed.iter().enumerate() {
                                 for &(ch, val) in p.terms() {
                                     out.f[ch][2 * v] -= val * nsh[a] * sgn * dy * w;
@@ -90,7 +92,7 @@ impl NodalLoads {
                 }
                 Bc::HeatFlux { boundary, q } => {
                     for ed in mesh.boundary(name, boundary)?.chunks(k) {
-                        let (_, fe) = edge_mass(&edge_x(ed));
+                        let (_, fe) = edge_mass(&edge_x(ed), &spec.formulation);
                         for (a, &v) in ed.iter().enumerate() {
                             for &(ch, val) in q.terms() {
                                 out.q[ch][v] += fe[a] * val;
@@ -100,7 +102,7 @@ impl NodalLoads {
                 }
                 Bc::Convection { boundary, h, t_inf } => {
                     for ed in mesh.boundary(name, boundary)?.chunks(k) {
-                        let (me, fe) = edge_mass(&edge_x(ed));
+                        let (me, fe) = edge_mass(&edge_x(ed), &spec.formulation);
                         for (a, &v) in ed.iter().enumerate() {
                             for &(ch, val) in t_inf.terms() {
                                 out.q[ch][v] += h * fe[a] * val;

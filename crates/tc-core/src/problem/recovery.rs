@@ -5,10 +5,12 @@
 //! consistent edge matrix of body 1's contact edges,
 //!
 //! ```text
-//!   M_Γ p = P,   M_Γ = ∫ N Nᵀ ds
+//!   M_Γ p = P,   M_Γ = ∫ N Nᵀ w ds
 //! ```
 //!
-//! (lumping would give the 1:4:1 oscillation of quadratic edges).
+//! with w the body's formulation weight (1, t or 2πr: p is per unit area
+//! when P is a total over the thickness or the circumference); lumping would
+//! give the 1:4:1 oscillation of quadratic edges.
 
 use std::collections::HashSet;
 
@@ -177,7 +179,8 @@ pub(super) fn traction_recovery(bodies: &[Body], pairs: &[Pair]) -> Result<(Vec<
                     }
                 }
                 let x: Vec<[f64; 2]> = ed.iter().map(|&v| mesh.coords()[v]).collect();
-                let (me, fe) = edge_mass(&x);
+                // weighted like the formulation (t, 2πr): areas in mm² except plane strain (mm)
+                let (me, fe) = edge_mass(&x, &bodies[kb].spec.formulation);
                 for (a, &v) in ed.iter().enumerate() {
                     let i = pair_of[v].expect("paired");
                     areas[i] = if areas[i].is_nan() { fe[a] } else { areas[i] + fe[a] };

@@ -139,6 +139,21 @@ fn contact_nodes(specs: &[BodySpec], pairs: &[Pair]) -> Result<ContactNodes> {
             role.insert(s, if k == 0 { Role::Slave } else { Role::Partner });
             contact.insert(s);
         }
+        // a pair's force is per unit depth, a total over a thickness or over a circumference: both sides must agree
+        let partner_body = match &q.partner {
+            Partner::Nodes(v) => v.first().and_then(|(r, _)| specs.get(r.body)),
+            Partner::Rigid { .. } => None,
+        };
+        if let Some(b) = partner_body {
+            let a = &specs[q.a.body];
+            if a.formulation != b.formulation {
+                let name = |s: &BodySpec| match s.formulation.thickness() {
+                    Some(t) => format!("'{}' is plane_stress (thickness {t})", s.name),
+                    None => format!("'{}' is {}", s.name, s.formulation.name()),
+                };
+                return Err(Error::Pair { pair: i, reason: format!("the bodies' formulations differ: {} and {}", name(a), name(b)) });
+            }
+        }
     }
     Ok(contact)
 }
