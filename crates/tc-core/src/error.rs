@@ -34,6 +34,10 @@ pub enum Error {
     Factorization { body: String, matrix: &'static str, detail: String },
     /// A contact pair is invalid.
     Pair { pair: usize, reason: String },
+    /// The dual mortar stencils of a pair set (`contact::mortar`) cannot be
+    /// computed; `pair_set` names the slave and master boundaries, `node` the
+    /// slave node concerned, if any.
+    Mortar { pair_set: String, node: Option<usize>, reason: String },
     /// The dense condensed matrices would exceed the memory limit.
     MemoryLimit { needed_mb: f64, limit_mb: f64 },
     /// The LCP of an increment failed.
@@ -94,6 +98,10 @@ impl fmt::Display for Error {
                 write!(f, "body '{body}': Cholesky factorisation of {matrix} failed: {detail}")
             }
             Error::Pair { pair, reason } => write!(f, "contact pair {pair}: {reason}"),
+            Error::Mortar { pair_set, node, reason } => match node {
+                Some(n) => write!(f, "mortar {pair_set}: slave node {n}: {reason}"),
+                None => write!(f, "mortar {pair_set}: {reason}"),
+            },
             Error::MemoryLimit { needed_mb, limit_mb } => {
                 write!(f, "the dense condensed matrices need {needed_mb:.1} MB, above the memory limit of {limit_mb:.1} MB")
             }

@@ -52,7 +52,7 @@ pub fn to_py(e: Error) -> PyErr {
         Error::Mesh { .. } | Error::BadElement { .. } => MeshError::new_err(msg),
         Error::UnknownBoundary { .. } | Error::FreeTemperature { .. } => BoundaryError::new_err(msg),
         Error::FreeRigidModes { .. } | Error::ConstrainedRigidMode { .. } => RigidBodyError::new_err(msg),
-        Error::Pair { .. } => ContactError::new_err(msg),
+        Error::Pair { .. } | Error::Mortar { .. } => ContactError::new_err(msg),
         Error::MemoryLimit { .. } => MemoryLimitError::new_err(msg),
         Error::NonFinite { .. } | Error::Input { .. } | Error::Option { .. } => InputError::new_err(msg),
         Error::Factorization { .. } => FactorizationError::new_err(msg),
