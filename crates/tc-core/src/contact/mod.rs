@@ -17,6 +17,7 @@
 
 pub mod layout;
 pub mod lcp_form;
+pub mod mortar;
 pub mod operators;
 pub mod pair;
 pub mod state;
