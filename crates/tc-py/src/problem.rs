@@ -213,6 +213,57 @@ impl Problem {
         Ok(())
     }
 
+    /// Pairs of a non-matching interface by dual mortar (docs: formulation §8):
+    /// one pair per slave node of ``slave_boundary`` whose support the master
+    /// boundary covers, its partner the master nodes with their mortar weights.
+    /// ``normal``: a constant normal (default: the slave boundary's nodal
+    /// normals); ``search_distance``: the largest normal distance to the master
+    /// (mm). Returns a report: ``pairs`` (added), ``uncovered`` and ``partial``
+    /// (slave nodes left out), ``max_distance`` (mm).
+    #[pyo3(signature = (slave, slave_boundary, master, master_boundary, *, normal=None, search_distance=None, thermal=None, gap_change=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_mortar<'py>(
+        &self,
+        py: Python<'py>,
+        slave: usize,
+        slave_boundary: &str,
+        master: usize,
+        master_boundary: &str,
+        normal: Option<[f64; 2]>,
+        search_distance: Option<f64>,
+        thermal: Option<&Bound<'py, PyDict>>,
+        gap_change: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let law = crate::thermal::law(thermal)?;
+        let gap_load = gap_change.map(|g| convert::load(g, "gap_change", contact_err)).transpose()?.unwrap_or_default();
+        let (specs, _) = self.snapshot(py);
+        for (what, b) in [("slave", slave), ("master", master)] {
+            if b >= specs.len() {
+                return Err(contact_err(format!("add_mortar: {what} body index {b} out of range ({} bodies)", specs.len())));
+            }
+        }
+        if slave == master {
+            return Err(contact_err("add_mortar: the slave and the master are the same body".into()));
+        }
+        let (sb, mb) = (slave_boundary.to_string(), master_boundary.to_string());
+        let (mut pairs, st) = guarded(py, move || {
+            tc_core::contact::mortar_pairs::mortar_pairs(&specs, slave, &sb, master, &mb, normal, search_distance, &law)
+        })?;
+        pairs.iter_mut().for_each(|p| p.gap_load = gap_load.clone());
+        let d = PyDict::new(py);
+        d.set_item("pairs", pairs.len())?;
+        d.set_item("uncovered", st.uncovered.clone())?;
+        d.set_item("partial", st.partial.clone())?;
+        d.set_item("max_distance", st.max_distance)?;
+        d.set_item("search_distance", st.search_distance)?;
+        py.detach(|| {
+            let mut s = self.lock();
+            s.pairs.extend(pairs);
+            s.built = None;
+        });
+        Ok(d)
+    }
+
     /// Number of contact pairs.
     #[getter]
     fn n_pairs(&self, py: Python<'_>) -> usize {

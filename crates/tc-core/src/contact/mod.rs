@@ -18,6 +18,7 @@
 pub mod layout;
 pub mod lcp_form;
 pub mod mortar;
+pub mod mortar_pairs;
 pub mod operators;
 pub mod pair;
 pub mod state;

@@ -115,7 +115,6 @@ fn contact_nodes(specs: &[BodySpec], pairs: &[Pair]) -> Result<ContactNodes> {
             }
         }
         q.thermal.check(&format!("contact pair {i}: thermal law")).map_err(|reason| Error::Pair { pair: i, reason })?;
-        let node_to_node = matches!(&q.partner, Partner::Nodes(v) if v.len() == 1);
         for (k, (s, _)) in q.sides().enumerate() {
             let Some(spec) = specs.get(s.body) else {
                 return Err(Error::Pair { pair: i, reason: format!("body index {} out of range", s.body) });
@@ -126,11 +125,11 @@ fn contact_nodes(specs: &[BodySpec], pairs: &[Pair]) -> Result<ContactNodes> {
             if k > 0 && s.body == q.a.body {
                 return Err(Error::Pair { pair: i, reason: "both sides on the same body".into() });
             }
-            // a slave node belongs to one pair, and so does a node-to-node partner;
-            // mortar partners are shared by the slave nodes around them
+            // a slave node belongs to one pair and is nobody's partner; partner nodes
+            // may be shared (mortar stencils, a coarse side against a fine one)
             let taken = match role.get(&s) {
                 Some(Role::Slave) => true,
-                Some(Role::Partner) => k == 0 || node_to_node,
+                Some(Role::Partner) => k == 0,
                 None => false,
             };
             if taken {
