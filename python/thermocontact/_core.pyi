@@ -197,6 +197,15 @@ class Problem:
         Loads over a history are a number or ``[[channel, value], ...]``: ``rigid_motion``
         ``{"ux", "uy", "rotation", "center"}`` moves a rigid obstacle; ``gap_change`` is
         added to every gap (e.g. an interference ramped over a step)."""
+    def add_mortar(
+        self, slave: int, slave_boundary: str, master: int, master_boundary: str, *,
+        normal: Sequence[float] | None = None, search_distance: float | None = None,
+        thermal: dict[str, Any] | None = None,
+        gap_change: float | Sequence[Sequence[float]] | None = None,
+    ) -> dict[str, Any]:
+        """Pairs of a non-matching interface by dual mortar: one pair per covered slave
+        node of ``slave_boundary``, its partner the master nodes with their weights.
+        Returns {pairs, uncovered, partial, max_distance, search_distance}."""
     @property
     def n_pairs(self) -> int: ...
     @property
