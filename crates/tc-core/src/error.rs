@@ -53,6 +53,8 @@ pub enum Error {
     StatusOscillation { increment: usize, iterations: usize, pairs: Vec<usize> },
     /// The penalty method's Newton (active-set) iteration did not converge.
     NewtonDivergence { increment: usize, iterations: usize, detail: String },
+    /// The active-set method's sets did not settle.
+    ActiveSet { increment: usize, iterations: usize, detail: String },
     /// The outer iteration on pressure- or gap-dependent conductances did not converge.
     ConductanceIteration { increment: usize, iterations: usize, change: f64 },
     /// The penalty method's penetration exceeds the admissible one.
@@ -140,6 +142,9 @@ impl fmt::Display for Error {
             ),
             Error::NewtonDivergence { increment, iterations, detail } => {
                 write!(f, "increment {increment}: penalty method: Newton did not converge in {iterations} iterations: {detail}")
+            }
+            Error::ActiveSet { increment, iterations, detail } => {
+                write!(f, "increment {increment}: active-set method: no converged active set after {iterations} iterations: {detail}")
             }
             Error::ConductanceIteration { increment, iterations, change } => write!(
                 f,

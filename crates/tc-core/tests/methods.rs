@@ -76,3 +76,29 @@ fn soft_penalty_penetration_is_reported_and_bounded() {
     let (a, b) = (stiff.increments.last().unwrap(), lemke.increments.last().unwrap());
     assert!(a.contact.status.iter().zip(&b.contact.status).all(|(x, y)| x == y || *y == Status::Stick));
 }
+
+#[test]
+fn the_active_set_method_agrees_with_lemke() {
+    for (pb, mu) in [(common::example1(10.0, 8, 7, ElementKind::Q8), 0.3), (common::example2(), 0.0)] {
+        let a = pb.solve(mu, 10, &opts(Method::ActiveSet)).unwrap();
+        let b = pb.solve(mu, 10, &opts(Method::Lemke)).unwrap();
+        for (x, y) in a.increments.iter().zip(&b.increments) {
+            assert_eq!(x.contact.status, y.contact.status);
+            let scale = y.contact.normal_force.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            for i in 0..x.contact.normal_force.len() {
+                assert!((x.contact.normal_force[i] - y.contact.normal_force[i]).abs() <= 1e-8 * scale);
+                assert!((x.contact.tangential_force[i] - y.contact.tangential_force[i]).abs() <= 1e-8 * scale);
+            }
+        }
+    }
+    // at Example 2's first contact with friction the closing edge pair's heat reopens
+    // it and back (a thermo-elastic feedback): the sets cycle, and it says so
+    match common::example2().solve(0.3, 10, &opts(Method::ActiveSet)) {
+        Err(Error::ActiveSet { increment: 8, .. }) => {}
+        other => panic!("{:?}", other.map(|_| ())),
+    }
+    // beyond Lemke's reach: Example 1 at mu = 2 in one increment sticks everywhere
+    let e1 = common::example1(10.0, 8, 7, ElementKind::Q8);
+    let s = e1.solve(2.0, 1, &opts(Method::ActiveSet)).unwrap();
+    assert!(s.increments[0].contact.status.iter().all(|x| *x == Status::Stick));
+}

@@ -5,6 +5,7 @@
 //! (from a [`Formulation`]) and then called once per increment; whatever it
 //! carries between increments (an LCP basis, say) stays inside it.
 
+pub mod active_set;
 pub mod conductance;
 pub mod lemke;
 pub mod mechanical;

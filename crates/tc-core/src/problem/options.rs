@@ -18,16 +18,19 @@ pub enum Method {
     /// Penalty normal and tangential stiffness, regularised Coulomb friction,
     /// thermal conductance switched by the status; semi-smooth Newton.
     Penalty,
+    /// Exact primal–dual active sets (semi-smooth Newton on the complementarity conditions).
+    ActiveSet,
 }
 
 impl Method {
-    pub const ALL: [Method; 3] = [Method::Lemke, Method::Staggered, Method::Penalty];
+    pub const ALL: [Method; 4] = [Method::Lemke, Method::Staggered, Method::Penalty, Method::ActiveSet];
 
     pub fn name(self) -> &'static str {
         match self {
             Method::Lemke => "lemke",
             Method::Staggered => "staggered",
             Method::Penalty => "penalty",
+            Method::ActiveSet => "active_set",
         }
     }
 
@@ -35,7 +38,7 @@ impl Method {
         Method::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| Error::Option {
             key: "method",
             value: format!("'{s}'"),
-            expected: "lemke, staggered or penalty",
+            expected: "lemke, staggered, penalty or active_set",
         })
     }
 }

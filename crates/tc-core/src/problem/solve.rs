@@ -15,6 +15,7 @@ use crate::body::Fields;
 use crate::contact::{lcp_rhs, load_terms, ContactState, Formulation};
 use crate::error::{Error, Result};
 use crate::load::History;
+use crate::methods::active_set::ActiveSet;
 use crate::methods::conductance::ConductanceIteration;
 use crate::methods::lemke::Lemke;
 use crate::methods::penalty::Penalty;
@@ -102,6 +103,14 @@ impl Problem {
                 })
             }
             Method::Penalty => Box::new(Penalty::new(&form, &opt.penalty, opt.max_iterations)),
+            Method::ActiveSet if form.nonlinear_thermal() => {
+                return Err(Error::Input {
+                    what: "the active-set method supports perfect and constant-conductance thermal contact only; \
+                           use lemke or staggered for pressure- or gap-dependent conductances"
+                        .into(),
+                })
+            }
+            Method::ActiveSet => Box::new(ActiveSet::new(&form, opt.max_iterations)),
         };
         timings.lcp_build += t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
