@@ -95,9 +95,11 @@ def test_good_scene_loads():
     assert s.contact.friction.labels == ("0.0", "0.1")
     assert s.body("plate").traction[0].ty == 0.0
     assert s.body("plate").traction[1].pressure == 2.0
+    # ramp = true is every load's default (ABAQUS's static step), docs/scene_format.md
     assert s.body("plate").temperature[0].ramp is True
-    assert s.body("plate").displacement[0].ramp is False
-    assert s.body("plate").convection[0].ramp is False
+    assert s.body("plate").displacement[0].ramp is True
+    assert s.body("plate").convection[0].ramp is True
+    assert s.rigid["upper"].temperature_ramp is True
     assert s.solver.options() == {"method": "lemke", "warm_start": True, "pairing": True, "max_pivots": 1000,
                                   "max_restarts": 5, "verify_tol": 1e-8}
     assert s.solver.memory_limit_mb == 512.0  # a Problem constructor argument

@@ -22,7 +22,9 @@ import numpy as np
 
 from . import _core
 from .errors import SceneError
-from .scene import BodySpec, FileMesh, MaterialSpec, PairSpec, RigidCylinder, RigidPlane, Scene
+from .history import LoadPlan, plan as load_plan
+from .scene import (BodySpec, FileMesh, GapTable, MaterialSpec, PairSpec, RigidCylinder, RigidPlane,
+                    Scene)
 
 __all__ = ["BuiltProblem", "PairSet", "build_problem", "make_mesh", "make_body", "edge_normals",
            "boundary_normal", "match_nodes", "assembly_mb", "check_memory", "Built", "build"]
@@ -53,17 +55,32 @@ class PairSet:
 
 @dataclass(eq=False)
 class BuiltProblem:
-    """A core Problem ready for ``setup``/``solve``, with the scene, the core bodies
-    and the pair sets that went into it."""
+    """A core Problem ready for ``setup``/``solve``, with the scene, the core bodies,
+    the pair sets and the load plan (channels and history) that went into it.
+
+    Solve a friction case ``mu`` as
+    ``problem.solve(mu, built.increments, scene.solver.options(), history=built.history)``."""
 
     scene: Scene
     problem: "_core.Problem"
     bodies: list["_core.Body"]
     pairs: list[PairSet]
+    plan: LoadPlan | None = None
 
     @property
     def n_pairs(self) -> int:
         return sum(len(p.nodes1) for p in self.pairs)
+
+    @property
+    def increments(self) -> int:
+        """The total number of increments over all steps."""
+        return self.plan.increments if self.plan is not None else self.scene.load.increments
+
+    @property
+    def history(self) -> dict[str, np.ndarray]:
+        """The ``history=`` of ``Problem.solve`` (time, step, amplitudes of every channel)."""
+        lp = self.plan if self.plan is not None else load_plan(self.scene)
+        return lp.history()
 
     def summary(self) -> str:
         """One paragraph: bodies, nodes, elements, pairs, friction cases, increments."""
@@ -89,8 +106,12 @@ class BuiltProblem:
         else:
             s += ", no contact pairs"
         fr = sc.contact.friction
-        return (s + f"; mu = {', '.join(fr.labels)}; "
-                f"{count(sc.load.increments, 'load increment', 'load increments')}.")
+        s += f"; mu = {', '.join(fr.labels)}; {count(sc.load.increments, 'load increment', 'load increments')}"
+        if sc.load.steps:
+            s += (f" in {count(len(sc.load.steps), 'step', 'steps')} ["
+                  + "; ".join(f"{st.name}: {st.increments} over time {st.time:g}"
+                              for st in sc.load.steps) + "]")
+        return s + "."
 
 
 # --------------------------------------------------------------------------
@@ -103,26 +124,24 @@ def make_mesh(spec) -> "_core.Mesh":
                                 spec.grading_x, spec.grading_y, spec.element)
 
 
-def make_body(spec: BodySpec, materials: dict[str, MaterialSpec]) -> "_core.Body":
-    """A core Body with every boundary condition of ``spec`` applied."""
+def make_body(spec: BodySpec, materials: dict[str, MaterialSpec],
+              calls: list[tuple[str, tuple, dict]] | None = None) -> "_core.Body":
+    """A core Body with every boundary condition of ``spec`` applied: ``calls``, the
+    body's entry of :attr:`LoadPlan.body_calls <thermocontact.history.LoadPlan>`
+    (None: the body's loads in a single step, without named amplitudes)."""
     m = materials[spec.material]
     body = _core.Body(spec.name, make_mesh(spec.mesh), _core.Material(m.E, m.nu, m.k, m.alpha),
                       spec.gauss)
-    for d in spec.displacement:
-        for dof, val in (("x", d.x), ("y", d.y)):
-            if val is not None:
-                body.fix(d.boundary, dof, val, d.ramp)
-    for t in spec.temperature:
-        body.temperature(t.boundary, t.value, t.ramp)
-    for t in spec.traction:
-        if t.pressure is not None:
-            body.pressure(t.boundary, t.pressure, t.ramp)
-        else:
-            body.traction(t.boundary, t.tx, t.ty, t.ramp)
-    for q in spec.heat_flux:
-        body.heat_flux(q.boundary, q.q, q.ramp)
-    for c in spec.convection:
-        body.convection(c.boundary, c.h, c.t_inf, c.ramp)
+    if calls is None:
+        from types import SimpleNamespace
+
+        from .scene import LoadSpec
+
+        one = SimpleNamespace(source="<body>", load=LoadSpec(), bodies=(spec,), rigid={},
+                              contact=SimpleNamespace(pairs=()))
+        calls = load_plan(one).body_calls[spec.name]
+    for method, args, kwargs in calls:
+        getattr(body, method)(*args, **kwargs)
     if spec.free_modes:
         body.free_modes(list(spec.free_modes))
     return body
@@ -244,7 +263,8 @@ def build_problem(scene: Scene, *,
     Raises MemoryLimitError (before allocating) when a body's assembly would
     exceed the memory limit; the core checks the condensed matrices at setup."""
     check_memory(scene)
-    bodies = [make_body(b, scene.materials) for b in scene.bodies]
+    lp = load_plan(scene)
+    bodies = [make_body(b, scene.materials, lp.body_calls[b.name]) for b in scene.bodies]
     if prepare is not None:
         prepare(bodies)
     lim = scene.solver.memory_limit_mb
@@ -252,14 +272,19 @@ def build_problem(scene: Scene, *,
     pairs = []
     for i, ps in enumerate(scene.contact.pairs):
         pair = _pair_set(scene, bodies, ps, f"contact.pairs[{i}]")
-        kw = {}
+        kw: dict = {}
         if pair.rigid is not None:
-            rb = scene.rigid[pair.rigid]
-            kw = dict(rigid_temperature=rb.temperature, rigid_temperature_ramp=rb.temperature_ramp)
+            kw["rigid_temperature"] = lp.rigid_temperature[pair.rigid]
+            if lp.rigid_motion[pair.rigid] is not None:
+                kw["rigid_motion"] = lp.rigid_motion[pair.rigid]
+        if ps.thermal.law != "perfect":
+            kw["thermal"] = ps.thermal.core()
+        if lp.gap_change[i] is not None:
+            kw["gap_change"] = lp.gap_change[i]
         problem.add_pairs(pair.body1, pair.nodes1, pair.body2, pair.nodes2,
                           pair.normals, pair.gaps, **kw)
         pairs.append(pair)
-    return BuiltProblem(scene, problem, bodies, pairs)
+    return BuiltProblem(scene, problem, bodies, pairs, lp)
 
 
 #: the same under their shorter names, which scripts import
@@ -313,8 +338,60 @@ def _pair_set(scene: Scene, bodies: list, ps: PairSpec, path: str) -> PairSet:
 
     if ps.gap is not None:
         gaps = np.full(p, ps.gap)
+    elif ps.gap_table is not None:
+        gaps = _gap_table(m1, ps.boundary1, nodes1, ps.gap_table, scene.source, f"{path}.gap")
     return PairSet(label, i1, body2, rigid, nodes1, nodes2, normals,
                    np.ascontiguousarray(gaps, dtype=float))
+
+
+def _gap_table(mesh: "_core.Mesh", boundary: str, nodes: np.ndarray, table: GapTable,
+               source: str, path: str) -> np.ndarray:
+    """The gap of every node of ``nodes`` (boundary1's, in order) from a gap table."""
+    key = f"{path}.{table.coordinate}"
+    if table.coordinate == "node":
+        ids = np.asarray(table.at, dtype=np.int64)
+        missing = np.setdiff1d(nodes, ids)
+        extra = np.setdiff1d(ids, nodes)
+        if len(extra):
+            raise SceneError(source, key, f"nodes not on boundary '{boundary}': "
+                                          f"{', '.join(map(str, extra[:10]))} (node ids 0-based)")
+        if len(missing):
+            raise SceneError(source, key, f"every node of boundary '{boundary}' needs a gap; missing: "
+                                          f"{', '.join(map(str, missing[:10]))}"
+                                          + (f", ... ({len(missing) - 10} more)" if len(missing) > 10 else "")
+                                          + " (node ids 0-based)")
+        value = dict(zip(ids.tolist(), table.value))
+        return np.array([value[int(n)] for n in nodes], dtype=float)
+    X = mesh.coords[nodes]
+    if table.coordinate == "s":
+        coord = _arc_length(mesh, boundary, nodes, source, key)
+    else:
+        coord = X[:, 0 if table.coordinate == "x" else 1]
+    at = np.asarray(table.at)
+    tol = 1e-9 * max(_size(mesh.coords), 1.0)
+    if coord.min() < at[0] - tol or coord.max() > at[-1] + tol:
+        raise SceneError(source, key, f"the table covers [{at[0]:g}, {at[-1]:g}] but boundary "
+                                      f"'{boundary}' spans [{coord.min():g}, {coord.max():g}]: "
+                                      "the gap must be given along all of it")
+    return np.interp(coord, at, np.asarray(table.value))
+
+
+def _arc_length(mesh: "_core.Mesh", boundary: str, nodes: np.ndarray, source: str,
+                key: str) -> np.ndarray:
+    """Arc length (mm) of each node along the chain of boundary nodes, from the end
+    of smallest x (then smallest y)."""
+    E = mesh.boundary_edges(boundary)
+    adjacent = {frozenset((int(a), int(b))) for e in E for a, b in zip(e[:-1], e[1:])}
+    if any(frozenset((int(a), int(b))) not in adjacent for a, b in zip(nodes[:-1], nodes[1:])):
+        raise SceneError(source, key, f"boundary '{boundary}' is not one chain of edges: the arc "
+                                      "length s is not defined (give the gap over x, y or node)")
+    X = mesh.coords[nodes]
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(X, axis=0).T))])
+    (x0, y0), (x1, y1) = X[0], X[-1]
+    tol = 1e-9 * max(_size(mesh.coords), 1.0)
+    if x1 < x0 - tol or (abs(x1 - x0) <= tol and y1 < y0):
+        s = s[-1] - s
+    return s
 
 
 def _cylinder(rb: RigidCylinder, X1: np.ndarray, n1: np.ndarray, straight: bool,

@@ -8,8 +8,9 @@
 * P >= 0; Coulomb |S_T| <= mu P; slipping pairs at |S_T| = mu P, their friction
   force against their slip; sticking pairs without slip;
 * open pairs: P = Q = 0 exactly, S_T = 0, gap >= 0; closed pairs: gap = 0;
-* T1 = T2 at closed pairs that conduct (body-body, or a rigid body with a
-  temperature) when the problem is thermal;
+* T1 = T2 at closed pairs that conduct perfectly (body-body, or a rigid body
+  with a temperature, under the default thermal law 'perfect') when the problem
+  is thermal;
 * every body in equilibrium: support reactions + external loads + contact
   forces = 0 in x and y, and the artificial supports of free rigid-body modes
   unloaded.
@@ -28,6 +29,7 @@ from typing import Sequence
 import numpy as np
 
 from .build import BuiltProblem
+from .history import plan
 from .results import Results
 from .scene import Scene
 
@@ -69,20 +71,40 @@ def pair_tangents(normals: np.ndarray) -> np.ndarray:
     return t
 
 
-def external_force(scene: Scene, body: str, lam: float) -> np.ndarray:
+def external_force(scene: Scene, body: str, lam: float,
+                   amps: np.ndarray | None = None, terms: dict | None = None) -> np.ndarray:
     """Resultant (x, y) in N/mm of the tractions and pressures on a rectangle body at
-    load factor ``lam``."""
+    load factor ``lam`` of a single step, or at the channel amplitudes ``amps`` (a
+    row of the history's amplitudes, :mod:`thermocontact.history`); ``terms``: the
+    scene's ``plan(scene).terms`` if already at hand."""
     spec = scene.body(body)
     m = spec.mesh
+    if amps is None:
+        amps = np.array([1.0, lam])
+    if terms is None:
+        terms = plan(scene).terms if spec.traction else {}
+
+    def at(key: str) -> float:
+        return sum(v * (amps[c] if c < len(amps) else 0.0) for c, v in terms[key])
+
     f = np.zeros(2)
-    for t in spec.traction:
+    for i, t in enumerate(spec.traction):
+        key = f"bodies.{body}.traction[{i}]"
         L = (m.x[1] - m.x[0]) if t.boundary in ("top", "bottom") else (m.y[1] - m.y[0])
-        s = lam if t.ramp else 1.0
         if t.pressure is not None:
-            f -= t.pressure * np.asarray(_SIDES[t.boundary]) * L * s
+            f -= at(f"{key}.pressure") * np.asarray(_SIDES[t.boundary]) * L
         else:
-            f += np.array([t.tx, t.ty]) * L * s
+            f += np.array([at(f"{key}.tx"), at(f"{key}.ty")]) * L
     return f
+
+
+def _amplitudes(r: Results, scene: Scene) -> np.ndarray:
+    """The channel amplitudes (K, C) of the increments of ``r``: the scene's history
+    when it has r's increments, else the single-step ramp at r's load factors."""
+    lp = plan(scene)
+    if lp.increments == r.increments:
+        return lp.history()["amplitudes"]
+    return np.column_stack([np.ones(r.increments), r.load_factor])
 
 
 def model_size(built: BuiltProblem) -> float:
@@ -106,9 +128,10 @@ def violations(results: Results | Sequence[Results], built: BuiltProblem, *,
     pairs = _Pairs(built, scene)
     bad: list[str] = []
     for r in rs:
+        amps = _amplitudes(r, scene)
         for k in range(r.increments):
             bad += _increment(r, k, f"mu={r.mu_label} increment {k + 1}", pairs, scene, size,
-                              tol, residual, friction_direction)
+                              tol, residual, friction_direction, amps[k])
     return bad
 
 
@@ -125,6 +148,7 @@ class _Pairs:
     whether it conducts heat."""
 
     def __init__(self, built: BuiltProblem, scene: Scene) -> None:
+        self.terms = plan(scene).terms
         ps = built.pairs
         if ps:
             self.normals = np.concatenate([p.normals for p in ps])
@@ -132,8 +156,9 @@ class _Pairs:
             self.side2 = np.concatenate([np.full(len(p.nodes1), -1 if p.body2 is None else p.body2)
                                          for p in ps])
             self.thermal = np.concatenate([
-                np.full(len(p.nodes1), p.body2 is not None or scene.rigid[p.rigid].temperature is not None)
-                for p in ps])
+                np.full(len(p.nodes1), (p.body2 is not None or scene.rigid[p.rigid].temperature is not None)
+                        and (i >= len(scene.contact.pairs) or scene.contact.pairs[i].thermal.law == "perfect"))
+                for i, p in enumerate(ps)])
         else:
             self.normals = np.zeros((0, 2))
             self.side1 = self.side2 = np.zeros(0, int)
@@ -144,18 +169,19 @@ class _Pairs:
 
 
 def _increment(r: Results, k: int, inc: str, pairs: _Pairs, scene: Scene, size: float,
-               tol: Tolerances, residual: bool, friction_direction: bool) -> list[str]:
+               tol: Tolerances, residual: bool, friction_direction: bool,
+               amps: np.ndarray) -> list[str]:
     bad = _finite(r, k, inc)
     if residual and not r.residual[k] <= tol.residual:
         bad.append(f"{inc}: LCP residual {r.residual[k]:.3e} > {tol.residual:g}")
     if r.n_pairs == 0:
         return bad
-    fscale = _force_scale(r, k, scene, size)
+    fscale = _force_scale(r, k, scene, size, amps, pairs.terms)
     bad += _contact_laws(r, k, inc, tol.force_slack * fscale, tol.length * size,
                          tol.slip * size, tol, friction_direction)
     if pairs.thermal_problem:
         bad += _thermal_continuity(r, k, inc, pairs, tol)
-    bad += _equilibrium(r, k, inc, pairs, scene, tol.force * fscale)
+    bad += _equilibrium(r, k, inc, pairs, scene, tol.force * fscale, amps)
     return bad
 
 
@@ -168,14 +194,15 @@ def _finite(r: Results, k: int, inc: str) -> list[str]:
             if not np.all(np.isfinite(a))]
 
 
-def _force_scale(r: Results, k: int, scene: Scene, size: float) -> float:
+def _force_scale(r: Results, k: int, scene: Scene, size: float, amps: np.ndarray,
+                 terms: dict) -> float:
     """The contact forces, the loads, and the internal forces E u and E alpha T L of
     every body: round-off of a zero force is relative to these."""
     fscale = max(float(np.abs(r.P[k]).sum()), float(np.abs(r.S_T[k]).sum()), 1e-300)
     for spec, b in zip(scene.bodies, r.bodies):
         m = scene.materials[spec.material]
         fscale = max(fscale, float(np.abs(b.reaction[k]).max()),
-                     float(np.abs(external_force(scene, spec.name, float(r.load_factor[k]))).max()),
+                     float(np.abs(external_force(scene, spec.name, 0.0, amps, terms)).max()),
                      m.E * float(np.abs(b.u[k]).max()),
                      m.E * abs(m.alpha) * float(np.abs(b.T[k]).max()) * size)
     return fscale
@@ -235,14 +262,14 @@ def _thermal_continuity(r: Results, k: int, inc: str, pairs: _Pairs, tol: Tolera
     return [f"{inc}: closed pairs {_first(th)} with T1 != T2 (pair {i}: {T1[i]:.9g} vs {T2[i]:.9g})"]
 
 
-def _equilibrium(r: Results, k: int, inc: str, pairs: _Pairs, scene: Scene, ftol: float) -> list[str]:
+def _equilibrium(r: Results, k: int, inc: str, pairs: _Pairs, scene: Scene, ftol: float,
+                 amps: np.ndarray) -> list[str]:
     """Reactions + external loads + contact forces = 0 for every body."""
     bad = []
     fc = -r.P[k][:, None] * pairs.normals + r.S_T[k][:, None] * pairs.tangents
-    lam = float(r.load_factor[k])
     for bi, (spec, b) in enumerate(zip(scene.bodies, r.bodies)):
         contact = fc[pairs.side1 == bi].sum(axis=0) - fc[pairs.side2 == bi].sum(axis=0)
-        fext = external_force(scene, spec.name, lam)
+        fext = external_force(scene, spec.name, 0.0, amps, pairs.terms)
         tot = b.reaction[k] + fext + contact
         if np.abs(tot).max() > ftol:
             bad.append(f"{inc}: body '{b.name}' out of equilibrium: reaction "

@@ -68,6 +68,13 @@ where thermocontact is small-strain. ``free_modes`` are left unsupported, so
 the contact alone holds those motions, as in thermocontact. ``solver.*`` and
 ``output.*`` are thermocontact's own settings and have no CalculiX meaning.
 
+A load history is not exported: more than one step, a step time other than 1,
+named amplitudes, a load's ``start`` or ``step``, rigid-body motion, an
+``interference``, a gap table and thermal contact laws other than 'perfect'
+raise :class:`CalculixExportError` naming the key. A zero displacement or
+temperature is held with the ``CONSTANT`` amplitude whatever its ramp (the same
+load, as in the core).
+
 Raised for what has no counterpart (key named in the message): a ``gauss``
 order CalculiX does not integrate with, a pair ``normal`` that differs from
 the geometry's, loads that CalculiX would replace rather than add (two
@@ -154,6 +161,7 @@ def calculix_decks(scene: Scene | str | Path, *, penalty: float = DEFAULT_PENALT
     for name, v in (("penalty", penalty), ("stick", stick), ("conductance", conductance)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be a finite number > 0, not {v!r}")
+    _check_history(sc)
     model = _Model(sc, build_problem(sc), penalty, stick, conductance)
     model.substeps = substeps
     job = _job_name(sc)
@@ -179,6 +187,55 @@ def export_command(scene_path: str | Path, calculix_dir: str | Path) -> int:
     if paths:
         print(f"run one with: cd {paths[0].parent} && ccx -i {paths[0].stem}")
     return 0
+
+
+def _check_history(sc: Scene) -> None:
+    """Rejects what the decks do not translate: a load history beyond one step of
+    time 1 with the ramp and constant presets, rigid motion, interference, gap
+    tables and thermal contact laws."""
+    def fail(key: str, what: str) -> CalculixExportError:
+        return CalculixExportError(sc.source, key, f"{what}: the CalculiX export writes one static "
+                                                   "step with RAMP and CONSTANT amplitudes only")
+
+    if len(sc.load.steps) > 1:
+        raise fail("steps", f"{len(sc.load.steps)} steps")
+    if sc.load.steps and sc.load.steps[0].time != 1.0:
+        raise fail("steps[0].time", f"a step time of {sc.load.steps[0].time:g}")
+    for b in sc.bodies:
+        for kind in ("displacement", "temperature", "traction", "heat_flux", "convection"):
+            for i, e in enumerate(getattr(b, kind)):
+                key = f"bodies.{b.name}.{kind}[{i}]"
+                if e.amplitude is not None:
+                    raise fail(f"{key}.amplitude", f"the amplitude table '{e.amplitude}'")
+                if getattr(e, "start", 0.0) != 0.0:
+                    raise fail(f"{key}.start", "a start value")
+        seen: dict[tuple, str] = {}
+        for kind, comps in (("displacement", ("x", "y")), ("temperature", ("value",))):
+            for i, e in enumerate(getattr(b, kind)):
+                for c in comps:
+                    if getattr(e, c) is None:
+                        continue
+                    key = f"bodies.{b.name}.{kind}[{i}]"
+                    if (kind, e.boundary, c) in seen:
+                        raise CalculixExportError(
+                            sc.source, key, f"a second {kind} of boundary '{e.boundary}' (also "
+                            f"{seen[(kind, e.boundary, c)]}): thermocontact adds them, CalculiX's "
+                            "*BOUNDARY replaces")
+                    seen[(kind, e.boundary, c)] = key
+    for name, rb in sc.rigid.items():
+        key = f"rigid.{name}"
+        if rb.temperature_amplitude is not None or rb.temperature_start != 0.0:
+            raise fail(f"{key}.temperature", "a rigid temperature with an amplitude table or a start")
+        if rb.motion:
+            raise fail(f"{key}.motion", "a moving rigid body")
+    for i, ps in enumerate(sc.contact.pairs):
+        key = f"contact.pairs[{i}]"
+        if ps.interference is not None:
+            raise fail(f"{key}.interference", "an interference")
+        if ps.gap_table is not None:
+            raise fail(f"{key}.gap", "a gap table")
+        if ps.thermal.law != "perfect":
+            raise fail(f"{key}.thermal", f"the thermal law '{ps.thermal.law}'")
 
 
 # --------------------------------------------------------------------------
@@ -537,9 +594,9 @@ class _Model:
             for i, d in enumerate(spec.displacement):
                 for dof, v in ((1, d.x), (2, d.y)):
                     if v is not None:
-                        bounds.append((self.nset(b, d.boundary), dof, v, self.amp(d.ramp)))
+                        bounds.append((self.nset(b, d.boundary), dof, v, self.amp(d.ramp and v != 0.0)))
             for i, t in enumerate(spec.temperature):
-                bounds.append((self.nset(b, t.boundary), 11, t.value, self.amp(t.ramp)))
+                bounds.append((self.nset(b, t.boundary), 11, t.value, self.amp(t.ramp and t.value != 0.0)))
             for i, t in enumerate(spec.traction):
                 key = f"{base}.traction[{i}]"
                 if t.pressure is not None:
@@ -564,7 +621,7 @@ class _Model:
             if "strip" in p:
                 v = p["rigid_temperature"]
                 bounds.append((f"N{p['strip']}", 11, 0.0 if v is None else v,
-                               self.amp(bool(p["rigid_ramp"]) and v is not None)))
+                               self.amp(bool(p["rigid_ramp"]) and v is not None and v != 0.0)))
         L.append("** prescribed displacements (DOF 1, 2) and temperatures (DOF 11)")
         for nset, dof, v, amp in bounds:
             L += [f"*BOUNDARY, AMPLITUDE={amp}", f"{nset}, {dof}, {dof}, {_num(v)}"]

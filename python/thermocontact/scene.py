@@ -28,17 +28,20 @@ from .keypaths import set_path
 from .meshfile import MeshData, MeshFileError, read_mesh  # noqa: F401  (re-exported)
 from .scene_model import (  # noqa: F401  (re-exported: thermocontact.scene.X keeps working)
     FREE_MODES, MAX_BUDGET, MAX_DIVISIONS, MAX_GAUSS, MAX_GRADING_RATIO, MAX_INCREMENTS, METHODS,
-    RECTANGLE_BOUNDARIES, BodySpec, ContactSpec, Convection, Displacement, FileMesh, Friction,
-    HeatFlux, LoadSpec, MaterialSpec, OutputSpec, PairSpec, RectangleMesh, RigidCylinder,
-    RigidPlane, SceneInfo, SolverSpec, Temperature, Traction, mu_label,
+    PRESETS, RECTANGLE_BOUNDARIES, AmplitudeSpec, BodySpec, ContactSpec, Convection, Displacement,
+    FileMesh, Friction, GapConductance, GapTable, HeatFlux, Interference, LoadSpec, MaterialSpec,
+    Motion, OutputSpec, PairSpec, RectangleMesh, RigidCylinder, RigidPlane, SceneInfo, SolverSpec,
+    StepSpec, Temperature, ThermalLaw, Traction, mu_label,
 )
+from .history import plan as _plan
 from .validation import read_toml, scene_fields
 
 __all__ = [
     "Scene", "SceneInfo", "MaterialSpec", "RectangleMesh", "FileMesh", "BodySpec",
     "Displacement", "Temperature", "Traction", "HeatFlux", "Convection",
-    "RigidPlane", "RigidCylinder", "PairSpec", "Friction", "ContactSpec",
-    "LoadSpec", "SolverSpec", "OutputSpec", "load_scene", "mu_label",
+    "RigidPlane", "RigidCylinder", "Motion", "PairSpec", "GapTable", "Interference",
+    "ThermalLaw", "GapConductance", "Friction", "ContactSpec",
+    "StepSpec", "AmplitudeSpec", "LoadSpec", "SolverSpec", "OutputSpec", "load_scene", "mu_label",
 ]
 
 
@@ -64,6 +67,16 @@ class Scene:
 
     def body(self, name: str) -> BodySpec:
         return self.bodies[self.body_index(name)]
+
+    @property
+    def increments(self) -> int:
+        """The total number of increments over all steps (``load.increments``)."""
+        return self.load.increments
+
+    def history(self) -> dict[str, Any]:
+        """The load history for ``Problem.solve(..., history=...)``: ``time`` (K,),
+        ``step`` (K,) 1-based, ``amplitudes`` (K, C) (:mod:`thermocontact.history`)."""
+        return _plan(self).history()
 
     def body_index(self, name: str) -> int:
         for i, b in enumerate(self.bodies):

@@ -21,10 +21,12 @@ from .errors import SceneError
 from .keypaths import join_key
 from .meshfile import MeshFileError, read_mesh
 from .scene_model import (
-    FREE_MODES, MAX_BUDGET, MAX_DIVISIONS, MAX_GAUSS, MAX_GRADING_RATIO, MAX_INCREMENTS, METHODS,
-    BodySpec, ContactSpec, Convection, Displacement, FileMesh, Friction, HeatFlux, LoadSpec,
-    MaterialSpec, OutputSpec, PairSpec, RectangleMesh, RigidCylinder, RigidPlane, SceneInfo,
-    SolverSpec, Temperature, Traction, mu_label,
+    FREE_MODES, GAP_COORDINATES, MAX_BUDGET, MAX_DIVISIONS, MAX_GAUSS, MAX_GRADING_RATIO,
+    MAX_INCREMENTS, METHODS, PRESETS, THERMAL_LAWS,
+    AmplitudeSpec, BodySpec, ContactSpec, Convection, Displacement, FileMesh, Friction,
+    GapConductance, GapTable, HeatFlux, Interference, LoadSpec, MaterialSpec, Motion, OutputSpec,
+    PairSpec, RectangleMesh, RigidCylinder, RigidPlane, SceneInfo, SolverSpec, StepSpec,
+    Temperature, ThermalLaw, Traction, mu_label,
 )
 
 __all__ = ["TableValidator", "describe", "read_toml", "scene_fields"]
@@ -178,6 +180,21 @@ class TableValidator:
             raise self.fail(path, f"expected an array of tables ([[{path}]]), got {describe(x)}")
         return list(x)
 
+    def numbers(self, x: Any, path: str, *, min_len: int = 1, increasing: bool = False,
+                **kw: float) -> tuple[float, ...]:
+        """An array of at least ``min_len`` numbers (each checked as :meth:`num`),
+        strictly increasing if ``increasing``."""
+        if not isinstance(x, (list, tuple)):
+            raise self.fail(path, f"expected an array of numbers, got {describe(x)}")
+        if len(x) < min_len:
+            raise self.fail(path, f"must list at least {min_len} number{'s' if min_len > 1 else ''}")
+        vals = tuple(self.num(y, f"{path}[{i}]", **kw) for i, y in enumerate(x))
+        if increasing:
+            for i in range(1, len(vals)):
+                if not vals[i] > vals[i - 1]:
+                    raise self.fail(f"{path}[{i}]", f"must increase: {vals[i]:g} after {vals[i - 1]:g}")
+        return vals
+
     def ref(self, x: Any, path: str, known: Sequence[str], what: str) -> str:
         s = self.str_(x, path)
         if s not in known:
@@ -188,7 +205,95 @@ class TableValidator:
 # --------------------------------------------------------------------------
 # the scene's sections
 # --------------------------------------------------------------------------
-_TOP = ("scene", "materials", "bodies", "rigid", "contact", "load", "solver", "output")
+_TOP = ("scene", "materials", "bodies", "rigid", "contact", "load", "steps", "amplitudes",
+        "solver", "output")
+#: the keys that time a load: its amplitude (or the ramp/constant preset) and its step
+_TIMING = ("ramp", "amplitude", "step")
+
+
+class _Names:
+    """The step and amplitude names a load may refer to."""
+
+    def __init__(self, steps: Sequence[str], amplitudes: Sequence[str]) -> None:
+        self.steps = tuple(steps)
+        self.amplitudes = tuple(amplitudes)
+
+
+def _timing(v: TableValidator, e: dict, p: str, names: _Names) -> dict[str, Any]:
+    """``ramp``, ``step`` and ``amplitude`` of the load table ``e`` at ``p``: the
+    presets come back as ``ramp`` (True: 'ramp', False: 'constant'), a named
+    amplitude as ``amplitude``."""
+    if "ramp" in e and "amplitude" in e:
+        raise v.fail(p, 'give ramp or amplitude, not both (ramp = true is amplitude = "ramp", '
+                        'ramp = false is amplitude = "constant")')
+    ramp = v.bool_(e, "ramp", p, True)
+    amp = None
+    if "amplitude" in e:
+        a = v.str_(e["amplitude"], f"{p}.amplitude")
+        if a in PRESETS:
+            ramp = a == "ramp"
+        elif a in names.amplitudes:
+            amp = a
+        else:
+            raise v.fail(f"{p}.amplitude", f"unknown amplitude '{a}' "
+                                           f"(known: {', '.join(PRESETS + names.amplitudes)})")
+    step = None
+    if "step" in e:
+        st = v.str_(e["step"], f"{p}.step")
+        if not names.steps:
+            raise v.fail(f"{p}.step", f"unknown step '{st}': the scene has no [[steps]]")
+        if st not in names.steps:
+            raise v.fail(f"{p}.step", f"unknown step '{st}' (known: {', '.join(names.steps)})")
+        step = st
+    return {"ramp": ramp, "step": step, "amplitude": amp}
+
+
+def _load(v: TableValidator, d: dict) -> LoadSpec:
+    """``[load]``, ``[[steps]]`` and ``[amplitudes.<name>]``."""
+    ld = v.table(d.get("load", {}), "load", ("increments",))
+    steps: list[StepSpec] = []
+    if "steps" in d:
+        items = v.tables(d["steps"], "steps")
+        if not items:
+            raise v.fail("steps", "must list at least one step ([[steps]] with increments)")
+        if "increments" in ld:
+            raise v.fail("load.increments", "not allowed with [[steps]]: give each step its "
+                                            "increments (steps[i].increments)")
+        total = 0
+        for i, e in enumerate(items):
+            p = f"steps[{i}]"
+            v.table(e, p, ("name", "increments", "time"))
+            if "increments" not in e:
+                raise v.fail(f"{p}.increments", "missing required key: every step needs its number "
+                                                "of increments (>= 1)")
+            name = v.str_(e["name"], f"{p}.name") if "name" in e else f"step{i + 1}"
+            if not name.strip():
+                raise v.fail(f"{p}.name", "must not be empty")
+            if name in (s.name for s in steps):
+                raise v.fail(f"{p}.name", f"duplicate step name '{name}'")
+            n = v.int_(e["increments"], f"{p}.increments", ge=1, le=MAX_INCREMENTS)
+            total += n
+            if total > MAX_INCREMENTS:
+                raise v.fail(f"{p}.increments", f"the steps total {total} increments, "
+                                                f"above {MAX_INCREMENTS}")
+            steps.append(StepSpec(name, n, v.opt_num(e, "time", p, 1.0, gt=0.0)))
+        increments = total
+    else:
+        increments = (v.int_(ld["increments"], "load.increments", ge=1, le=MAX_INCREMENTS)
+                      if "increments" in ld else 1)
+    amps = []
+    for name, a in v.names(d.get("amplitudes", {}), "amplitudes", "amplitudes").items():
+        p = join_key("amplitudes", name)
+        if name in PRESETS:
+            raise v.fail(p, f"'{name}' is a preset amplitude (ramp, constant): choose another name")
+        v.table(a, p, ("time", "value", "reference"), required=("time", "value"))
+        t = v.numbers(a["time"], f"{p}.time", increasing=True)
+        val = v.numbers(a["value"], f"{p}.value")
+        if len(val) != len(t):
+            raise v.fail(f"{p}.value", f"has {len(val)} entries but time has {len(t)}")
+        ref = v.str_(a["reference"], f"{p}.reference", ("total", "step")) if "reference" in a else "total"
+        amps.append(AmplitudeSpec(name, t, val, ref))
+    return LoadSpec(increments, tuple(steps), tuple(amps))
 
 
 def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None) -> dict[str, Any]:
@@ -214,25 +319,25 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
             alpha=v.num(m["alpha"], f"{p}.alpha"),
         )
 
+    load = _load(v, d)
+    refs = _Names(load.step_names, tuple(a.name for a in load.amplitudes))
+
     bodies_d = v.names(d["bodies"], "bodies", "bodies")
     if not bodies_d:
         raise v.fail("bodies", "at least one body is required")
-    bodies = tuple(_body(v, name, b, join_key("bodies", name), mats, base)
+    bodies = tuple(_body(v, name, b, join_key("bodies", name), mats, base, refs)
                    for name, b in bodies_d.items())
     bmap = {b.name: b for b in bodies}
 
-    rigid = {name: _rigid(v, name, r, join_key("rigid", name))
+    rigid = {name: _rigid(v, name, r, join_key("rigid", name), refs)
              for name, r in v.names(d.get("rigid", {}), "rigid", "rigid bodies").items()}
 
-    contact = _contact(v, d.get("contact", {}), bmap, rigid, mu_literals)
-
-    ld = v.table(d.get("load", {}), "load", ("increments",))
-    load = LoadSpec(v.int_(ld["increments"], "load.increments", ge=1, le=MAX_INCREMENTS)
-                    if "increments" in ld else 1)
+    contact = _contact(v, d.get("contact", {}), bmap, rigid, mu_literals, refs)
 
     so = v.table(d.get("solver", {}), "solver",
                  ("method", "max_pivots", "max_restarts", "warm_start", "pairing", "memory_limit_mb",
-                  "verify_tol", "max_iterations", "penalty_factor", "penetration_tol"))
+                  "verify_tol", "max_iterations", "penalty_factor", "penetration_tol",
+                  "thermal_tol", "max_thermal_iterations"))
     solver = SolverSpec(
         method=v.str_(so["method"], "solver.method", METHODS) if "method" in so else "lemke",
         max_pivots=(v.int_(so["max_pivots"], "solver.max_pivots", ge=1, le=MAX_BUDGET)
@@ -247,8 +352,19 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
                         if "max_iterations" in so else None),
         penalty_factor=v.opt_num(so, "penalty_factor", "solver", gt=0.0),
         penetration_tol=v.opt_num(so, "penetration_tol", "solver", gt=0.0),
+        thermal_tol=v.opt_num(so, "thermal_tol", "solver", gt=0.0),
+        max_thermal_iterations=(v.int_(so["max_thermal_iterations"], "solver.max_thermal_iterations",
+                                       ge=1, le=MAX_BUDGET)
+                                if "max_thermal_iterations" in so else None),
     )
     _check_solver_options(v, solver)
+    if solver.method == "penalty":
+        for i, ps in enumerate(contact.pairs):
+            if ps.thermal.nonlinear:
+                raise v.fail("solver.method",
+                             f"the penalty method supports perfect, insulated and constant-conductance "
+                             f"thermal contact only, and contact.pairs[{i}].thermal depends on the "
+                             "pressure or the gap: use lemke or staggered")
 
     ou = v.table(d.get("output", {}), "output", ("profiles", "fields", "figures"))
     profiles = []
@@ -328,7 +444,8 @@ def _mesh(v: TableValidator, m: Any, path: str, base: Path) -> RectangleMesh | F
     )
 
 
-def _body(v: TableValidator, name: str, b: Any, path: str, mats: dict, base: Path) -> BodySpec:
+def _body(v: TableValidator, name: str, b: Any, path: str, mats: dict, base: Path,
+          names: _Names) -> BodySpec:
     v.table(b, path, _BODY, required=("material", "mesh"))
     mat = v.ref(b["material"], f"{path}.material", list(mats), "material")
     mesh = _mesh(v, b["mesh"], f"{path}.mesh", base)
@@ -355,63 +472,206 @@ def _body(v: TableValidator, name: str, b: Any, path: str, mats: dict, base: Pat
             out.append(make(e, p, bnd))
         return tuple(out)
 
+    def timing(e, p):
+        return _timing(v, e, p, names)
+
     def disp(e, p, bnd):
         if "x" not in e and "y" not in e:
             raise v.fail(p, "give x and/or y")
-        return Displacement(bnd, v.opt_num(e, "x", p), v.opt_num(e, "y", p),
-                            v.bool_(e, "ramp", p, False))
+        return Displacement(bnd, v.opt_num(e, "x", p), v.opt_num(e, "y", p), **timing(e, p))
 
     def trac(e, p, bnd):
         if "pressure" in e:
             if "tx" in e or "ty" in e:
                 raise v.fail(p, "give either pressure or tx/ty, not both")
             return Traction(bnd, pressure=v.num(e["pressure"], f"{p}.pressure"),
-                            ramp=v.bool_(e, "ramp", p, True))
+                            start=v.opt_num(e, "start", p, 0.0), **timing(e, p))
         if "tx" not in e and "ty" not in e:
             raise v.fail(p, "give tx and/or ty, or pressure")
-        return Traction(bnd, v.opt_num(e, "tx", p, 0.0), v.opt_num(e, "ty", p, 0.0),
-                        ramp=v.bool_(e, "ramp", p, True))
+        if "start" in e:
+            raise v.fail(f"{p}.start", "start applies to a pressure only: write the traction's value "
+                                       "before the step as a second entry (entries add up)")
+        return Traction(bnd, v.opt_num(e, "tx", p, 0.0), v.opt_num(e, "ty", p, 0.0), **timing(e, p))
 
     return BodySpec(
         name, mat, mesh, tuple(modes), gauss,
-        displacement=bcs("displacement", ("x", "y", "ramp"), (), disp),
-        temperature=bcs("temperature", ("value", "ramp"), ("value",), lambda e, p, bnd: Temperature(
-            bnd, v.num(e["value"], f"{p}.value"), v.bool_(e, "ramp", p, True))),
-        traction=bcs("traction", ("tx", "ty", "pressure", "ramp"), (), trac),
-        heat_flux=bcs("heat_flux", ("q", "ramp"), ("q",), lambda e, p, bnd: HeatFlux(
-            bnd, v.num(e["q"], f"{p}.q"), v.bool_(e, "ramp", p, True))),
-        convection=bcs("convection", ("h", "t_inf", "ramp"), ("h", "t_inf"),
+        displacement=bcs("displacement", ("x", "y") + _TIMING, (), disp),
+        temperature=bcs("temperature", ("value", "start") + _TIMING, ("value",),
+                        lambda e, p, bnd: Temperature(
+                            bnd, v.num(e["value"], f"{p}.value"), start=v.opt_num(e, "start", p, 0.0),
+                            **timing(e, p))),
+        traction=bcs("traction", ("tx", "ty", "pressure", "start") + _TIMING, (), trac),
+        heat_flux=bcs("heat_flux", ("q", "start") + _TIMING, ("q",), lambda e, p, bnd: HeatFlux(
+            bnd, v.num(e["q"], f"{p}.q"), start=v.opt_num(e, "start", p, 0.0), **timing(e, p))),
+        convection=bcs("convection", ("h", "t_inf", "start") + _TIMING, ("h", "t_inf"),
                        lambda e, p, bnd: Convection(
                            bnd, v.num(e["h"], f"{p}.h", gt=0.0), v.num(e["t_inf"], f"{p}.t_inf"),
-                           v.bool_(e, "ramp", p, False))),
+                           start=v.opt_num(e, "start", p, 0.0), **timing(e, p))),
     )
 
 
-def _rigid(v: TableValidator, name: str, r: Any, path: str) -> RigidPlane | RigidCylinder:
+def _rigid(v: TableValidator, name: str, r: Any, path: str,
+           names: _Names) -> RigidPlane | RigidCylinder:
     if not isinstance(r, dict):
         raise v.fail(path, f"expected a table, got {describe(r)}")
     if "shape" not in r:
         raise v.fail(f"{path}.shape", "missing required key (plane or cylinder)")
     shape = v.str_(r["shape"], f"{path}.shape", ("plane", "cylinder"))
-    common = ("shape", "temperature", "temperature_ramp")
-    t = v.opt_num(r, "temperature", path)
-    ramp = v.bool_(r, "temperature_ramp", path, False)
+    common = ("shape", "temperature", "temperature_ramp", "motion")
     if shape == "plane":
         v.table(r, path, common + ("point", "normal"), required=("point", "normal"))
+    else:
+        v.table(r, path, common + ("center", "radius", "approximation"), required=("center", "radius"))
+    temp: dict[str, Any] = {}
+    if isinstance(r.get("temperature"), dict):
+        p = f"{path}.temperature"
+        e = v.table(r["temperature"], p, ("value", "start") + _TIMING, required=("value",))
+        if "temperature_ramp" in r:
+            raise v.fail(f"{path}.temperature_ramp",
+                         f"not allowed with a temperature table: give ramp inside {p}")
+        tm = _timing(v, e, p, names)
+        temp = dict(temperature=v.num(e["value"], f"{p}.value"), temperature_ramp=tm["ramp"],
+                    temperature_start=v.opt_num(e, "start", p, 0.0), temperature_step=tm["step"],
+                    temperature_amplitude=tm["amplitude"])
+    else:
+        temp = dict(temperature=v.opt_num(r, "temperature", path),
+                    temperature_ramp=v.bool_(r, "temperature_ramp", path, True))
+    motion = _motion(v, r["motion"], f"{path}.motion", names) if "motion" in r else ()
+    if shape == "plane":
         return RigidPlane(name, v.vec2(r["point"], f"{path}.point"),
-                          v.vec2(r["normal"], f"{path}.normal", unit=True), t, ramp)
-    v.table(r, path, common + ("center", "radius", "approximation"), required=("center", "radius"))
+                          v.vec2(r["normal"], f"{path}.normal", unit=True), motion=motion, **temp)
     approx = (v.str_(r["approximation"], f"{path}.approximation", ("parabolic", "exact"))
               if "approximation" in r else "parabolic")
     return RigidCylinder(name, v.vec2(r["center"], f"{path}.center"),
-                         v.num(r["radius"], f"{path}.radius", gt=0.0), approx, t, ramp)
+                         v.num(r["radius"], f"{path}.radius", gt=0.0), approx, motion=motion, **temp)
 
 
-_PAIR = ("body1", "boundary1", "rigid", "body2", "boundary2", "gap", "normal", "tolerance")
+def _motion(v: TableValidator, x: Any, path: str, names: _Names) -> tuple[Motion, ...]:
+    """A rigid body's ``motion``: one table or an array of tables (they add up)."""
+    items = [(path, x)] if isinstance(x, dict) else [
+        (f"{path}[{i}]", e) for i, e in enumerate(v.tables(x, path))]
+    out = []
+    for p, e in items:
+        v.table(e, p, ("ux", "uy", "rotation", "center") + _TIMING)
+        if not any(k in e for k in ("ux", "uy", "rotation")):
+            raise v.fail(p, "give ux, uy and/or rotation")
+        out.append(Motion(v.opt_num(e, "ux", p, 0.0), v.opt_num(e, "uy", p, 0.0),
+                          v.opt_num(e, "rotation", p, 0.0),
+                          v.vec2(e["center"], f"{p}.center") if "center" in e else None,
+                          **_timing(v, e, p, names)))
+    return tuple(out)
+
+
+def _gap(v: TableValidator, x: Any, p: str) -> tuple[float | None, GapTable | None]:
+    """A pair set's ``gap``: a number, or a table over x, y, s or node."""
+    if not isinstance(x, dict):
+        return v.num(x, p), None
+    v.table(x, p, GAP_COORDINATES + ("value",), required=("value",))
+    given = [k for k in GAP_COORDINATES if k in x]
+    if len(given) != 1:
+        raise v.fail(p, "give exactly one of x, y, s (arc length) or node with the values "
+                        f"(got {', '.join(given) or 'none'})")
+    key = given[0]
+    if key == "node":
+        ids = x["node"]
+        if not isinstance(ids, (list, tuple)) or not ids:
+            raise v.fail(f"{p}.node", f"expected a non-empty array of node ids, got {describe(ids)}")
+        at = tuple(float(v.int_(n, f"{p}.node[{i}]", ge=0)) for i, n in enumerate(ids))
+        for i, n in enumerate(at):
+            if n in at[:i]:
+                raise v.fail(f"{p}.node[{i}]", f"duplicate node {int(n)}")
+    else:
+        at = v.numbers(x[key], f"{p}.{key}", increasing=True)
+    val = v.numbers(x["value"], f"{p}.value")
+    if len(val) != len(at):
+        raise v.fail(f"{p}.value", f"has {len(val)} entries but {key} has {len(at)}")
+    return None, GapTable(key, at, val)
+
+
+def _rows(v: TableValidator, x: Any, p: str, var: str) -> tuple[tuple[float, float], ...]:
+    """A conductance table: rows [var, h], var >= 0 strictly increasing, h >= 0."""
+    if not isinstance(x, (list, tuple)) or not x:
+        raise v.fail(p, f"expected a non-empty array of [{var}, h] rows, got {describe(x)}")
+    rows = []
+    for i, r in enumerate(x):
+        if not isinstance(r, (list, tuple)) or len(r) != 2:
+            raise v.fail(f"{p}[{i}]", f"expected a row [{var}, h], got {describe(r)}")
+        a = v.num(r[0], f"{p}[{i}][0]", ge=0.0)
+        h = v.num(r[1], f"{p}[{i}][1]", ge=0.0)
+        if rows and not a > rows[-1][0]:
+            raise v.fail(f"{p}[{i}][0]", f"{var} must increase: {a:g} after {rows[-1][0]:g}")
+        rows.append((a, h))
+    return tuple(rows)
+
+
+def _thermal(v: TableValidator, x: Any, p: str) -> ThermalLaw:
+    """A pair set's ``thermal`` table: the thermal contact law."""
+    e = v.table(x, p, ("law", "h", "h0", "p0", "m", "table", "gap"))
+    forms = [k for k in ("h", "h0", "table") if k in e]
+    if "law" in e:
+        law = v.str_(e["law"], f"{p}.law", THERMAL_LAWS)
+    else:
+        law = "conductance" if forms or any(k in e for k in ("p0", "m", "gap")) else "perfect"
+    if law != "conductance":
+        for k in e:
+            if k != "law":
+                raise v.fail(f"{p}.{k}", f"not allowed with law = '{law}' (only conductance takes "
+                                         "parameters)")
+        return ThermalLaw(law)
+    if len(forms) != 1:
+        raise v.fail(p, "give one conductance of a closed pair: h, or h0, p0 and m, or table "
+                        f"(got {', '.join(forms) or 'none'})")
+    kw: dict[str, Any] = {}
+    if forms == ["h"]:
+        for k in ("p0", "m"):
+            if k in e:
+                raise v.fail(f"{p}.{k}", "belongs to the power law h0 (p/p0)^m, not to a constant h")
+        kw["h"] = v.num(e["h"], f"{p}.h", gt=0.0)
+    elif forms == ["h0"]:
+        for k in ("p0", "m"):
+            if k not in e:
+                raise v.fail(f"{p}.{k}", "missing required key of the power law h0 (p/p0)^m")
+        kw.update(h0=v.num(e["h0"], f"{p}.h0", gt=0.0), p0=v.num(e["p0"], f"{p}.p0", gt=0.0),
+                  m=v.num(e["m"], f"{p}.m", gt=0.0))
+    else:
+        for k in ("p0", "m"):
+            if k in e:
+                raise v.fail(f"{p}.{k}", "belongs to the power law h0 (p/p0)^m, not to a table")
+        kw["table"] = _rows(v, e["table"], f"{p}.table", "p")
+    if "gap" in e:
+        gp = f"{p}.gap"
+        g = v.table(e["gap"], gp, ("h", "k_gas", "g0", "table"))
+        gforms = [k for k in ("h", "k_gas", "table") if k in g]
+        if len(gforms) != 1:
+            raise v.fail(gp, "give one gap conductance: h, or k_gas and g0, or table "
+                             f"(got {', '.join(gforms) or 'none'})")
+        if "g0" in g and gforms != ["k_gas"]:
+            raise v.fail(f"{gp}.g0", "belongs to k_gas / (g + g0)")
+        if gforms == ["h"]:
+            kw["gap"] = GapConductance(h=v.num(g["h"], f"{gp}.h", gt=0.0))
+        elif gforms == ["k_gas"]:
+            if "g0" not in g:
+                raise v.fail(f"{gp}.g0", "missing required key of k_gas / (g + g0)")
+            kw["gap"] = GapConductance(k_gas=v.num(g["k_gas"], f"{gp}.k_gas", gt=0.0),
+                                       g0=v.num(g["g0"], f"{gp}.g0", gt=0.0))
+        else:
+            kw["gap"] = GapConductance(table=_rows(v, g["table"], f"{gp}.table", "g"))
+    return ThermalLaw("conductance", **kw)
+
+
+def _interference(v: TableValidator, x: Any, p: str, names: _Names) -> Interference:
+    if not isinstance(x, dict):
+        return Interference(v.num(x, p, ge=0.0))
+    e = v.table(x, p, ("value",) + _TIMING, required=("value",))
+    return Interference(v.num(e["value"], f"{p}.value", ge=0.0), **_timing(v, e, p, names))
+
+
+_PAIR = ("body1", "boundary1", "rigid", "body2", "boundary2", "gap", "normal", "tolerance",
+         "interference", "thermal")
 
 
 def _contact(v: TableValidator, c: Any, bodies: dict[str, BodySpec], rigid: dict,
-             mu_literals: list[str] | None) -> ContactSpec:
+             mu_literals: list[str] | None, names: _Names) -> ContactSpec:
     v.table(c, "contact", ("pairs", "friction"))
     pairs = []
     for i, e in enumerate(v.tables(c.get("pairs", []), "contact.pairs")):
@@ -439,8 +699,15 @@ def _contact(v: TableValidator, c: Any, bodies: dict[str, BodySpec], rigid: dict
             rb = rigid[rg]
             if isinstance(rb, RigidPlane) or rb.approximation == "exact":
                 raise v.fail(f"{p}.normal", f"not allowed: the normal follows from rigid.{rg}")
-        pairs.append(PairSpec(b1, bd1, rg, b2, bd2, v.opt_num(e, "gap", p), normal,
-                              v.opt_num(e, "tolerance", p, gt=0.0)))
+        gap, gap_table = _gap(v, e["gap"], f"{p}.gap") if "gap" in e else (None, None)
+        thermal = _thermal(v, e["thermal"], f"{p}.thermal") if "thermal" in e else ThermalLaw()
+        if rg is not None and rigid[rg].temperature is None and thermal.law == "conductance":
+            raise v.fail(f"{p}.thermal", f"rigid body '{rg}' has no temperature (adiabatic): a "
+                                         f"conductance needs one (rigid.{rg}.temperature)")
+        inter = (_interference(v, e["interference"], f"{p}.interference", names)
+                 if "interference" in e else None)
+        pairs.append(PairSpec(b1, bd1, rg, b2, bd2, gap, normal,
+                              v.opt_num(e, "tolerance", p, gt=0.0), gap_table, inter, thermal))
 
     fr = v.table(c.get("friction", {}), "contact.friction", ("mu",))
     friction = _friction(v, fr["mu"], mu_literals) if "mu" in fr else Friction()
