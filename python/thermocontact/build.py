@@ -15,7 +15,7 @@ Pair geometry (all lengths mm; n is body 1's outward unit normal at a pair):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
@@ -66,6 +66,7 @@ class BuiltProblem:
     bodies: list["_core.Body"]
     pairs: list[PairSet]
     plan: LoadPlan | None = None
+    _history: dict | None = field(default=None, init=False, repr=False)
 
     @property
     def n_pairs(self) -> int:
@@ -78,9 +79,12 @@ class BuiltProblem:
 
     @property
     def history(self) -> dict[str, np.ndarray]:
-        """The ``history=`` of ``Problem.solve`` (time, step, amplitudes of every channel)."""
-        lp = self.plan if self.plan is not None else load_plan(self.scene)
-        return lp.history()
+        """The ``history=`` of ``Problem.solve`` (time, step, amplitudes of every channel),
+        made once."""
+        if self._history is None:
+            lp = self.plan if self.plan is not None else load_plan(self.scene)
+            self._history = lp.history()
+        return self._history
 
     def summary(self) -> str:
         """One paragraph: bodies, nodes, elements, pairs, friction cases, increments."""

@@ -493,13 +493,17 @@ def _body(v: TableValidator, name: str, b: Any, path: str, mats: dict, base: Pat
                                        "before the step as a second entry (entries add up)")
         return Traction(bnd, v.opt_num(e, "tx", p, 0.0), v.opt_num(e, "ty", p, 0.0), **timing(e, p))
 
+    displacement = bcs("displacement", ("x", "y") + _TIMING, (), disp)
+    temperature = bcs("temperature", ("value", "start") + _TIMING, ("value",),
+                      lambda e, p, bnd: Temperature(
+                          bnd, v.num(e["value"], f"{p}.value"), start=v.opt_num(e, "start", p, 0.0),
+                          **timing(e, p)))
+    _no_repeats(v, path, "displacement", displacement, ("x", "y"))
+    _no_repeats(v, path, "temperature", temperature, ("value",))
     return BodySpec(
         name, mat, mesh, tuple(modes), gauss,
-        displacement=bcs("displacement", ("x", "y") + _TIMING, (), disp),
-        temperature=bcs("temperature", ("value", "start") + _TIMING, ("value",),
-                        lambda e, p, bnd: Temperature(
-                            bnd, v.num(e["value"], f"{p}.value"), start=v.opt_num(e, "start", p, 0.0),
-                            **timing(e, p))),
+        displacement=displacement,
+        temperature=temperature,
         traction=bcs("traction", ("tx", "ty", "pressure", "start") + _TIMING, (), trac),
         heat_flux=bcs("heat_flux", ("q", "start") + _TIMING, ("q",), lambda e, p, bnd: HeatFlux(
             bnd, v.num(e["q"], f"{p}.q"), start=v.opt_num(e, "start", p, 0.0), **timing(e, p))),
@@ -508,6 +512,25 @@ def _body(v: TableValidator, name: str, b: Any, path: str, mats: dict, base: Pat
                            bnd, v.num(e["h"], f"{p}.h", gt=0.0), v.num(e["t_inf"], f"{p}.t_inf"),
                            start=v.opt_num(e, "start", p, 0.0), **timing(e, p))),
     )
+
+
+def _no_repeats(v: TableValidator, path: str, key: str, entries: Sequence[Any],
+                comps: Sequence[str]) -> None:
+    """Entries prescribing one boundary's value add up: an entry that repeats an
+    earlier one (same boundary, component, value and timing) would double it."""
+    seen: dict[tuple, int] = {}
+    for i, e in enumerate(entries):
+        for c in comps:
+            val = getattr(e, c)
+            if val is None or val == 0.0:
+                continue
+            ident = (e.boundary, c, val, getattr(e, "start", 0.0), e.shape, e.step)
+            if ident in seen:
+                raise v.fail(f"{path}.{key}[{i}]",
+                             f"repeats {path}.{key}[{seen[ident]}] ({c} = {val:g} on boundary "
+                             f"'{e.boundary}'): entries on one boundary add up, so this doubles the "
+                             "load; give the total once")
+            seen[ident] = i
 
 
 def _rigid(v: TableValidator, name: str, r: Any, path: str,

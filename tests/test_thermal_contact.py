@@ -1,0 +1,187 @@
+"""Thermal contact laws per pair set (``[contact.pairs.thermal]``,
+docs/scene_format.md): the packaged examples two_slabs and barber_conductance,
+the laws' relations pair by pair, and the errors of bad input."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from conftest import SCENES
+from history_run import solve
+from thermocontact import SceneError, build_problem, checks, load_scene, run_scene
+from thermocontact.scene import Scene
+
+L1, K1, L2, K2, H = 10.0, 0.052, 10.0, 0.237, 0.01
+
+
+def test_two_slabs_series_resistance():
+    """Constant conductance: Q = 10 * 100 / (L1/k1 + 1/h + L2/k2) W/mm through the
+    10 mm contact, and a jump q/h at every pair."""
+    (r,) = run_scene(SCENES / "two_slabs.toml", progress=False)
+    q = 100.0 / (L1 / K1 + 1.0 / H + L2 / K2)
+    assert 10.0 * q == pytest.approx(2.9895, abs=5e-5)
+    assert (r.status[-1] > 0).all()
+    assert r.Q[-1].sum() == pytest.approx(10.0 * q, rel=1e-8)
+    np.testing.assert_allclose(r.T1[-1] - r.T2[-1], q / H, rtol=1e-8)
+    assert q / H == pytest.approx(29.90, abs=5e-3)
+    np.testing.assert_allclose(r.extra["conductance"][-1], H, rtol=0, atol=0)
+    np.testing.assert_allclose(r.Q[-1], H * r.extra["area"] * (r.T1[-1] - r.T2[-1]), rtol=1e-10)
+    built = build_problem(load_scene(SCENES / "two_slabs.toml"))
+    assert checks.violations(r, built) == []      # T1 != T2 is the law, not a violation
+
+
+def h_of(p):
+    return 0.01 * (np.maximum(p, 0.0) / 5.0) ** 1.0
+
+
+def test_barber_conductance_every_mu_solves():
+    """A conductance vanishing with the pressure gives the Barber block a steady
+    state for every friction coefficient, with Q = h(p) A (T1 - T2) at each pair
+    (p = P/A, the pair's normal force over its tributary area, as the core evaluates
+    the law; the ``pressure`` column is the consistent edge pressure)."""
+    sc = load_scene(SCENES / "barber_conductance.toml")
+    assert sc.contact.friction.mu == (0.0, 0.5, 1.0, 1.5)
+    assert sc.solver.options()["thermal_tol"] == 1e-10
+    assert sc.solver.options()["max_thermal_iterations"] == 200
+    rs = run_scene(sc, progress=False)
+    assert [r.mu_label for r in rs] == ["0", "0.5", "1", "1.5"]
+    for r in rs:
+        A = r.extra["area"]
+        closed = r.status[-1] > 0
+        assert closed.any()
+        h = r.extra["conductance"][-1]
+        p = r.P[-1] / A
+        np.testing.assert_allclose(h[closed], h_of(p[closed]), rtol=1e-9)
+        expect = np.where(closed, h_of(p), 0.0) * A * (r.T1[-1] - r.T2[-1])
+        qscale = np.abs(r.Q[-1]).max()
+        np.testing.assert_allclose(r.Q[-1], expect, rtol=0, atol=1e-8 * qscale)
+        assert r.Q[-1].sum() > 0.0                 # heat leaves the block into the floor
+
+
+def _slabs(**thermal):
+    d = load_scene(SCENES / "two_slabs.toml").raw
+    d = copy.deepcopy(d)
+    d["contact"]["pairs"][0]["thermal"] = thermal
+    return d
+
+
+def test_table_law_equals_the_power_law_it_tabulates():
+    """h = h0 p/p0 as a power law and as a (p, h) table give the same state."""
+    power = Scene.from_dict(_slabs(h0=0.01, p0=50.0, m=1.0))
+    table = Scene.from_dict(_slabs(table=[[0.0, 0.0], [1000.0, 0.2]]))
+    assert power.contact.pairs[0].thermal.law == "conductance"   # law inferred from its keys
+    assert power.contact.pairs[0].thermal.nonlinear
+    _, (a,) = solve(power)
+    _, (b,) = solve(table)
+    np.testing.assert_allclose(b.Q, a.Q, rtol=1e-8)
+    np.testing.assert_allclose(b.T1, a.T1, rtol=1e-8)
+    h = 0.01 * (a.P[-1] / a.extra["area"]) / 50.0
+    np.testing.assert_allclose(a.Q[-1], h * a.extra["area"] * (a.T1[-1] - a.T2[-1]), rtol=1e-8)
+
+
+def test_insulated_law():
+    _, (r,) = solve(Scene.from_dict(_slabs(law="insulated")))
+    assert (r.status[-1] > 0).all() and np.all(r.Q == 0.0)
+    np.testing.assert_allclose(r.T2[-1], 0.0, atol=1e-9)   # the aluminium stays at its 0 degC
+    np.testing.assert_allclose(r.T1[-1], 100.0, rtol=1e-9)
+
+
+def test_gap_conductance_across_an_open_gap():
+    """The slabs 0.002 mm apart, not pushed: every pair open, Q = k_gas/(g + g0) A (T1 - T2)."""
+    d = _slabs(h=0.01, gap={"k_gas": 2.6e-5, "g0": 1e-3})
+    d["bodies"]["steel"]["displacement"][1]["y"] = 0.0
+    d["contact"]["pairs"][0]["gap"] = 0.002
+    _, (r,) = solve(Scene.from_dict(d))
+    assert (r.status[-1] == 0).all()
+    hg = 2.6e-5 / (r.gap[-1] + 1e-3)
+    np.testing.assert_allclose(r.Q[-1], hg * r.extra["area"] * (r.T1[-1] - r.T2[-1]), rtol=1e-8)
+    # in series with the slabs: q = 100 / (L1/k1 + 1/h_g + L2/k2)
+    q = 100.0 / (L1 / K1 + (0.002 + 1e-3) / 2.6e-5 + L2 / K2)
+    assert r.Q[-1].sum() == pytest.approx(10.0 * q, rel=1e-8)
+    d["contact"]["pairs"][0]["thermal"]["gap"] = {"table": [[0.0, 2.6e-5 / 1e-3], [0.01, 2.6e-5 / 0.011]]}
+    _, (t,) = solve(Scene.from_dict(d))
+    assert (t.Q[-1] > 0).all()
+
+
+def test_thermal_law_reaches_add_pairs():
+    b = build_problem(Scene.from_dict(_slabs(h0=0.01, p0=5.0, m=0.5, gap={"h": 1e-4})))
+    assert b.scene.contact.pairs[0].thermal.core() == {
+        "law": "conductance", "h0": 0.01, "p0": 5.0, "m": 0.5, "gap": {"h": 1e-4}}
+
+
+BASE = _slabs(h=0.01)
+
+
+def _with(key, value, where=("contact", "pairs", 0, "thermal")):
+    def f(d):
+        cur = d
+        for k in where:
+            cur = cur[k]
+        if value is None:
+            del cur[key]
+        else:
+            cur[key] = value
+        return d
+    return f
+
+
+def _thermal(t):
+    def f(d):
+        d["contact"]["pairs"][0]["thermal"] = t
+        return d
+    return f
+
+
+def _penalty(d):
+    d["contact"]["pairs"][0]["thermal"] = {"h0": 0.01, "p0": 5.0, "m": 1.0}
+    d["solver"] = {"method": "penalty"}
+    return d
+
+
+def _adiabatic_rigid(d):
+    d = load_scene(SCENES / "barber_conductance.toml").raw
+    d = copy.deepcopy(d)
+    del d["rigid"]["floor"]["temperature"]
+    return d
+
+
+T = "contact.pairs[0].thermal"
+BAD = [
+    (_thermal({"law": "radiation"}), f"{T}.law", "perfect, insulated, conductance"),
+    (_thermal({"law": "perfect", "h": 0.01}), f"{T}.h", "not allowed with law = 'perfect'"),
+    (_thermal({"law": "insulated", "gap": {"h": 1.0}}), f"{T}.gap", "not allowed"),
+    (_thermal({"law": "conductance"}), T, "give one conductance"),
+    (_thermal({"h": 0.01, "table": [[0, 1]]}), T, "give one conductance"),
+    (_thermal({"h": 0.0}), f"{T}.h", "> 0"),
+    (_thermal({"h": -1.0}), f"{T}.h", "> 0"),
+    (_thermal({"h": 0.01, "m": 1.0}), f"{T}.m", "power law"),
+    (_thermal({"h0": 0.01, "p0": 5.0}), f"{T}.m", "missing"),
+    (_thermal({"h0": 0.01, "p0": 0.0, "m": 1.0}), f"{T}.p0", "> 0"),
+    (_thermal({"table": []}), f"{T}.table", "non-empty"),
+    (_thermal({"table": [[0.0, 0.1], [0.0, 0.2]]}), f"{T}.table[1][0]", "must increase"),
+    (_thermal({"table": [[0.0, 0.1, 3.0]]}), f"{T}.table[0]", "row [p, h]"),
+    (_thermal({"table": [[-1.0, 0.1]]}), f"{T}.table[0][0]", ">= 0"),
+    (_thermal({"table": [[1.0, -0.1]]}), f"{T}.table[0][1]", ">= 0"),
+    (_thermal({"h": 0.01, "gap": {}}), f"{T}.gap", "give one gap conductance"),
+    (_thermal({"h": 0.01, "gap": {"k_gas": 1e-5}}), f"{T}.gap.g0", "missing"),
+    (_thermal({"h": 0.01, "gap": {"h": 1e-4, "g0": 1e-3}}), f"{T}.gap.g0", "belongs to k_gas"),
+    (_thermal({"h": 0.01, "gap": {"table": [[0.0, 1.0], [-1.0, 2.0]]}}), f"{T}.gap.table[1][0]", ">= 0"),
+    (_thermal({"h": 0.01, "gap": {"k": 1.0}}), f"{T}.gap.k", "unknown key"),
+    (_thermal(0.01), T, "expected a table"),
+    (_penalty, "solver.method", "use lemke or staggered"),
+    (_adiabatic_rigid, T, "no temperature (adiabatic)"),
+    (_with("thermal_tol", 0.0, ("solver",)), "solver.thermal_tol", "> 0"),
+    (_with("max_thermal_iterations", 0, ("solver",)), "solver.max_thermal_iterations", ">= 1"),
+    (_with("max_thermal_iterations", 2.5, ("solver",)), "solver.max_thermal_iterations", "integer"),
+]
+
+
+@pytest.mark.parametrize("mutate,key,words", BAD, ids=[f"{c[1]}-{i}" for i, c in enumerate(BAD)])
+def test_bad_thermal_input_names_the_key(mutate, key, words):
+    with pytest.raises(SceneError) as e:
+        Scene.from_dict(mutate(copy.deepcopy(BASE)), "t.toml")
+    assert e.value.key == key, str(e.value)
+    assert words in e.value.reason, str(e.value)
