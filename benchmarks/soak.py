@@ -127,7 +127,8 @@ def make_scene(seed: int) -> tuple[dict, dict]:
             upper["heat_flux"] = [{"boundary": "top", "q": round(float(rng.uniform(1e-3, 0.1)), 4)}]
         if rng.random() < 0.2:
             upper["convection"] = [{"boundary": "right", "h": float(f"{_logu(rng, 1e-6, 1e-3):.3g}"),
-                                    "t_inf": round(float(rng.uniform(0.0, 20.0)), 1)}]
+                                    "t_inf": round(float(rng.uniform(0.0, 20.0)), 1),
+                                    "ramp": False}]  # ramp's default is true: keep the soak's scenes
 
     d: dict[str, Any] = {"scene": {"name": f"soak-{seed}"}, "materials": materials,
                          "bodies": {"upper": upper}}
