@@ -339,6 +339,66 @@ def test_unsupported_features_are_errors(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def _steps(d):
+    del d["load"]
+    d["steps"] = [{"name": "a", "increments": 2}, {"name": "b", "increments": 2}]
+    return d
+
+
+def _amplitude(d):
+    d["amplitudes"] = {"up": {"time": [0.0, 1.0], "value": [0.0, 1.0]}}
+    d["bodies"]["plate"]["displacement"][0]["amplitude"] = "up"
+    del d["bodies"]["plate"]["displacement"][0]["ramp"]
+    return d
+
+
+def _set(path, value):
+    def f(d):
+        cur = d
+        for k in path[:-1]:
+            cur = cur[k]
+        cur[path[-1]] = value
+        return d
+    return f
+
+
+@pytest.mark.parametrize("mutate,key", [
+    (_steps, "steps"),
+    (_set(["steps"], [{"increments": 2, "time": 2.0}]), "steps[0].time"),
+    (_amplitude, "bodies.plate.displacement[0].amplitude"),
+    (_set(["bodies", "plate", "temperature"], [{"boundary": "top", "value": 50.0, "start": 20.0}]),
+     "bodies.plate.temperature[0].start"),
+    (_set(["bodies", "plate", "temperature"], [{"boundary": "top", "value": 20.0, "ramp": False},
+                                               {"boundary": "top", "value": 30.0}]),
+     "bodies.plate.temperature[1]"),
+    (_set(["rigid", "floor", "motion"], {"ux": 0.001}), "rigid.floor.motion"),
+    (_set(["rigid", "floor", "temperature"], {"value": 10.0, "start": 5.0}), "rigid.floor.temperature"),
+    (_set(["contact", "pairs", 0, "interference"], 0.001), "contact.pairs[0].interference"),
+    (_set(["contact", "pairs", 0, "gap"], {"x": [0.0, 4.0], "value": [0.01, 0.02]}), "contact.pairs[0].gap"),
+    (_set(["contact", "pairs", 0, "thermal"], {"law": "insulated"}), "contact.pairs[0].thermal"),
+])
+def test_load_histories_and_thermal_laws_are_not_exported(mutate, key):
+    d = pressed_block()
+    if "load" not in d or key.startswith("steps["):
+        d.pop("load", None)
+    e = unsupported(mutate(d))
+    assert e.key == key, str(e)
+
+
+def test_zero_prescribed_values_are_constant_whatever_their_ramp():
+    """ramp = true is the default now: a zero displacement or temperature stays CONSTANT
+    in the deck (the same load), so the packaged scenes' decks did not change."""
+    d = pressed_block(displacement=[{"boundary": "top", "x": 0.0, "y": -0.02}],
+                      temperature=[{"boundary": "top", "value": 0.0}])
+    deck = calculix_decks(Scene.from_dict(d, "z"))
+    text = next(iter(deck.values()))
+    lines = text.splitlines()
+    amps = {lines[i + 1].split(",")[0] + ":" + lines[i + 1].split(",")[1].strip(): lines[i].split("=")[1]
+            for i, ln in enumerate(lines) if ln.startswith("*BOUNDARY, AMPLITUDE")}
+    assert amps["N_PLATE_TOP:1"] == "CONSTANT" and amps["N_PLATE_TOP:2"] == "RAMP"
+    assert amps["N_PLATE_TOP:11"] == "CONSTANT"
+
+
 def test_explicit_normal_equal_to_the_geometry_is_fine():
     d = example_dict("example2")
     d["contact"]["pairs"][0]["normal"] = [0.0, -1.0]
