@@ -464,3 +464,15 @@ def test_random_history_edits_give_scene_errors(path, value, remove):
         Scene.from_dict(d, "r.toml")
     except SceneError as e:
         assert str(e).startswith("r.toml: ")
+
+
+def test_scene_format_toml_snippets_parse():
+    import re
+    import tomllib
+
+    from conftest import ROOT
+
+    blocks = re.findall(r"```toml\n(.*?)```", (ROOT / "docs" / "scene_format.md").read_text(), re.S)
+    assert len(blocks) >= 3
+    for b in blocks:
+        tomllib.loads(b)
