@@ -10,6 +10,7 @@ Units: mm, N, MPa, degC, W.
 
 from ._core import (
     Body,
+    ActiveSetDivergence,
     BoundaryError,
     ConductanceDivergence,
     ContactError,
@@ -46,7 +47,7 @@ __all__ = [
     "ThermocontactError", "InputError", "MaterialError", "MeshError", "BoundaryError",
     "ContactError", "RigidBodyError", "MemoryLimitError", "SolverError", "FactorizationError",
     "LcpRayTermination", "PivotLimit", "CyclingError", "NoEquilibrium", "VerificationError",
-    "StatusOscillation", "NewtonDivergence", "PenetrationError", "ConductanceDivergence",
+    "StatusOscillation", "NewtonDivergence", "PenetrationError", "ConductanceDivergence", "ActiveSetDivergence",
     "check_options",
     "SceneError", "OutputError", "Scene", "load_scene", "run_scene", "Results", "__version__",
     "BuiltProblem", "build_problem",

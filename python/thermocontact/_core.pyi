@@ -38,6 +38,7 @@ class StatusOscillation(SolverError): ...
 class NewtonDivergence(SolverError): ...
 class PenetrationError(SolverError): ...
 class ConductanceDivergence(SolverError): ...
+class ActiveSetDivergence(SolverError): ...
 
 class Mesh:
     """2-D mesh of Q8 (8-node serendipity) or Q4 quadrilaterals.
@@ -216,7 +217,7 @@ class Problem:
         returns the stage timings in seconds."""
     def solve(
         self, mu: float, increments: int, options: dict[str, Any] | None = None, *,
-        method: Literal["lemke", "staggered", "penalty"] | None = None,
+        method: Literal["lemke", "staggered", "penalty", "active_set"] | None = None,
         max_pivots: int | None = None, max_restarts: int | None = None,
         warm_start: bool | None = None, pairing: bool | None = None,
         verify_tol: float | None = None, max_iterations: int | None = None,

@@ -44,7 +44,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--mu", action="append", metavar="MU",
                    help="friction coefficient replacing the scene's (repeatable)")
     r.add_argument("--out", type=Path, metavar="DIR", help="write DIR/mu_<mu>/ per case")
-    r.add_argument("--method", choices=("lemke", "staggered", "penalty"),
+    r.add_argument("--method", choices=("lemke", "staggered", "penalty", "active_set"),
                    help="solution method replacing the scene's solver.method (docs/methods.md)")
     r.add_argument("--no-figures", action="store_true", help="write no PNG figures")
     r.set_defaults(func=_run)

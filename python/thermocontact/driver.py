@@ -55,7 +55,7 @@ def run_scene(scene_or_path: Scene | str | Path,
         for m, label in bar:
             if hasattr(bar, "set_postfix_str"):
                 bar.set_postfix_str(f"mu={label}")
-            data = built.problem.solve(m, scene.load.increments, scene.solver.options())
+            data = built.problem.solve(m, built.increments, scene.solver.options(), history=built.history)
             r = Results(data, scene.name, meshes, mu_label=label, setup_timings=setup_t,
                         profiles=scene.output.profiles)
             folder = None

@@ -421,7 +421,7 @@ class LoadSpec:
 
 
 #: Solution methods of the contact conditions (docs/methods.md).
-METHODS = ("lemke", "staggered", "penalty")
+METHODS = ("lemke", "staggered", "penalty", "active_set")
 
 
 @dataclass(frozen=True)

@@ -43,6 +43,7 @@ exceptions! {
     NewtonDivergence(SolverError): "The penalty method's Newton iteration did not converge.",
     PenetrationError(SolverError): "The penalty method's penetration exceeds its tolerance.",
     ConductanceDivergence(SolverError): "The outer iteration on pressure- or gap-dependent thermal conductances did not settle.",
+    ActiveSetDivergence(SolverError): "The active-set method's sets did not settle (they cycle, or the iteration limit was reached).",
 }
 
 /// The Python exception of a core error, with the core's message.
@@ -63,6 +64,7 @@ pub fn to_py(e: Error) -> PyErr {
         Error::NewtonDivergence { .. } => NewtonDivergence::new_err(msg),
         Error::Penetration { .. } => PenetrationError::new_err(msg),
         Error::ConductanceIteration { .. } => ConductanceDivergence::new_err(msg),
+        Error::ActiveSet { .. } => ActiveSetDivergence::new_err(msg),
         Error::Lcp { failure, .. } => match failure {
             LcpFailure::RayTermination { .. } => LcpRayTermination::new_err(msg),
             LcpFailure::PivotLimit { .. } => PivotLimit::new_err(msg),
