@@ -84,7 +84,7 @@ def heated_plate(**kw):
 def test_pivot_limit_is_a_typed_error_naming_the_increment():
     pb = heated_plate()
     with pytest.raises(c.PivotLimit, match="increment 1"):
-        pb.solve(0.3, 10, {"max_pivots": 2})
+        pb.solve(0.3, 10, {"max_pivots": 2, "fallback": False})
 
 
 def test_ray_termination_names_the_pairs():

@@ -67,8 +67,9 @@ def test_free_mode_with_thermal_rigid_contact():
     """A block held only by its contact (free ty), pressed by 5 MPa and heated on top,
     on a rigid floor held at 0 degC. Heat flows out of the block into the rigid
     conductor: no contact status is consistent with its own thermal field
-    (tests/test_thermal_existence.py enumerates them), so the solve must stop
-    with a typed error rather than return a state."""
+    (tests/test_thermal_existence.py enumerates them on coarser meshes), so the
+    solve must stop with a typed error rather than return a state; with 21
+    conducting pairs the core does not enumerate them and says so."""
     from thermocontact.scene import Scene
 
     scene = Scene.from_dict({
@@ -85,7 +86,7 @@ def test_free_mode_with_thermal_rigid_contact():
         "contact": {"pairs": [{"body1": "block", "boundary1": "bottom", "rigid": "floor"}]},
         "load": {"increments": 1},
     })
-    with pytest.raises(tc.CyclingError, match="increment 1.*Barber"):
+    with pytest.raises(tc.CyclingError, match="increment 1.*unproven: 21 conducting pairs"):
         run_scene(scene, progress=False)
 
 

@@ -206,11 +206,11 @@ def test_frictional_load_then_unload_locks_in_forces_and_slips():
     np.testing.assert_allclose(fine.bodies[0].u[-1], r.bodies[0].u[-1], rtol=0, atol=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason="core: the warm-started Lemke accepts, at the first "
-                   "increment after the tangential motion reverses, a pair slipping 3.3e-7 mm "
-                   "with its friction force along the slip (residual 7.7e-10 < verify_tol); a cold "
-                   "start gives the sticking pair")
 def test_warm_start_after_a_load_reversal():
+    """At the first increment after the tangential motion reverses, the warm-started
+    Lemke ends on a pair slipping 3.3e-7 mm with its friction force along the slip
+    (an LCP residual of 7.7e-10, under verify_tol): the check on the model refuses
+    it and Lemke from a cold start gives the sticking pair."""
     b, (r,) = solve(_shear_cycle(40, warm_start=True))
     assert checks.violations(r, b) == []
 

@@ -99,13 +99,17 @@ def test_summary_contract_via_cli(method, tmp_path, capsys):
 def test_lemke_guarantee_ends_as_mu_grows(example1):
     """Example 1 in one increment: at mu = 1 every pair sticks, so that state is a solution
     for every larger mu, yet the mechanical LCP (staggered) ends on a ray at mu = 2 and the
-    paired one stops too: M is not copositive-plus with that much friction."""
+    paired one stops too: M is not copositive-plus with that much friction. The default
+    chain then finds the all-stick state (the active-set method)."""
     one = example1.solve(1.0, 1)
     assert (one["status"][-1] == 1).all()
     with pytest.raises(c.LcpRayTermination, match="increment 1"):
-        example1.solve(2.0, 1, {"method": "staggered"})
+        example1.solve(2.0, 1, {"method": "staggered", "fallback": False})
     with pytest.raises((c.LcpRayTermination, c.CyclingError), match="increment 1"):
-        example1.solve(2.0, 1)
+        example1.solve(2.0, 1, {"fallback": False})
+    two = example1.solve(2.0, 1)
+    assert (two["status"][-1] == 1).all() and two["method_used"] == ["active set"]
+    assert np.allclose(two["P"][-1], one["P"][-1], rtol=1e-8)
     pen = example1.solve(2.0, 1, {"method": "penalty"})       # the state exists
     assert (pen["status"][-1] == 1).all()
     assert np.isclose(pen["P"][-1].sum(), one["P"][-1].sum(), rtol=1e-4)

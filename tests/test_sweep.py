@@ -233,6 +233,7 @@ def test_failed_points_are_recorded_and_others_complete(tmp_path, client):
         [[points]]
         "contact.friction.mu" = 0.3
         "solver.max_pivots" = 1
+        "solver.fallback" = false
         [[points]]
         "contact.friction.mu" = 0.3
     """, "pivots.toml")
@@ -345,6 +346,7 @@ def test_outcome_map_with_error_classes(tmp_path, client):
         [axes]
         "contact.friction.mu" = [-1, 0.2]
         "solver.max_pivots" = [1, 1000]
+        "solver.fallback" = [false]
     """)
     out = tmp_path / "out"
     run = run_sweep(load_sweep(f), out, client=client, progress=False)

@@ -225,6 +225,7 @@ class Problem:
         kt: float | None = None, hc: float | None = None,
         penetration_tol: float | None = None,
         thermal_tol: float | None = None, max_thermal_iterations: int | None = None,
+        fallback: bool | None = None, max_cutbacks: int | None = None,
         history: dict[str, Any] | None = None,
     ) -> dict[str, Any]:
         """Solve the load increments k = 1..increments (load factor k/increments).

@@ -438,13 +438,17 @@ class SolverSpec:
     penetration_tol: float | None = None
     thermal_tol: float | None = None
     max_thermal_iterations: int | None = None
+    fallback: bool = True
+    max_cutbacks: int | None = None
 
     def options(self) -> dict[str, Any]:
         """The ``options`` dict for ``Problem.solve`` (unset limits left to the core).
         ``memory_limit_mb`` is not among them: it goes to the ``Problem`` constructor."""
         o: dict[str, Any] = {"method": self.method, "warm_start": self.warm_start, "pairing": self.pairing}
+        if not self.fallback:
+            o["fallback"] = False
         for k in ("max_pivots", "max_restarts", "verify_tol", "max_iterations", "penalty_factor", "penetration_tol",
-                  "thermal_tol", "max_thermal_iterations"):
+                  "thermal_tol", "max_thermal_iterations", "max_cutbacks"):
             if getattr(self, k) is not None:
                 o[k] = getattr(self, k)
         return o

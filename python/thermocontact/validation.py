@@ -337,7 +337,7 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
     so = v.table(d.get("solver", {}), "solver",
                  ("method", "max_pivots", "max_restarts", "warm_start", "pairing", "memory_limit_mb",
                   "verify_tol", "max_iterations", "penalty_factor", "penetration_tol",
-                  "thermal_tol", "max_thermal_iterations"))
+                  "thermal_tol", "max_thermal_iterations", "fallback", "max_cutbacks"))
     solver = SolverSpec(
         method=v.str_(so["method"], "solver.method", METHODS) if "method" in so else "lemke",
         max_pivots=(v.int_(so["max_pivots"], "solver.max_pivots", ge=1, le=MAX_BUDGET)
@@ -356,6 +356,9 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
         max_thermal_iterations=(v.int_(so["max_thermal_iterations"], "solver.max_thermal_iterations",
                                        ge=1, le=MAX_BUDGET)
                                 if "max_thermal_iterations" in so else None),
+        fallback=v.bool_(so, "fallback", "solver", True),
+        max_cutbacks=(v.int_(so["max_cutbacks"], "solver.max_cutbacks", ge=0, le=10)
+                      if "max_cutbacks" in so else None),
     )
     _check_solver_options(v, solver)
     if solver.method == "penalty":

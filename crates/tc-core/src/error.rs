@@ -53,6 +53,9 @@ pub enum Error {
     StatusOscillation { increment: usize, iterations: usize, pairs: Vec<usize> },
     /// The penalty method's Newton (active-set) iteration did not converge.
     NewtonDivergence { increment: usize, iterations: usize, detail: String },
+    /// No method solved an increment: the chosen method's error, what the
+    /// fallbacks ran into, and whether a solution exists (when it was checked).
+    Unsolved { increment: usize, primary: Box<Error>, tried: Vec<String>, diagnosis: Option<String> },
     /// The active-set method's sets did not settle.
     ActiveSet { increment: usize, iterations: usize, detail: String },
     /// The outer iteration on pressure- or gap-dependent conductances did not converge.
@@ -116,14 +119,6 @@ impl fmt::Display for Error {
             }
             Error::Lcp { increment, failure, pairs } => {
                 write!(f, "increment {increment}: {failure}")?;
-                if matches!(failure, LcpFailure::Cycling { .. } | LcpFailure::RestartLimit { .. }) {
-                    write!(
-                        f,
-                        "; the paired solver found no contact status consistent with its own thermal field: with \
-                         perfect conduction and insulation such a state need not exist (Barber's paradox, \
-                         docs/stability.md), or Lemke's method missed one (try the staggered method)"
-                    )?;
-                }
                 if !pairs.is_empty() {
                     write!(f, " (pairs involved: {})", list(pairs))?;
                 }
@@ -142,6 +137,13 @@ impl fmt::Display for Error {
             ),
             Error::NewtonDivergence { increment, iterations, detail } => {
                 write!(f, "increment {increment}: penalty method: Newton did not converge in {iterations} iterations: {detail}")
+            }
+            Error::Unsolved { primary, tried, diagnosis, .. } => {
+                write!(f, "{primary}; also tried: {}", tried.join("; "))?;
+                if let Some(d) = diagnosis {
+                    write!(f, "; {d}")?;
+                }
+                Ok(())
             }
             Error::ActiveSet { increment, iterations, detail } => {
                 write!(f, "increment {increment}: active-set method: no converged active set after {iterations} iterations: {detail}")

@@ -90,6 +90,10 @@ pub struct HistoryPoint {
 #[derive(Debug, Clone, PartialEq)]
 pub struct History {
     pub points: Vec<HistoryPoint>,
+    /// Amplitudes at time 0, where the first increment starts (default: the
+    /// constant 1, every other channel 0). Cut-back sub-increments interpolate
+    /// between it and the increments' ends.
+    pub initial: Option<Vec<f64>>,
 }
 
 impl History {
@@ -102,6 +106,7 @@ impl History {
                     HistoryPoint { time: lam, step: 0, amps: vec![1.0, lam] }
                 })
                 .collect(),
+            initial: None,
         }
     }
 
@@ -119,6 +124,17 @@ impl History {
         self.points.first().map_or(0, |p| p.amps.len())
     }
 
+    /// The amplitudes at time 0.
+    pub fn initial_amps(&self) -> Vec<f64> {
+        self.initial.clone().unwrap_or_else(|| {
+            let mut a = vec![0.0; self.channels()];
+            if let Some(c) = a.first_mut() {
+                *c = 1.0;
+            }
+            a
+        })
+    }
+
     /// The time of the last increment.
     pub fn end_time(&self) -> f64 {
         self.points.last().map_or(0.0, |p| p.time)
@@ -134,6 +150,11 @@ impl History {
         let nc = self.channels();
         if nc == 0 {
             return Err("increment 1: no amplitudes (channel 0, the constant 1, is required)".into());
+        }
+        if let Some(a) = &self.initial {
+            if a.len() != nc || a.first() != Some(&1.0) || a.iter().any(|x| !x.is_finite()) {
+                return Err(format!("the initial amplitudes must be {nc} finite values with the constant channel at 1"));
+            }
         }
         let mut prev: Option<&HistoryPoint> = None;
         for (k, p) in self.points.iter().enumerate() {

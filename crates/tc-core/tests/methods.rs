@@ -7,8 +7,9 @@ use tc_core::methods::penalty::PenaltyOptions;
 use tc_core::Status;
 use tc_core::{ElementKind, Error, Method, SolveOptions};
 
+/// The method alone: no fallback to the others, no cutback.
 fn opts(method: Method) -> SolveOptions {
-    SolveOptions { method, ..Default::default() }
+    SolveOptions { method, fallback: false, ..Default::default() }
 }
 
 #[test]

@@ -46,10 +46,16 @@ exceptions! {
     ActiveSetDivergence(SolverError): "The active-set method's sets did not settle (they cycle, or the iteration limit was reached).",
 }
 
-/// The Python exception of a core error, with the core's message.
+/// The Python exception of a core error, with the core's message (an
+/// unsolved increment is raised as its chosen method's error class).
 pub fn to_py(e: Error) -> PyErr {
     let msg = e.to_string();
+    let e = match e {
+        Error::Unsolved { primary, .. } => *primary,
+        e => e,
+    };
     match e {
+        Error::Unsolved { .. } => SolverError::new_err(msg),
         Error::Material { .. } => MaterialError::new_err(msg),
         Error::Mesh { .. } | Error::BadElement { .. } | Error::NegativeRadius { .. } => MeshError::new_err(msg),
         Error::UnknownBoundary { .. } | Error::FreeTemperature { .. } => BoundaryError::new_err(msg),

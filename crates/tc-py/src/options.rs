@@ -10,7 +10,7 @@ use tc_core::problem::{Method, SolveOptions};
 use crate::errors::{input, to_py};
 
 /// The option names, as Python spells them.
-pub const KEYS: [&str; 14] = [
+pub const KEYS: [&str; 16] = [
     "method",
     "max_pivots",
     "max_restarts",
@@ -25,6 +25,8 @@ pub const KEYS: [&str; 14] = [
     "penetration_tol",
     "thermal_tol",
     "max_thermal_iterations",
+    "fallback",
+    "max_cutbacks",
 ];
 
 /// Extracts a value of type `$t`, naming the option in the error.
@@ -54,6 +56,8 @@ pub fn set(opt: &mut SolveOptions, key: &str, v: &Bound<'_, PyAny>) -> PyResult<
         "penetration_tol" => opt.penalty.penetration_tol = Some(get!(key, v, f64)),
         "thermal_tol" => opt.conductance.tol = get!(key, v, f64),
         "max_thermal_iterations" => opt.conductance.max_iterations = get!(key, v, usize),
+        "fallback" => opt.fallback = get!(key, v, bool),
+        "max_cutbacks" => opt.max_cutbacks = get!(key, v, usize),
         _ => return Err(input(format!("unknown solver option '{key}' (known: {})", KEYS.join(", ")))),
     }
     Ok(())

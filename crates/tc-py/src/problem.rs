@@ -92,8 +92,13 @@ fn history_of(d: &Bound<'_, PyDict>) -> PyResult<History> {
     if steps.contains(&0) {
         return Err(input("history.step: steps are numbered from 1"));
     }
+    let initial: Option<Vec<f64>> = match get("initial") {
+        Some(a) => Some(a.extract().map_err(|e| input(format!("history.initial: {e}")))?),
+        None => None,
+    };
     let h = History {
         points: times.into_iter().zip(steps).zip(amps).map(|((time, step), amps)| HistoryPoint { time, step: step - 1, amps }).collect(),
+        initial,
     };
     h.check().map_err(|e| input(format!("history: {e}")))?;
     Ok(h)
@@ -297,12 +302,15 @@ impl Problem {
     /// max_iterations (int, 50: staggered/penalty), penalty_factor (float,
     /// 1e4), kn, kt, hc (explicit penalty stiffnesses), penetration_tol (mm),
     /// thermal_tol (1e-10) and max_thermal_iterations (200): the outer
-    /// iteration of pressure- or gap-dependent thermal conductances.
+    /// iteration of pressure- or gap-dependent thermal conductances; fallback
+    /// (True: when the method fails or its state is refused, Lemke from a cold
+    /// start, the active-set method and the staggered method try, then the
+    /// increment is halved) and max_cutbacks (4 halvings at most).
     /// Unknown or invalid options raise InputError naming the option.
     /// Returns a dict: see thermocontact.results for the keys.
     #[pyo3(signature = (mu, increments, options=None, *, method=None, max_pivots=None, max_restarts=None, warm_start=None,
         pairing=None, verify_tol=None, max_iterations=None, penalty_factor=None, kn=None, kt=None, hc=None, penetration_tol=None,
-        thermal_tol=None, max_thermal_iterations=None, history=None))]
+        thermal_tol=None, max_thermal_iterations=None, fallback=None, max_cutbacks=None, history=None))]
     #[allow(clippy::too_many_arguments)]
     fn solve<'py>(
         &self,
@@ -324,6 +332,8 @@ impl Problem {
         penetration_tol: Option<Bound<'py, PyAny>>,
         thermal_tol: Option<Bound<'py, PyAny>>,
         max_thermal_iterations: Option<Bound<'py, PyAny>>,
+        fallback: Option<Bound<'py, PyAny>>,
+        max_cutbacks: Option<Bound<'py, PyAny>>,
         history: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         if increments < 1 {
@@ -350,6 +360,8 @@ impl Problem {
             ("penetration_tol", penetration_tol),
             ("thermal_tol", thermal_tol),
             ("max_thermal_iterations", max_thermal_iterations),
+            ("fallback", fallback),
+            ("max_cutbacks", max_cutbacks),
         ];
         let opt = options::parse(options, &kwargs)?;
         let pb = self.built(py)?;

@@ -36,6 +36,8 @@ pub fn solution_dict<'py>(py: Python<'py>, pb: &CoreProblem, sol: &Solution) -> 
     d.set_item("T2", grid(&|i| &i.t2).into_pyarray(py))?;
     d.set_item("conductance", grid(&|i| &i.conductance).into_pyarray(py))?;
     d.set_item("area", Array1::from_iter(pb.areas.iter().copied()).into_pyarray(py))?;
+    d.set_item("method_used", sol.increments.iter().map(|i| i.contact.stats.method).collect::<Vec<_>>())?;
+    d.set_item("sub_increments", Array1::from_iter(sol.increments.iter().map(|i| i.contact.stats.sub_increments as i64)).into_pyarray(py))?;
     d.set_item("thermal_change", Array1::from_iter(sol.increments.iter().map(|i| i.contact.stats.thermal_change)).into_pyarray(py))?;
     let code = |s: Status| s as i8;
     d.set_item("status", Array2::from_shape_fn((k, p), |(a, b)| code(sol.increments[a].contact.status[b])).into_pyarray(py))?;

@@ -57,6 +57,10 @@ pub struct SolveStats {
     /// Relative change of the pairs' conductances in the last outer iteration
     /// (pressure- or gap-dependent thermal laws); 0 otherwise.
     pub thermal_change: f64,
+    /// The method whose state was accepted (the chosen one, or a fallback).
+    pub method: &'static str,
+    /// Sub-increments the increment was solved in (1 without cutback).
+    pub sub_increments: usize,
 }
 
 /// Contact quantities of one increment.
@@ -182,6 +186,8 @@ impl<'a> Formulation<'a> {
                 penetration: 0.0,
                 elastic_slip: 0.0,
                 thermal_change: 0.0,
+                method: "lemke",
+                sub_increments: 1,
             },
         }
     }

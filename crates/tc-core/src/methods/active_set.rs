@@ -274,6 +274,8 @@ impl ContactMethod for ActiveSet<'_> {
                         penetration: 0.0,
                         elastic_slip: 0.0,
                         thermal_change: 0.0,
+                        method: "",
+                        sub_increments: 1,
                     },
                 });
             }

@@ -325,6 +325,8 @@ fn state(
             penetration,
             elastic_slip,
             thermal_change: 0.0,
+            method: "",
+            sub_increments: 1,
         },
     })
 }

@@ -11,10 +11,12 @@
 //! the slip of eq 38 is incremental, and its statuses) and whatever the
 //! method keeps (Lemke: the LCP basis).
 
+pub mod diagnosis;
 pub mod equilibrium;
 pub mod geometry;
 pub mod options;
 pub mod recovery;
+pub mod robust;
 pub mod setup;
 pub mod solve;
 pub mod verify;

@@ -58,6 +58,11 @@ pub struct SolveOptions {
     pub penalty: PenaltyOptions,
     /// The outer iteration of pressure- or gap-dependent thermal laws.
     pub conductance: ConductanceOptions,
+    /// When the chosen method fails or its state is refused: try the others
+    /// (Lemke cold, active set, staggered), then cut the increment back.
+    pub fallback: bool,
+    /// Halvings of a failed increment at most (2^max_cutbacks sub-increments).
+    pub max_cutbacks: usize,
 }
 
 impl Default for SolveOptions {
@@ -70,6 +75,8 @@ impl Default for SolveOptions {
             max_iterations: 50,
             penalty: Default::default(),
             conductance: Default::default(),
+            fallback: true,
+            max_cutbacks: 4,
         }
     }
 }
@@ -97,6 +104,9 @@ impl SolveOptions {
         positive("thermal_tol", self.conductance.tol)?;
         if self.conductance.max_iterations == 0 {
             return Err(Error::Option { key: "max_thermal_iterations", value: "0".into(), expected: ">= 1" });
+        }
+        if self.max_cutbacks > 10 {
+            return Err(Error::Option { key: "max_cutbacks", value: format!("{}", self.max_cutbacks), expected: "<= 10" });
         }
         if self.lcp.refactor_every == 0 {
             return Err(Error::Option { key: "refactor_every", value: "0".into(), expected: ">= 1" });

@@ -9,30 +9,25 @@
 
 use std::time::Instant;
 
-use super::options::{Method, SolveOptions};
+use super::options::SolveOptions;
+use super::robust::{carry_start, Chain};
 use super::{Problem, Solution};
 use crate::body::Fields;
-use crate::contact::{lcp_rhs, load_terms, ContactState, Formulation};
+use crate::contact::{lcp_rhs, load_terms, Formulation};
 use crate::error::{Error, Result};
 use crate::load::History;
-use crate::methods::active_set::ActiveSet;
-use crate::methods::conductance::ConductanceIteration;
-use crate::methods::lemke::Lemke;
-use crate::methods::penalty::Penalty;
-use crate::methods::staggered::Staggered;
-use crate::methods::{ContactMethod, Step};
 
 /// Contact-node values of each body: the response `base` to the constant
 /// channel, and per further channel c the change `per_channel[c−1]` that a
 /// unit amplitude adds: ū = base + Σ_c a_c·Δ_c.
-struct AffineLoads {
+pub(super) struct AffineLoads {
     base: (Vec<Vec<f64>>, Vec<Vec<f64>>),
     per_channel: Vec<(Vec<Vec<f64>>, Vec<Vec<f64>>)>,
 }
 
 impl AffineLoads {
     /// (ū, θ̄) for the channel amplitudes `amps`.
-    fn values(&self, amps: &[f64]) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    pub(super) fn values(&self, amps: &[f64]) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
         let (mut u, mut t) = self.base.clone();
         for ((du, dt), &a) in self.per_channel.iter().zip(&amps[1..]) {
             if a == 0.0 {
@@ -59,7 +54,7 @@ impl Problem {
 
     /// Solves the increments of a load history.
     pub fn solve_history(&self, mu: f64, history: &History, opt: &SolveOptions) -> Result<Solution> {
-        self.solve_observed(mu, history, opt, &mut |_, _, _| {})
+        self.solve_inner(mu, history, opt, false, &mut |_, _, _| {})
     }
 
     /// [`Problem::solve_history`], showing `observe(k, formulation, r)` each
@@ -69,6 +64,17 @@ impl Problem {
         mu: f64,
         history: &History,
         opt: &SolveOptions,
+        observe: &mut dyn FnMut(usize, &Formulation<'_>, &[f64]),
+    ) -> Result<Solution> {
+        self.solve_inner(mu, history, opt, true, observe)
+    }
+
+    fn solve_inner(
+        &self,
+        mu: f64,
+        history: &History,
+        opt: &SolveOptions,
+        observing: bool,
         observe: &mut dyn FnMut(usize, &Formulation<'_>, &[f64]),
     ) -> Result<Solution> {
         if !(mu >= 0.0) || !mu.is_finite() {
@@ -87,31 +93,7 @@ impl Problem {
         let mut timings = self.setup_timings.clone();
         let t0 = Instant::now();
         let form = Formulation::new(&self.pairs, &self.ops, &self.areas, mu, self.modes.len());
-        // a pressure- or gap-dependent thermal law makes the LCP's thermal rows
-        // nonlinear: Lemke and the staggered method then iterate on the conductances
-        let mut method: Box<dyn ContactMethod + '_> = match opt.method {
-            Method::Lemke | Method::Staggered if form.nonlinear_thermal() => {
-                Box::new(ConductanceIteration::new(&form, &opt.lcp, &opt.conductance, opt.warm_start))
-            }
-            Method::Lemke => Box::new(Lemke::new(&form, &opt.lcp, opt.warm_start, opt.pairing)),
-            Method::Staggered => Box::new(Staggered::new(&form, &opt.lcp, opt.warm_start, opt.max_iterations)),
-            Method::Penalty if form.nonlinear_thermal() => {
-                return Err(Error::Input {
-                    what: "the penalty method supports perfect and constant-conductance thermal contact only; \
-                           use lemke or staggered for pressure- or gap-dependent conductances"
-                        .into(),
-                })
-            }
-            Method::Penalty => Box::new(Penalty::new(&form, &opt.penalty, opt.max_iterations)),
-            Method::ActiveSet if form.nonlinear_thermal() => {
-                return Err(Error::Input {
-                    what: "the active-set method supports perfect and constant-conductance thermal contact only; \
-                           use lemke or staggered for pressure- or gap-dependent conductances"
-                        .into(),
-                })
-            }
-            Method::ActiveSet => Box::new(ActiveSet::new(&form, opt.max_iterations)),
-        };
+        let mut chain = Chain::new(&form, opt)?;
         timings.lcp_build += t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let affine = self.affine_loads(history.channels());
@@ -119,31 +101,21 @@ impl Problem {
         let p = self.pairs.len();
         let mut friction = vec![false; p];
         form.layout.fric.iter().for_each(|&i| friction[i] = true);
-        let mut dt_prev = vec![0.0; p];
-        let mut prev: Option<ContactState> = None;
+        let mut carry = carry_start(p, history.initial_amps());
         let mut out = Vec::with_capacity(n.min(4096)); // n comes from the user: no blind preallocation
         for (k, at) in (1..=n).zip(&history.points) {
-            let t1 = Instant::now();
-            let (ubar, tbar) = affine.values(&at.amps);
-            let h: Vec<f64> = self.bodies.iter().flat_map(|b| b.mode_loads(&at.amps)).collect();
-            let lt = load_terms(&self.pairs, &self.contact, &self.positions, &ubar, &tbar, h, &at.amps);
-            let r = lcp_rhs(&form.layout, &lt, &dt_prev);
-            timings.lcp_build += t1.elapsed().as_secs_f64();
-            if !self.modes.is_empty() {
-                self.check_equilibrium(k, mu, &lt.h)?;
+            if observing {
+                let (ubar, tbar) = affine.values(&at.amps);
+                let h: Vec<f64> = self.bodies.iter().flat_map(|b| b.mode_loads(&at.amps)).collect();
+                let lt = load_terms(&self.pairs, &self.contact, &self.positions, &ubar, &tbar, h, &at.amps);
+                observe(k, &form, &lcp_rhs(&form.layout, &lt, &carry.dt_prev));
             }
-            observe(k, &form, &r);
             let t2 = Instant::now();
-            let state = method.solve(&Step { increment: k, lt: &lt, r: &r, dt_prev: &dt_prev, prev: prev.as_ref() })?;
-            let lcp_seconds = t2.elapsed().as_secs_f64();
-            timings.lcp += lcp_seconds;
-            let t3 = Instant::now();
-            dt_prev.clone_from(&state.delta_t);
-            prev = Some(state.clone());
-            let mut inc = self.recover(at, state);
-            inc.lcp_seconds = lcp_seconds;
-            self.verify_state(k, at, &inc, &lt, mu, &friction, opt.method)?;
-            timings.recovery += t3.elapsed().as_secs_f64();
+            let mut inc = self.solve_increment(k, &form, &affine, &mut chain, at, &mut carry, &friction, opt)?;
+            let seconds = t2.elapsed().as_secs_f64();
+            timings.lcp += inc.lcp_seconds;
+            timings.recovery += (seconds - inc.lcp_seconds).max(0.0);
+            inc.lcp_seconds = inc.lcp_seconds.min(seconds);
             out.push(inc);
         }
         Ok(Solution {

@@ -1,0 +1,282 @@
+//! One increment, solved without giving up on a solvable scene.
+//!
+//! The chosen method solves first. A state is accepted only when it passes
+//! the verification on the model ([`super::verify`]); when the method fails
+//! or its state is refused, the fallbacks try in turn — Lemke from a cold
+//! start (no basis carried from the previous increment), the exact
+//! active-set method, the staggered iteration — each verified like any
+//! answer. When every method fails, the increment is cut back: split in two
+//! halves (amplitudes interpolated linearly between the increments' ends),
+//! each half solved the same way, down to `max_cutbacks` halvings; only the
+//! user's increments are reported, with the number of sub-increments they
+//! took. Friction is path-dependent, so a cut-back increment follows a finer
+//! load path than the user's: its state is the one that path reaches
+//! (docs/stability.md). When nothing works, the error is the chosen method's,
+//! with what else was tried and, for small thermal problems, whether a
+//! consistent contact status exists at all ([`super::diagnosis`]).
+
+use super::options::{Method, SolveOptions};
+use super::{Increment, Problem};
+use crate::contact::{lcp_rhs, load_terms, ContactState, Formulation, LoadTerms};
+use crate::error::{Error, Result};
+use crate::load::HistoryPoint;
+use crate::methods::active_set::ActiveSet;
+use crate::methods::conductance::ConductanceIteration;
+use crate::methods::lemke::Lemke;
+use crate::methods::penalty::Penalty;
+use crate::methods::staggered::Staggered;
+use crate::methods::{ContactMethod, Step};
+
+/// The chosen method and its fallbacks, each built once per solve.
+pub(super) struct Chain<'f> {
+    methods: Vec<(&'static str, Box<dyn ContactMethod + 'f>)>,
+    max_cutbacks: usize,
+}
+
+/// What the load loop carries from one (sub-)increment to the next.
+pub(super) struct Carry {
+    pub prev: Option<ContactState>,
+    pub dt_prev: Vec<f64>,
+    /// Amplitudes at the end of the last solved (sub-)increment.
+    pub amps: Vec<f64>,
+    pub time: f64,
+}
+
+impl<'f> Chain<'f> {
+    /// The methods for `opt`, the chosen one first.
+    pub fn new(form: &'f Formulation<'f>, opt: &SolveOptions) -> Result<Self> {
+        let nonlinear = form.nonlinear_thermal();
+        let lemke = |warm: bool| -> Box<dyn ContactMethod + 'f> {
+            if nonlinear {
+                Box::new(ConductanceIteration::new(form, &opt.lcp, &opt.conductance, warm))
+            } else {
+                Box::new(Lemke::new(form, &opt.lcp, warm, opt.pairing))
+            }
+        };
+        let unsupported = |what: &str| Error::Input {
+            what: format!(
+                "the {what} method supports perfect and constant-conductance thermal contact only; \
+                 use lemke or staggered for pressure- or gap-dependent conductances"
+            ),
+        };
+        let mut methods: Vec<(&'static str, Box<dyn ContactMethod + 'f>)> = match opt.method {
+            Method::Lemke => vec![("lemke", lemke(opt.warm_start))],
+            Method::Staggered if nonlinear => vec![("staggered", lemke(opt.warm_start))],
+            Method::Staggered => vec![("staggered", Box::new(Staggered::new(form, &opt.lcp, opt.warm_start, opt.max_iterations)))],
+            Method::Penalty if nonlinear => return Err(unsupported("penalty")),
+            Method::Penalty => vec![("penalty", Box::new(Penalty::new(form, &opt.penalty, opt.max_iterations)))],
+            Method::ActiveSet if nonlinear => return Err(unsupported("active-set")),
+            Method::ActiveSet => vec![("active set", Box::new(ActiveSet::new(form, opt.max_iterations)))],
+        };
+        // the penalty method is an approximation of its own: no exact fallback
+        // replaces its answers; without the pairing the answer is meant to show
+        // what goes wrong
+        if opt.fallback && opt.method != Method::Penalty && opt.pairing {
+            if opt.method != Method::Lemke || opt.warm_start {
+                methods.push(("lemke from a cold start", lemke(false)));
+            }
+            if !nonlinear {
+                if opt.method != Method::ActiveSet {
+                    methods.push(("active set", Box::new(ActiveSet::new(form, opt.max_iterations))));
+                }
+                if opt.method != Method::Staggered {
+                    methods.push(("staggered", Box::new(Staggered::new(form, &opt.lcp, false, opt.max_iterations))));
+                }
+            }
+        }
+        let max_cutbacks = if opt.fallback && opt.pairing { opt.max_cutbacks } else { 0 };
+        Ok(Chain { methods, max_cutbacks })
+    }
+}
+
+/// How a cut-back attempt failed: an input error ends the solve at once.
+enum Fail {
+    Input(Error),
+    Exhausted,
+}
+
+/// The outcome of the chain at one point.
+enum Attempt {
+    Solved(Increment, &'static str),
+    Input(Error),
+    Failed,
+}
+
+impl Problem {
+    /// The load terms and r of the point `at` after `carry`.
+    fn point_lcp(
+        &self,
+        form: &Formulation<'_>,
+        affine: &super::solve::AffineLoads,
+        at: &HistoryPoint,
+        carry: &Carry,
+    ) -> (LoadTerms, Vec<f64>) {
+        let (ubar, tbar) = affine.values(&at.amps);
+        let h: Vec<f64> = self.bodies.iter().flat_map(|b| b.mode_loads(&at.amps)).collect();
+        let lt = load_terms(&self.pairs, &self.contact, &self.positions, &ubar, &tbar, h, &at.amps);
+        let r = lcp_rhs(&form.layout, &lt, &carry.dt_prev);
+        (lt, r)
+    }
+
+    /// Tries every method of the chain at `at`; the first verified state wins.
+    #[allow(clippy::too_many_arguments)]
+    fn try_chain(
+        &self,
+        k: usize,
+        form: &Formulation<'_>,
+        chain: &mut Chain<'_>,
+        at: &HistoryPoint,
+        lt: &LoadTerms,
+        r: &[f64],
+        carry: &Carry,
+        friction: &[bool],
+        opt: &SolveOptions,
+        tried: &mut Vec<(String, Error)>,
+        part: &str,
+    ) -> Attempt {
+        for (name, method) in chain.methods.iter_mut() {
+            let t = std::time::Instant::now();
+            let out = method.solve(&Step { increment: k, lt, r, dt_prev: &carry.dt_prev, prev: carry.prev.as_ref() }).and_then(|state| {
+                let mut inc = self.recover(at, state);
+                inc.lcp_seconds = t.elapsed().as_secs_f64();
+                self.verify_state(k, at, &inc, lt, form.mu, friction, opt.method)?;
+                Ok(inc)
+            });
+            match out {
+                Ok(inc) => return Attempt::Solved(inc, name),
+                // input errors are the caller's, not the method's; a penalty's
+                // penetration is its own at this load, whatever the path
+                Err(e @ (Error::Input { .. } | Error::Option { .. } | Error::MemoryLimit { .. } | Error::Penetration { .. })) => {
+                    return Attempt::Input(e)
+                }
+                Err(e) => tried.push((format!("{name}{part}"), e)),
+            }
+        }
+        Attempt::Failed
+    }
+
+    /// Solves increment `k` from `carry` to the history point `at`: the chain,
+    /// then up to `max_cutbacks` halvings; on success `carry` moves to `at`.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn solve_increment(
+        &self,
+        k: usize,
+        form: &Formulation<'_>,
+        affine: &super::solve::AffineLoads,
+        chain: &mut Chain<'_>,
+        at: &HistoryPoint,
+        carry: &mut Carry,
+        friction: &[bool],
+        opt: &SolveOptions,
+    ) -> Result<Increment> {
+        let mut tried = Vec::new();
+        let depth = chain.max_cutbacks;
+        match self.advance(k, form, affine, chain, at, carry, friction, opt, depth, &mut tried) {
+            Ok(s) => Ok(s),
+            Err(Fail::Input(e)) => Err(e),
+            Err(Fail::Exhausted) => {
+                let (_, r) = self.point_lcp(form, affine, at, carry);
+                Err(self.unsolved(k, form, &r, &mut tried))
+            }
+        }
+    }
+
+    /// [`Problem::solve_increment`] at cutback depth `depth`.
+    #[allow(clippy::too_many_arguments)]
+    fn advance(
+        &self,
+        k: usize,
+        form: &Formulation<'_>,
+        affine: &super::solve::AffineLoads,
+        chain: &mut Chain<'_>,
+        at: &HistoryPoint,
+        carry: &mut Carry,
+        friction: &[bool],
+        opt: &SolveOptions,
+        depth: usize,
+        tried: &mut Vec<(String, Error)>,
+    ) -> std::result::Result<Increment, Fail> {
+        let (lt, r) = self.point_lcp(form, affine, at, carry);
+        if !self.modes.is_empty() {
+            self.check_equilibrium(k, form.mu, &lt.h).map_err(Fail::Input)?;
+        }
+        let part = if depth == chain.max_cutbacks {
+            String::new()
+        } else {
+            format!(" on 1/{} of the increment", 1usize << (chain.max_cutbacks - depth))
+        };
+        match self.try_chain(k, form, chain, at, &lt, &r, carry, friction, opt, tried, &part) {
+            Attempt::Solved(mut inc, name) => {
+                inc.contact.stats.method = name;
+                carry.dt_prev.clone_from(&inc.contact.delta_t);
+                carry.prev = Some(inc.contact.clone());
+                carry.amps.clone_from(&at.amps);
+                carry.time = at.time;
+                return Ok(inc);
+            }
+            Attempt::Input(e) => return Err(Fail::Input(e)),
+            Attempt::Failed => {}
+        }
+        if depth == 0 {
+            return Err(Fail::Exhausted);
+        }
+        // cut back: two halves, amplitudes interpolated linearly
+        let mid = HistoryPoint {
+            time: 0.5 * (carry.time + at.time),
+            step: at.step,
+            amps: carry.amps.iter().zip(&at.amps).map(|(a, b)| 0.5 * (a + b)).collect(),
+        };
+        let saved = (carry.prev.clone(), carry.dt_prev.clone(), carry.amps.clone(), carry.time);
+        let halves = self.advance(k, form, affine, chain, &mid, carry, friction, opt, depth - 1, tried).and_then(|a| {
+            let b = self.advance(k, form, affine, chain, at, carry, friction, opt, depth - 1, tried)?;
+            Ok((a, b))
+        });
+        match halves {
+            Ok((a, mut b)) => {
+                let s = &mut b.contact.stats;
+                s.sub_increments += a.contact.stats.sub_increments;
+                s.pivots += a.contact.stats.pivots;
+                b.lcp_seconds += a.lcp_seconds;
+                Ok(b)
+            }
+            Err(e) => {
+                (carry.prev, carry.dt_prev, carry.amps, carry.time) = saved;
+                Err(e)
+            }
+        }
+    }
+
+    /// The error of an increment nothing solved: the chosen method's, with
+    /// what else was tried and the diagnosis.
+    fn unsolved(&self, k: usize, form: &Formulation<'_>, r: &[f64], tried: &mut Vec<(String, Error)>) -> Error {
+        if tried.is_empty() {
+            return Error::Verification { increment: k, detail: "no method could be tried".into() };
+        }
+        let (_, first) = tried.remove(0);
+        if tried.is_empty() {
+            return first;
+        }
+        const SHOWN: usize = 8;
+        let mut also: Vec<String> = tried.iter().take(SHOWN).map(|(n, e)| format!("{n}: {}", short(e))).collect();
+        if tried.len() > SHOWN {
+            also.push(format!("... ({} attempts in all)", tried.len() + 1));
+        }
+        let diagnosis = self.diagnose(k, form, r);
+        Error::Unsolved { increment: k, primary: Box::new(first), tried: also, diagnosis }
+    }
+}
+
+/// An error's message without its "increment k: " prefix.
+fn short(e: &Error) -> String {
+    let s = e.to_string();
+    match s.split_once(": ") {
+        Some((head, rest)) if head.starts_with("increment ") => rest.to_string(),
+        _ => s,
+    }
+}
+
+/// What the load loop carries before the first increment: no state, no
+/// tangential displacement, the history's amplitudes at time 0.
+pub(super) fn carry_start(p: usize, amps0: Vec<f64>) -> Carry {
+    Carry { prev: None, dt_prev: vec![0.0; p], amps: amps0, time: 0.0 }
+}
