@@ -96,6 +96,20 @@ fn assemble_kind<S: Shape<N>, const N: usize, const M: usize>(
             element: e,
             det_j,
         })?;
+        // an overflow (E = 1e308, say) would otherwise surface as a factorisation
+        // that is "not positive definite"
+        if em.kuu.iter().chain(em.kut.iter()).chain(em.ktt.iter()).any(|v| !v.is_finite()) {
+            return Err(Error::Input {
+                what: format!(
+                    "body '{body}': element {e}'s matrices overflow double precision (material E = {:e}, k = {:e}, \
+                     alpha = {:e}; element size {:e} mm): rescale the units",
+                    mat.e,
+                    mat.k,
+                    mat.alpha,
+                    (x[2][0] - x[0][0]).hypot(x[2][1] - x[0][1])
+                ),
+            });
+        }
         let el = mesh.element(e);
         for b in 0..N {
             for a in 0..N {

@@ -316,27 +316,67 @@ impl Mesh {
                 reason: format!("elements {v:?} share the edge of nodes {} and {}: overlapping elements", k.0, k.1),
             });
         }
-        // the outline (edges used once) bounds the meshed region; Green's theorem gives its area
-        let mut outline = 0.0;
-        let mut total = 0.0;
-        for e in 0..ne {
+        // elements that share no node but whose corner polygons cross: candidates
+        // by their bounding boxes, then a segment/point test
+        let corners = |e: usize| -> [[f64; 2]; 4] {
             let el = self.element(e);
-            total += polygon_area(&self.coords, &el[..4]);
-            for le in 0..4 {
-                let loc = self.kind.local_edge(le);
-                let (a, b) = (el[loc[0]], el[*loc.last().expect("an edge has nodes")]);
-                if users[&edge_key(a, b)].len() == 1 {
-                    let (p, q) = (self.coords[a], self.coords[b]);
-                    outline += 0.5 * (p[0] * q[1] - q[0] * p[1]);
+            std::array::from_fn(|a| self.coords[el[a]])
+        };
+        let bbox = |q: &[[f64; 2]; 4]| {
+            let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+            for p in q {
+                for d in 0..2 {
+                    lo[d] = lo[d].min(p[d]);
+                    hi[d] = hi[d].max(p[d]);
+                }
+            }
+            (lo, hi)
+        };
+        let boxes: Vec<([f64; 2], [f64; 2])> = (0..ne).map(|e| bbox(&corners(e))).collect();
+        // a uniform grid of cells the size of a typical element: each element
+        // goes into the cells its box touches, and only elements sharing a cell
+        // are compared (O(n) for a mesh, whatever its shape)
+        let mut sizes: Vec<f64> = boxes.iter().map(|(lo, hi)| (hi[0] - lo[0]).max(hi[1] - lo[1])).collect();
+        let mid = sizes.len() / 2;
+        let h = *sizes.select_nth_unstable_by(mid, f64::total_cmp).1;
+        let (glo, ghi) = boxes.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(l, u), (lo, hi)| {
+            ([l[0].min(lo[0]), l[1].min(lo[1])], [u[0].max(hi[0]), u[1].max(hi[1])])
+        });
+        let h = h.max(1e-12 * ((ghi[0] - glo[0]) + (ghi[1] - glo[1]))).max(f64::MIN_POSITIVE);
+        let cell = |x: f64, d: usize| (((x - glo[d]) / h).floor().max(0.0) as u64).min(1 << 20);
+        let mut grid: Vec<((u64, u64), usize)> = Vec::with_capacity(4 * ne);
+        for (e, (lo, hi)) in boxes.iter().enumerate() {
+            let (i0, i1, j0, j1) = (cell(lo[0], 0), cell(hi[0], 0), cell(lo[1], 1), cell(hi[1], 1));
+            // an element spanning very many cells (a badly graded mesh) goes in its border cells
+            let many = (i1 - i0 + 1) * (j1 - j0 + 1) > 64;
+            for i in i0..=i1 {
+                for j in j0..=j1 {
+                    if !many || i == i0 || i == i1 || j == j0 || j == j1 {
+                        grid.push(((i, j), e));
+                    }
                 }
             }
         }
-        if (total - outline).abs() > 1e-9 * total.abs() {
-            return Err(Error::Mesh {
-                reason: format!(
-                    "the elements overlap: their areas sum to {total:.6e} but the region their outline bounds is {outline:.6e}"
-                ),
-            });
+        grid.sort_unstable();
+        let groups = grid.chunk_by(|a, b| a.0 == b.0).map(|g| g.iter().map(|x| x.1).collect::<Vec<_>>());
+        for members in groups {
+            for (k, &e) in members.iter().enumerate() {
+                let (lo, hi) = boxes[e];
+                let tol = 1e-9 * ((hi[0] - lo[0]) + (hi[1] - lo[1]));
+                for &f in &members[k + 1..] {
+                    let (lo2, hi2) = boxes[f];
+                    if lo2[0] >= hi[0] - tol || hi2[0] <= lo[0] + tol || lo2[1] >= hi[1] - tol || hi2[1] <= lo[1] + tol {
+                        continue;
+                    }
+                    let (ea, fa) = (self.element(e), self.element(f));
+                    if ea.iter().any(|v| fa.contains(v)) {
+                        continue;
+                    }
+                    if quads_overlap(&corners(e), &corners(f)) {
+                        return Err(Error::Mesh { reason: format!("elements {} and {} overlap", e.min(f), e.max(f)) });
+                    }
+                }
+            }
         }
         Ok(())
     }
@@ -396,6 +436,38 @@ impl Mesh {
     }
 }
 
+/// Whether two counter-clockwise quadrilaterals share interior points: an
+/// edge of one properly crosses an edge of the other, or a corner, edge
+/// midpoint or centroid of one lies strictly inside the other (touching along
+/// edges or at corners is not overlap; the inside test is exact for convex
+/// corner polygons, which every element with a positive Jacobian has).
+fn quads_overlap(a: &[[f64; 2]; 4], b: &[[f64; 2]; 4]) -> bool {
+    let cross = |o: [f64; 2], p: [f64; 2], q: [f64; 2]| (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0]);
+    let scale = a.iter().chain(b.iter()).fold(0.0f64, |m, p| m.max(p[0].abs()).max(p[1].abs())).max(f64::MIN_POSITIVE);
+    let eps = 1e-12 * scale * scale;
+    for i in 0..4 {
+        let (p1, p2) = (a[i], a[(i + 1) % 4]);
+        for j in 0..4 {
+            let (q1, q2) = (b[j], b[(j + 1) % 4]);
+            let (d1, d2) = (cross(q1, q2, p1), cross(q1, q2, p2));
+            let (d3, d4) = (cross(p1, p2, q1), cross(p1, p2, q2));
+            if ((d1 > eps && d2 < -eps) || (d1 < -eps && d2 > eps)) && ((d3 > eps && d4 < -eps) || (d3 < -eps && d4 > eps)) {
+                return true;
+            }
+        }
+    }
+    let inside = |p: [f64; 2], q: &[[f64; 2]; 4]| (0..4).all(|i| cross(q[i], q[(i + 1) % 4], p) > eps);
+    // corners, edge midpoints and the centroid: elements aligned on common
+    // lines overlap without any proper crossing
+    let probes = |q: &[[f64; 2]; 4]| {
+        let mut v: Vec<[f64; 2]> = q.to_vec();
+        v.extend((0..4).map(|i| [0.5 * (q[i][0] + q[(i + 1) % 4][0]), 0.5 * (q[i][1] + q[(i + 1) % 4][1])]));
+        v.push([q.iter().map(|p| p[0]).sum::<f64>() / 4.0, q.iter().map(|p| p[1]).sum::<f64>() / 4.0]);
+        v
+    };
+    probes(a).into_iter().any(|p| inside(p, b)) || probes(b).into_iter().any(|p| inside(p, a))
+}
+
 fn edge_key(a: usize, b: usize) -> (usize, usize) {
     (a.min(b), a.max(b))
 }
@@ -451,15 +523,44 @@ fn reorient(kind: ElementKind, el: &mut [usize]) {
 fn check_coincident(c: &[[f64; 2]]) -> Result<()> {
     let all: Vec<usize> = (0..c.len()).collect();
     let tol = 1e-10 * bbox_diag(c, &all).max(f64::MIN_POSITIVE);
+    // columns of width tol, each sorted by y: two nodes within tol of each other
+    // are in one column or in neighbouring ones, and close in y there
+    let col = |i: usize| (c[i][0] / tol).floor() as i64;
     let mut idx = all;
-    idx.sort_by(|&a, &b| c[a][0].total_cmp(&c[b][0]));
-    for (k, &i) in idx.iter().enumerate() {
-        for &j in &idx[k + 1..] {
-            if c[j][0] - c[i][0] > tol {
-                break;
+    idx.sort_unstable_by(|&a, &b| col(a).cmp(&col(b)).then(c[a][1].total_cmp(&c[b][1])));
+    let mut starts = vec![0usize];
+    for k in 1..idx.len() {
+        if col(idx[k]) != col(idx[k - 1]) {
+            starts.push(k);
+        }
+    }
+    starts.push(idx.len());
+    let clash = |i: usize, j: usize| (c[j][0] - c[i][0]).abs() <= tol && (c[j][1] - c[i][1]).abs() <= tol;
+    let report =
+        |i: usize, j: usize| Error::Mesh { reason: format!("nodes {} and {} coincide at ({}, {})", i.min(j), i.max(j), c[i][0], c[i][1]) };
+    for b in 0..starts.len() - 1 {
+        let this = &idx[starts[b]..starts[b + 1]];
+        let next =
+            if b + 2 < starts.len() && col(idx[starts[b + 1]]) == col(this[0]) + 1 { &idx[starts[b + 1]..starts[b + 2]] } else { &[][..] };
+        for (k, &i) in this.iter().enumerate() {
+            // the following ones in this column, while close in y
+            for &j in &this[k + 1..] {
+                if c[j][1] - c[i][1] > tol {
+                    break;
+                }
+                if clash(i, j) {
+                    return Err(report(i, j));
+                }
             }
-            if (c[j][1] - c[i][1]).abs() <= tol {
-                return Err(Error::Mesh { reason: format!("nodes {} and {} coincide at ({}, {})", i.min(j), i.max(j), c[i][0], c[i][1]) });
+            // the next column, from y − tol on
+            let from = next.partition_point(|&j| c[j][1] < c[i][1] - tol);
+            for &j in &next[from..] {
+                if c[j][1] - c[i][1] > tol {
+                    break;
+                }
+                if clash(i, j) {
+                    return Err(report(i, j));
+                }
             }
         }
     }
