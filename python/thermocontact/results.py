@@ -1,28 +1,43 @@
 """Results of one friction case: a typed wrapper of the dict ``Problem.solve`` returns.
 
-Keys of that dict (K increments, p contact pairs, n nodes of a body):
+Keys of that dict (K increments, p contact pairs, n nodes of a body); every key,
+file and column with its unit and sign convention: docs/output.md.
 
 =====================  ==========  ============================================
 mu                     float       friction coefficient
 increments             int         K
-load_factor            (K,)        k/K
+load_factor            (K,)        time / end time of the history (k/K for a ramp)
+time, step             (K,)        load time; 1-based step of each increment
 pair_x, pair_y         (p,)        mm, position of body 1's node of each pair
 P, S_T, Q              (K,p)       normal force (N/mm, compressive > 0),
-                                   tangential force (N/mm), heat flow into body 2 (W/mm)
-gap, slip              (K,p)       mm
-pressure, shear        (K,p)       MPa (nodal force / tributary length)
-T1, T2                 (K,p)       degC at body 1's and body 2's node
+                                   tangential force on body 1 along t (N/mm),
+                                   heat flow from body 1 into body 2 (W/mm, either sign)
+gap                    (K,p)       mm, > 0 open
+slip                   (K,p)       mm, signed, incremental: this increment's
+                                   tangential motion of body 1 relative to body 2 along t
+pressure, shear        (K,p)       MPa, recovered by the consistent edge matrix
+                                   (M p = P; may oscillate in sign near the contact edge)
+T1, T2                 (K,p)       degC at body 1's and body 2's node (NaN: mechanical only)
+conductance            (K,p)       W/(mm^2 degC): inf closed perfect pair, 0 open/insulated
+area                   (p,)        mm, tributary area of each pair's body-1 node
 status                 (K,p) int8  0 open, 1 stick, 2 slip
 pivots, restarts       (K,) int    Lemke pivots and restarts per increment
 warm                   (K,) bool   increment started from the previous basis
 residual               (K,)        complementarity residual of the solution
-thermal_violations     (K,) int    pairs where body 1 is not the hot side
+thermal_violations     (K,) int    pairs with Q < 0 (heat from body 2 into body 1: legitimate)
+thermal_change         (K,)        last relative change of the conductances (outer iteration)
 bodies                 list        {name, u (K,n,2) mm, T (K,n) degC,
                                    stress (K,n,4) MPa [sxx, syy, sxy, szz],
                                    flux (K,n,2) W/mm^2, reaction (K,2) N/mm}
 timings                dict        seconds per stage
 =====================  ==========  ============================================
 
+t is the pair tangent: the normal n of body 1 turned by 90 degrees, oriented
+with t_x > 0 (t_y > 0 on a contact along y). Derived per pair
+(:class:`Results` properties): ``pressure_lumped`` = max(P, 0)/area (0 where
+open), ``shear_lumped`` = S_T/area (0 where open), ``slip_total`` (the
+increments' slips summed while closed), ``temperature_jump`` = T1 - T2, and
+``s``, the arc length along the contact boundary (:mod:`thermocontact.contact_line`).
 Any other key is kept in :attr:`Results.extra` and survives save/load.
 """
 
@@ -36,6 +51,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .contact_line import ContactLayout
+
 __all__ = ["Results", "BodyResult", "MeshInfo", "STATUS"]
 
 STATUS = ("open", "stick", "slip")
@@ -43,25 +60,37 @@ PAIR_KEYS = ("P", "S_T", "Q", "gap", "slip", "pressure", "shear", "T1", "T2")
 INC_KEYS = {"pivots": np.int64, "restarts": np.int64, "warm": bool, "residual": float,
             "thermal_violations": np.int64}
 BODY_KEYS = {"u": (2,), "T": (), "stress": (4,), "flux": (2,)}
-_KNOWN = {"mu", "increments", "load_factor", "pair_x", "pair_y", "status", "bodies", "timings",
-          *PAIR_KEYS, *INC_KEYS}
+#: keys a solve dict has had since load histories and thermal laws; results
+#: without them (older files, hand-made dicts) get the values of a plain ramp
+#: (time = load_factor, step 1) and NaN for what was not computed
+OPTIONAL_INC = {"time": float, "step": np.int64, "thermal_change": float}
+OPTIONAL_PAIR = {"conductance": float}
+_REQUIRED = {"mu", "increments", "load_factor", "pair_x", "pair_y", "status", "bodies", "timings",
+             *PAIR_KEYS, *INC_KEYS}
+_KNOWN = _REQUIRED | {*OPTIONAL_INC, *OPTIONAL_PAIR, "area"}
+_ARRAYS = ("load_factor", "pair_x", "pair_y", "status", *PAIR_KEYS, *INC_KEYS, *OPTIONAL_INC,
+           *OPTIONAL_PAIR, "area")
 _FORMAT = "thermocontact-results"
 
 
 @dataclass(frozen=True, eq=False)
 class MeshInfo:
     """What output needs of a mesh: kind 'Q8'/'Q4', coords (n,2) mm, elements (m,8|4),
-    and each boundary's nodes sorted along it."""
+    each boundary's nodes sorted along it and (when known) its edges, (e,3)
+    ``[start, mid, end]`` for Q8 or (e,2)."""
 
     kind: str
     coords: np.ndarray
     elements: np.ndarray
     boundary_nodes: dict[str, np.ndarray]
+    boundary_edges: dict[str, np.ndarray] | None = None
 
     @classmethod
     def from_core(cls, mesh: Any) -> "MeshInfo":
+        names = mesh.boundary_names
         return cls(mesh.kind, np.asarray(mesh.coords, float), np.asarray(mesh.elements, np.int64),
-                   {b: np.asarray(mesh.boundary_nodes(b), np.int64) for b in mesh.boundary_names})
+                   {b: np.asarray(mesh.boundary_nodes(b), np.int64) for b in names},
+                   {b: np.asarray(mesh.boundary_edges(b), np.int64) for b in names})
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,18 +104,37 @@ class BodyResult:
     flux: np.ndarray
     reaction: np.ndarray
 
+    @property
+    def stress_tensor(self) -> np.ndarray:
+        """(K,n,6) MPa in VTK's order of a symmetric tensor: xx, yy, zz, xy, yz, xz."""
+        s = self.stress
+        z = np.zeros(s.shape[:-1])
+        return np.stack([s[..., 0], s[..., 1], s[..., 3], s[..., 2], z, z], axis=-1)
+
+    @property
+    def von_mises(self) -> np.ndarray:
+        """(K,n) MPa, von Mises stress of the plane-strain state (with szz)."""
+        sx, sy, sxy, sz = (self.stress[..., i] for i in range(4))
+        return np.sqrt(0.5 * ((sx - sy) ** 2 + (sy - sz) ** 2 + (sz - sx) ** 2) + 3.0 * sxy ** 2)
+
 
 class Results:
     """One ``Problem.solve`` result plus the scene name, the meshes and output settings.
 
     ``mu_label`` is the folder label (``mu_<label>``); ``profiles`` lists the
     (body, boundary) profiles to write and plot; ``setup_timings`` are the
-    stage times of ``Problem.setup`` (shared by all friction cases)."""
+    stage times of ``Problem.setup`` (shared by all friction cases); ``layout``
+    says where the pairs lie (body, node, arc length s, line cells), None when
+    unknown (then :attr:`s` is NaN and figures plot against x).
+
+    ``results["key"]`` reads a key of the solve dict (:meth:`to_dict`), for
+    code written when ``Problem.solve`` returned the dict."""
 
     def __init__(self, data: Mapping[str, Any], scene: str, meshes: Mapping[str, MeshInfo], *,
                  mu_label: str | None = None, setup_timings: Mapping[str, float] | None = None,
-                 profiles: Sequence[tuple[str, str]] = ()) -> None:
-        miss = [k for k in sorted(_KNOWN) if k not in data]
+                 profiles: Sequence[tuple[str, str]] = (),
+                 layout: ContactLayout | None = None) -> None:
+        miss = [k for k in sorted(_REQUIRED) if k not in data]
         if miss:
             raise ValueError(f"solve result lacks keys: {', '.join(miss)}")
         self.scene = str(scene)
@@ -109,6 +157,17 @@ class Results:
             a = _arr(data, k, dt)
             _shape(k, a, (K,))
             setattr(self, k, a)
+        ramp = {"time": self.load_factor, "step": np.ones(K), "thermal_change": np.full(K, np.nan)}
+        for k, dt in OPTIONAL_INC.items():
+            a = _arr(data, k, dt) if k in data else ramp[k].astype(dt)
+            _shape(k, a, (K,))
+            setattr(self, k, a)
+        for k, dt in OPTIONAL_PAIR.items():
+            a = _arr(data, k, dt) if k in data else np.full((K, p), np.nan)
+            _shape(k, a, (K, p))
+            setattr(self, k, a)
+        self.area = _arr(data, "area", float) if "area" in data else np.full(p, np.nan)
+        _shape("area", self.area, (p,))
         self.bodies: list[BodyResult] = []
         for i, b in enumerate(data["bodies"]):
             name = str(b["name"])
@@ -127,7 +186,23 @@ class Results:
                 raise ValueError(f"mesh of body '{b.name}' has {len(m.coords)} nodes, "
                                  f"results have {b.T.shape[1]}")
         self.profiles = tuple((str(a), str(c)) for a, c in profiles)
+        if layout is not None and layout.n_pairs != p:
+            raise ValueError(f"contact layout has {layout.n_pairs} pairs, results have {p}")
+        self.layout = layout
         self.extra = {k: v for k, v in data.items() if k not in _KNOWN}
+
+    # the read-only mapping view of the solve dict
+    def __getitem__(self, key: str) -> Any:
+        return self.to_dict()[key]
+
+    def keys(self):
+        return self.to_dict().keys()
+
+    def __iter__(self):
+        return iter(self.to_dict())
+
+    def __contains__(self, key: object) -> bool:
+        return key in self.to_dict()
 
     # ------------------------------------------------------------------ access
     @property
@@ -161,6 +236,49 @@ class Results:
     def total_normal_force(self) -> np.ndarray:
         """Sum of the pair normal forces P per increment, (K,) N/mm."""
         return self.P.sum(axis=1)
+
+    @property
+    def resultant_tangential_force(self) -> np.ndarray:
+        """Sum of the signed tangential forces S_T per increment, (K,) N/mm."""
+        return self.S_T.sum(axis=1)
+
+    @property
+    def total_heat_flow(self) -> np.ndarray:
+        """Sum of the pair heat flows Q (body 1 into body 2) per increment, (K,) W/mm."""
+        return self.Q.sum(axis=1)
+
+    @property
+    def s(self) -> np.ndarray:
+        """(p,) mm, arc length of each pair's body-1 node along its contact boundary
+        from the boundary's first node; NaN without a layout."""
+        return self.layout.s if self.layout is not None else np.full(self.n_pairs, np.nan)
+
+    @property
+    def pressure_lumped(self) -> np.ndarray:
+        """(K,p) MPa, max(P, 0) / area: never negative, exactly 0 where open
+        (what ABAQUS and CalculiX report as CPRESS)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            v = np.maximum(self.P, 0.0) / self.area
+        return np.where(self.status == 0, 0.0, v)
+
+    @property
+    def shear_lumped(self) -> np.ndarray:
+        """(K,p) MPa, S_T / area, 0 where open (CSHEAR)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            v = self.S_T / self.area
+        return np.where(self.status == 0, 0.0, v)
+
+    @property
+    def slip_total(self) -> np.ndarray:
+        """(K,p) mm, accumulated signed slip: the sum of ``slip`` over the increments
+        up to k at which the pair was closed (an open pair's tangential motion is
+        not slip)."""
+        return np.cumsum(np.where(self.status != 0, self.slip, 0.0), axis=0)
+
+    @property
+    def temperature_jump(self) -> np.ndarray:
+        """(K,p) degC, T1 - T2 across each pair (0 at a closed perfect pair)."""
+        return self.T1 - self.T2
 
     @property
     def peak_pressure(self) -> float | None:
@@ -202,7 +320,7 @@ class Results:
                              "load_factor": self.load_factor, "pair_x": self.pair_x,
                              "pair_y": self.pair_y, "status": self.status,
                              "timings": dict(self.timings)}
-        for k in (*PAIR_KEYS, *INC_KEYS):
+        for k in (*PAIR_KEYS, *INC_KEYS, *OPTIONAL_INC, *OPTIONAL_PAIR, "area"):
             d[k] = getattr(self, k)
         d["bodies"] = [{"name": b.name, "u": b.u, "T": b.T, "stress": b.stress, "flux": b.flux,
                         "reaction": b.reaction} for b in self.bodies]
@@ -215,7 +333,7 @@ class Results:
         base = _base(path)
         arrays: dict[str, np.ndarray] = {}
         d = self.to_dict()
-        for k in ("load_factor", "pair_x", "pair_y", "status", *PAIR_KEYS, *INC_KEYS):
+        for k in _ARRAYS:
             arrays[k] = np.asarray(d[k])
         for i, b in enumerate(self.bodies):
             for k in (*BODY_KEYS, "reaction"):
@@ -224,9 +342,15 @@ class Results:
         for i, (name, m) in enumerate(self.meshes.items()):
             arrays[f"mesh{i}.coords"] = m.coords
             arrays[f"mesh{i}.elements"] = m.elements
-            for j, nodes in enumerate(m.boundary_nodes.values()):
+            for j, (b, nodes) in enumerate(m.boundary_nodes.items()):
                 arrays[f"mesh{i}.boundary{j}"] = nodes
+                if m.boundary_edges is not None and b in m.boundary_edges:
+                    arrays[f"mesh{i}.edges{j}"] = m.boundary_edges[b]
             meshes.append({"name": name, "kind": m.kind, "boundaries": list(m.boundary_nodes)})
+        layout = None
+        if self.layout is not None:
+            layout, la = self.layout.to_json()
+            arrays.update({f"layout.{k}": v for k, v in la.items()})
         extra_json, extra_arrays = {}, []
         for k, v in self.extra.items():
             if isinstance(v, np.ndarray):
@@ -238,7 +362,7 @@ class Results:
                 "mu_label": self.mu_label, "increments": self.increments,
                 "timings": self.timings, "setup_timings": self.setup_timings,
                 "bodies": [b.name for b in self.bodies], "meshes": meshes,
-                "profiles": [list(p) for p in self.profiles],
+                "profiles": [list(p) for p in self.profiles], "layout": layout,
                 "extra": extra_json, "extra_arrays": extra_arrays}
         npz, js = base.with_name(base.name + ".npz"), base.with_name(base.name + ".json")
         with open(npz, "wb") as f:
@@ -255,21 +379,27 @@ class Results:
             raise ValueError(f"{base}.json is not a thermocontact results file")
         with np.load(base.with_name(base.name + ".npz"), allow_pickle=False) as z:
             a = {k: z[k] for k in z.files}
-        data: dict[str, Any] = {k: a[k] for k in ("load_factor", "pair_x", "pair_y", "status",
-                                                  *PAIR_KEYS, *INC_KEYS)}
+        data: dict[str, Any] = {k: a[k] for k in _ARRAYS if k in a}
         data.update(mu=meta["mu"], increments=meta["increments"], timings=meta["timings"])
         data["bodies"] = [{"name": n, **{k: a[f"body{i}.{k}"] for k in (*BODY_KEYS, "reaction")}}
                           for i, n in enumerate(meta["bodies"])]
         data.update(meta["extra"])
         for k in meta["extra_arrays"]:
             data[k] = a[f"extra.{k}"]
-        meshes = {m["name"]: MeshInfo(m["kind"], a[f"mesh{i}.coords"], a[f"mesh{i}.elements"],
-                                      {b: a[f"mesh{i}.boundary{j}"]
-                                       for j, b in enumerate(m["boundaries"])})
-                  for i, m in enumerate(meta["meshes"])}
+        meshes = {}
+        for i, m in enumerate(meta["meshes"]):
+            bn = {b: a[f"mesh{i}.boundary{j}"] for j, b in enumerate(m["boundaries"])}
+            be = {b: a[f"mesh{i}.edges{j}"] for j, b in enumerate(m["boundaries"])
+                  if f"mesh{i}.edges{j}" in a}
+            meshes[m["name"]] = MeshInfo(m["kind"], a[f"mesh{i}.coords"], a[f"mesh{i}.elements"],
+                                         bn, be or None)
+        layout = None
+        if meta.get("layout") is not None:
+            layout = ContactLayout.from_json(meta["layout"], {k[len("layout."):]: v for k, v in a.items()
+                                                              if k.startswith("layout.")})
         return cls(data, meta["scene"], meshes, mu_label=meta["mu_label"],
                    setup_timings=meta["setup_timings"],
-                   profiles=[tuple(p) for p in meta["profiles"]])
+                   profiles=[tuple(p) for p in meta["profiles"]], layout=layout)
 
     def __repr__(self) -> str:
         return (f"Results(scene={self.scene!r}, mu={self.mu!r}, increments={self.increments}, "
