@@ -14,6 +14,7 @@ import pytest
 from thermocontact import Results
 from thermocontact import files as files_mod
 from thermocontact import output as out_mod
+from thermocontact.contact_line import contact_layout
 from thermocontact.output import CONTACT_HEADER, case_dirname, summary, write_case
 from thermocontact.results import MeshInfo
 
@@ -47,10 +48,27 @@ def fabricated(**over):
     return d
 
 
-def results(**over):
+LAYOUT = contact_layout([MESH], ["slab"], [(0, [0, 4, 1], "slab.bottom - floor")])
+#: the columns contact.csv had before any was appended: never renamed, never removed
+OLD_HEADER = ("increment", "pair", "x", "y", "P", "S_T", "Q", "pressure", "shear", "gap",
+              "slip", "status", "T1", "T2")
+OLD_SUMMARY = {"scene", "mu", "increments", "total_normal_force", "peak_pressure",
+               "peak_pressure_x", "stick_extent", "first_contact_increment", "pivots",
+               "restarts", "timings_s", "thermal_violations", "residual_max",
+               "method", "iterations", "penetration", "elastic_slip"}
+
+
+def results(layout=LAYOUT, **over):
     return Results(fabricated(**over), "fab", {"slab": MESH}, mu_label="0.1",
                    setup_timings={"assembly": 0.1, "factorization": 0.2, "condensation": 0.3},
-                   profiles=[("slab", "top")])
+                   profiles=[("slab", "top")], layout=layout)
+
+
+def with_history(**over):
+    """A result with the keys of a load history: two steps, times 0.5, 1, 3."""
+    return results(time=np.array([0.5, 1.0, 3.0]), step=np.array([1, 1, 2]),
+                   conductance=np.where(fabricated()["status"] > 0, np.inf, 0.0),
+                   area=np.array([1 / 6, 2 / 3, 1 / 6]), thermal_change=np.zeros(K), **over)
 
 
 # ------------------------------------------------------------------ Results
@@ -88,14 +106,18 @@ def test_shape_mismatch_is_reported():
 
 
 def test_save_load_lossless(tmp_path):
-    r = results(extra_array=np.arange(4.0), note="kept")
+    r = with_history(extra_array=np.arange(4.0), note="kept")
     r.save(tmp_path / "res")
     q = Results.load(tmp_path / "res.npz")
     for k in ("load_factor", "pair_x", "pair_y", "P", "S_T", "Q", "gap", "slip", "pressure",
               "shear", "T1", "T2", "status", "pivots", "restarts", "warm", "residual",
-              "thermal_violations"):
+              "thermal_violations", "time", "step", "conductance", "area", "thermal_change",
+              "s", "pressure_lumped", "slip_total"):
         a, b = getattr(r, k), getattr(q, k)
-        assert a.dtype == b.dtype and np.array_equal(a, b), k
+        assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True), k
+    assert [c.label for c in q.layout.sets] == ["slab.bottom - floor"]
+    assert np.array_equal(q.layout.sets[0].cells, LAYOUT.sets[0].cells)
+    assert q.meshes["slab"].boundary_edges is None  # the fabricated mesh has none
     for a, b in zip(r.bodies, q.bodies):
         assert a.name == b.name
         for k in ("u", "T", "stress", "flux", "reaction"):
@@ -116,13 +138,18 @@ def test_case_folder_contract(tmp_path):
     assert folder == tmp_path / "mu_0.1"
     names = sorted(os.listdir(folder))
     for f in ("contact.csv", "summary.json", "profile_slab_top.csv", "fields.pvd",
-              "fields_1_slab.vtu", "fields_3_slab.vtu", "results.npz", "results.json",
-              "temperature.png", "deformed.png"):
+              "fields_1_slab.vtu", "fields_3_slab.vtu", "contact_1.vtu", "contact_3.vtu",
+              "results.npz", "results.json", "temperature.png", "deformed.png",
+              "pressure_history.png", "status_history.png"):
         assert f in names, f
     assert not [n for n in os.listdir(tmp_path) if n.startswith(".")]
 
     rows = list(csv.reader(open(folder / "contact.csv")))
     assert tuple(rows[0]) == CONTACT_HEADER
+    assert CONTACT_HEADER[:len(OLD_HEADER)] == OLD_HEADER
+    assert CONTACT_HEADER[len(OLD_HEADER):] == ("slip_total", "pressure_lumped", "step", "time",
+                                                "conductance", "temperature_jump", "s",
+                                                "shear_lumped")
     assert len(rows) == 1 + K * P_
     body = rows[1:]
     assert [int(x[0]) for x in body] == [1, 1, 1, 2, 2, 2, 3, 3, 3]
@@ -132,10 +159,8 @@ def test_case_folder_contract(tmp_path):
     assert float(body[8][12]) == r.T1[2, 2]
 
     s = json.loads((folder / "summary.json").read_text())
-    assert set(s) == {"scene", "mu", "increments", "total_normal_force", "peak_pressure",
-                      "peak_pressure_x", "stick_extent", "first_contact_increment", "pivots",
-                      "restarts", "timings_s", "thermal_violations", "residual_max",
-                      "method", "iterations", "penetration", "elastic_slip"}
+    assert set(s) == OLD_SUMMARY | {"step", "time", "thermal_change", "resultant_tangential_force",
+                                    "total_heat_flow", "status_counts"}
     assert s["scene"] == "fab" and s["mu"] == 0.1 and s["increments"] == 3
     assert s["total_normal_force"] == pytest.approx(r.total_normal_force.tolist())
     assert s["stick_extent"] == 1.0 and s["first_contact_increment"] == 2
@@ -151,7 +176,9 @@ def test_case_folder_contract(tmp_path):
 
     pvd = ET.parse(folder / "fields.pvd").getroot()
     sets = pvd.findall("./Collection/DataSet")
-    assert [d.get("timestep") for d in sets] == ["1", "2", "3"]
+    # without a history the load time is the load factor
+    assert [float(d.get("timestep")) for d in sets] == [1 / 3] * 2 + [2 / 3] * 2 + [1.0] * 2
+    assert [(d.get("part"), d.get("name")) for d in sets[:2]] == [("0", "slab"), ("1", "contact")]
     for d in sets:
         assert (folder / d.get("file")).exists()
     m = meshio.read(folder / "fields_2_slab.vtu")
@@ -159,6 +186,7 @@ def test_case_folder_contract(tmp_path):
     assert m.point_data["displacement"].shape == (8, 3)
     np.testing.assert_allclose(m.point_data["displacement"][:, :2], r.bodies[0].u[1])
     assert m.point_data["stress"].shape == (8, 4)
+    np.testing.assert_array_equal(m.point_data["stress"], r.bodies[0].stress[1])
     assert m.point_data["heat_flux"].shape == (8, 3)
     np.testing.assert_allclose(m.point_data["temperature"], r.bodies[0].T[1])
 
@@ -245,9 +273,9 @@ def test_scene_figures_and_plot_dir(tmp_path):
         write_case(r, tmp_path, fields=False, figures=False)
     files = scene_figures(rs, tmp_path)
     assert {f.name for f in files} == {"pressure.png", "shear.png", "stick_slip.png",
-                                       "profile_slab_top.png"}
+                                       "history.png", "profile_slab_top.png"}
     redrawn = plot_dir(tmp_path)
-    assert len(redrawn) == 4 + 2 * 2
+    assert len(redrawn) == 5 + 2 * 4
     assert all(f.exists() and f.stat().st_size > 1000 for f in redrawn)
     with pytest.raises(FileNotFoundError):
         plot_dir(tmp_path / "mu_0.1")
@@ -262,3 +290,102 @@ def test_q4_triangles_and_magnification():
     assert magnification(10.0, 0.01) == 100.0
     assert magnification(10.0, 0.003) == 200.0
     assert magnification(10.0, 0.0) == 1.0
+
+
+# ------------------------------------------------- appended columns and keys
+def test_appended_contact_columns(tmp_path):
+    r = with_history()
+    folder = write_case(r, tmp_path, fields=False, figures=False)
+    rows = list(csv.DictReader(open(folder / "contact.csv")))
+    col = {k: np.array([float(x[k]) for x in rows]).reshape(K, P_)
+           for k in ("P", "S_T", "slip", "slip_total", "pressure_lumped", "shear_lumped", "step",
+                     "time", "conductance", "temperature_jump", "s", "T1", "T2")}
+    assert [x["status"] for x in rows][:3] == ["open"] * 3
+    st = fabricated()["status"]
+    area = np.array([1 / 6, 2 / 3, 1 / 6])
+    np.testing.assert_array_equal(col["pressure_lumped"], np.where(st > 0, col["P"] / area, 0.0))
+    np.testing.assert_array_equal(col["shear_lumped"], np.where(st > 0, col["S_T"] / area, 0.0))
+    assert (col["pressure_lumped"] >= 0).all()
+    np.testing.assert_array_equal(col["slip_total"], np.cumsum(np.where(st > 0, col["slip"], 0), 0))
+    np.testing.assert_array_equal(col["step"][:, 0], [1, 1, 2])
+    np.testing.assert_array_equal(col["time"][:, 0], [0.5, 1.0, 3.0])
+    assert np.isinf(col["conductance"][st > 0]).all() and (col["conductance"][st == 0] == 0).all()
+    np.testing.assert_array_equal(col["temperature_jump"], col["T1"] - col["T2"])
+    np.testing.assert_array_equal(col["s"], np.tile([0.0, 1.0, 2.0], (K, 1)))
+
+    s = json.loads((folder / "summary.json").read_text())
+    assert s["step"] == [1, 1, 2] and s["time"] == [0.5, 1.0, 3.0]
+    assert s["thermal_change"] == [0.0, 0.0, 0.0]
+    assert s["status_counts"] == {"open": [3, 1, 0], "stick": [0, 1, 2], "slip": [0, 1, 1]}
+    assert s["total_heat_flow"] == pytest.approx(r.Q.sum(axis=1).tolist())
+    assert s["resultant_tangential_force"] == pytest.approx(r.S_T.sum(axis=1).tolist())
+
+
+def test_results_without_history_keys_default_to_a_ramp():
+    r = results()
+    np.testing.assert_array_equal(r.time, r.load_factor)
+    np.testing.assert_array_equal(r.step, [1, 1, 1])
+    assert np.isnan(r.area).all() and np.isnan(r.conductance).all()
+    # without areas the lumped pressure is unknown where closed, still 0 where open
+    assert (r.pressure_lumped[r.status == 0] == 0).all()
+    assert np.isnan(r.pressure_lumped[r.status > 0]).all()
+    assert np.isnan(results(layout=None).s).all()
+
+
+def test_results_reads_like_the_solve_dict():
+    r = with_history()
+    assert r["P"] is r.P and r["time"] is r.time and r["bodies"][0]["name"] == "slab"
+    assert "conductance" in r and "nope" not in r and "P" in list(r)
+    with pytest.raises(KeyError):
+        r["nope"]
+
+
+def test_paraview_files(tmp_path):
+    r = with_history()
+    folder = write_case(r, tmp_path, fields=True, figures=False)
+    sets = ET.parse(folder / "fields.pvd").getroot().findall("./Collection/DataSet")
+    assert [float(d.get("timestep")) for d in sets] == [0.5, 0.5, 1.0, 1.0, 3.0, 3.0]
+    assert [d.get("file") for d in sets[:2]] == ["fields_1_slab.vtu", "contact_1.vtu"]
+
+    m = meshio.read(folder / "fields_3_slab.vtu")
+    b = r.bodies[0]
+    sxx, syy, sxy, szz = b.stress[2].T
+    np.testing.assert_array_equal(m.point_data["stress_tensor"],
+                                  np.column_stack([sxx, syy, szz, sxy, 0 * sxx, 0 * sxx]))
+    vm = np.sqrt(((sxx - syy) ** 2 + (syy - szz) ** 2 + (szz - sxx) ** 2) / 2 + 3 * sxy ** 2)
+    np.testing.assert_allclose(m.point_data["von_mises"], vm, rtol=1e-14)
+    assert m.cell_data["body_id"][0].tolist() == [0]
+    assert m.field_data["TimeValue"].tolist() == [3.0]
+    text = (folder / "fields_3_slab.vtu").read_text()
+    assert 'Name="stress_tensor" NumberOfComponents="6" ComponentName0="XX"' in text
+    assert 'ComponentName3="XY"' in text and 'ComponentName5="XZ"' in text
+
+    c = meshio.read(folder / "contact_3.vtu")
+    assert [blk.type for blk in c.cells] == ["line3"]
+    assert c.cells[0].data.tolist() == [[0, 2, 1]]  # VTK order: ends, then the mid-side node
+    np.testing.assert_array_equal(c.points[:, :2], np.column_stack([r.pair_x, r.pair_y]))
+    for k in ("P", "S_T", "Q", "pressure", "shear", "pressure_lumped", "gap", "slip",
+              "slip_total", "T1", "T2", "temperature_jump", "conductance", "s", "area"):
+        np.testing.assert_array_equal(c.point_data[k], getattr(r, k)[2] if getattr(r, k).ndim == 2
+                                      else getattr(r, k), err_msg=k)
+    assert c.point_data["status"].dtype == np.int8
+    assert c.point_data["status"].tolist() == r.status[2].tolist()
+    np.testing.assert_array_equal(c.point_data["displacement"][:, :2], b.u[2, [0, 4, 1]])
+    assert c.cell_data["contact_set"][0].tolist() == [0]
+
+
+def test_paraview_contact_without_layout_is_points(tmp_path):
+    folder = write_case(results(layout=None), tmp_path, fields=True, figures=False)
+    c = meshio.read(folder / "contact_1.vtu")
+    assert [blk.type for blk in c.cells] == ["vertex"] and len(c.cells[0].data) == P_
+
+
+def test_history_figures(tmp_path):
+    from thermocontact.plots import scene_figures
+
+    rs = [with_history(), with_history(mu=0.3)]
+    files = scene_figures(rs, tmp_path)
+    assert "history.png" in {f.name for f in files}
+    write_case(rs[0], tmp_path, fields=False, figures=True)
+    for f in ("pressure_history.png", "status_history.png"):
+        assert (tmp_path / "mu_0.1" / f).stat().st_size > 1000

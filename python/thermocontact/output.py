@@ -1,11 +1,15 @@
-"""Output folder of one friction case, ``DIR/mu_<label>/``:
+"""Output folder of one friction case, ``DIR/mu_<label>/`` (every file, column and
+key with its unit and sign convention: docs/output.md):
 
 * ``contact.csv``   one row per pair per increment (increments 1-based, pairs 0-based)
 * ``summary.json``  scalar results and per-increment solver statistics
 * ``profile_<body>_<boundary>.csv``  final-increment boundary profiles
-* ``fields.pvd`` + ``fields_<k>_<body>.vtu``  nodal fields per increment and body
-* ``results.npz`` + ``results.json``  everything, for ``thermocontact plot``
-* ``temperature.png``, ``deformed.png``  when figures are on
+* ``fields.pvd`` + ``fields_<k>_<body>.vtu`` + ``contact_<k>.vtu``  per increment:
+  nodal fields of every body and the contact line (a part of its own); the
+  collection's times are the load times
+* ``results.npz`` + ``results.json``  everything, for ``thermocontact plot``/``show``
+* ``temperature.png``, ``deformed.png``, ``pressure_history.png``,
+  ``status_history.png``  when figures are on
 
 ``<label>`` is the friction coefficient as written in the scene (``mu = 0`` ->
 ``mu_0``, ``0.10`` -> ``mu_0.10``); values without literal text (dicts,
@@ -23,20 +27,24 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
-from typing import Iterable, Sequence
-from xml.sax.saxutils import quoteattr
+from typing import Sequence
 
 import numpy as np
 
 from .files import atomic_dir, atomic_file, case_dirname, profile_filename, safe_name  # noqa: F401  (atomic_file: re-exported)
 from .results import STATUS, Results, finite_or_none
+from .vtk_files import (TENSOR_COMPONENTS, VTK_LINE, VTK_QUAD, VTK_QUADRATIC_EDGE,
+                        VTK_QUADRATIC_QUAD, VTK_VERTEX, write_pvd, write_vtu)
 
 __all__ = ["CONTACT_HEADER", "atomic_file", "case_dirname", "write_case", "write_contact_csv", "summary",
            "write_summary", "write_profile", "write_fields", "write_pvd", "atomic_dir",
-           "profile_filename"]
+           "profile_filename", "contact_vtu_name"]
 
+#: columns of contact.csv; new ones are appended, none is renamed or removed
 CONTACT_HEADER = ("increment", "pair", "x", "y", "P", "S_T", "Q", "pressure", "shear", "gap",
-                  "slip", "status", "T1", "T2")
+                  "slip", "status", "T1", "T2",
+                  "slip_total", "pressure_lumped", "step", "time", "conductance",
+                  "temperature_jump", "s", "shear_lumped")
 
 
 # --------------------------------------------------------------------------
@@ -63,14 +71,17 @@ def write_case(res: Results, out: str | Path, *, profiles: Sequence[tuple[str, s
 
 # --------------------------------------------------------------------------
 def write_contact_csv(res: Results, path: Path) -> None:
-    """``increment,pair,x,y,P,S_T,Q,pressure,shear,gap,slip,status,T1,T2``;
-    status as open/stick/slip; numbers with full (round-trip) precision."""
+    """The columns of :data:`CONTACT_HEADER`; status as open/stick/slip; numbers
+    with full (round-trip) precision (``nan``, ``inf`` as Python writes them)."""
     K, p = res.status.shape
     cols = [np.repeat(np.arange(1, K + 1), p), np.tile(np.arange(p), K),
             np.tile(res.pair_x, K), np.tile(res.pair_y, K)]
     cols += [getattr(res, k).ravel() for k in ("P", "S_T", "Q", "pressure", "shear", "gap", "slip")]
     status = np.asarray(STATUS, dtype=object)[res.status.ravel()]
     cols += [status, res.T1.ravel(), res.T2.ravel()]
+    cols += [res.slip_total.ravel(), res.pressure_lumped.ravel(), np.repeat(res.step, p),
+             np.repeat(res.time, p), res.conductance.ravel(), res.temperature_jump.ravel(),
+             np.tile(res.s, K), res.shear_lumped.ravel()]
     with open(path, "w", newline="") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(CONTACT_HEADER)
@@ -98,6 +109,14 @@ def summary(res: Results) -> dict:
         "iterations": _int_list(res.extra.get("iterations")),
         "penetration": _float_list(res.extra.get("penetration")),
         "elastic_slip": _float_list(res.extra.get("elastic_slip")),
+        # the load history and the contact resultants per increment
+        "step": res.step.tolist(),
+        "time": _float_list(res.time),
+        "thermal_change": _float_list(res.thermal_change),
+        "resultant_tangential_force": _float_list(res.resultant_tangential_force),
+        "total_heat_flow": _float_list(res.total_heat_flow),
+        "status_counts": {name: (res.status == code).sum(axis=1).tolist()
+                          for code, name in enumerate(STATUS)},
     }
 
 
@@ -124,42 +143,110 @@ def write_profile(res: Results, body: str, boundary: str, path: Path) -> None:
 
 
 # --------------------------------------------------------------------------
-_CELL = {"Q8": "quad8", "Q4": "quad"}
+_CELL = {"Q8": VTK_QUADRATIC_QUAD, "Q4": VTK_QUAD}
+_STRESS_COMPONENTS = ("sxx", "syy", "sxy", "szz")
+_XYZ = ("X", "Y", "Z")
+
+
+def contact_vtu_name(k: int, K: int) -> str:
+    """File of the contact line at increment k (1-based) of K."""
+    return f"contact_{k:0{len(str(K))}d}.vtu"
 
 
 def write_fields(res: Results, folder: Path) -> list[Path]:
-    """One VTU per increment and body plus ``fields.pvd`` grouping them (time = increment)."""
-    import meshio
-
+    """Per increment, one VTU per body (``fields_<k>_<body>.vtu``) and one of the
+    contact line (``contact_<k>.vtu``, when there are pairs), grouped by
+    ``fields.pvd`` with the load time of each increment."""
     folder = Path(folder)
     K = res.increments
     width = len(str(K))
     entries, files = [], []
     for part, b in enumerate(res.bodies):
         m = res.meshes[b.name]
-        pts = np.column_stack([m.coords, np.zeros(len(m.coords))])
         cells = [(_CELL[m.kind], m.elements)]
         zeros = np.zeros((len(m.coords), 1))
+        tensor, mises = b.stress_tensor, b.von_mises
+        body_id = np.full(len(m.elements), part, dtype=np.int64)
         for k in range(K):
             name = f"fields_{k + 1:0{width}d}_{safe_name(b.name)}.vtu"
-            mesh = meshio.Mesh(pts, cells, point_data={
+            write_vtu(folder / name, m.coords, cells, point_data={
                 "displacement": np.hstack([b.u[k], zeros]),
                 "temperature": b.T[k],
                 "stress": b.stress[k],
                 "heat_flux": np.hstack([b.flux[k], zeros]),
-            })
-            meshio.write(folder / name, mesh, file_format="vtu")
-            entries.append((k + 1, part, b.name, name))
+                "stress_tensor": tensor[k],
+                "von_mises": mises[k],
+            }, cell_data={"body_id": body_id}, field_data=_when(res, k),
+                components={"displacement": _XYZ, "heat_flux": _XYZ, "stress": _STRESS_COMPONENTS,
+                            "stress_tensor": TENSOR_COMPONENTS})
+            entries.append((res.time[k], part, b.name, name))
             files.append(folder / name)
+    if res.n_pairs:
+        part = len(res.bodies)
+        cells, cell_data = _contact_cells(res)
+        disp = _contact_displacement(res)
+        for k in range(K):
+            name = contact_vtu_name(k + 1, K)
+            write_vtu(folder / name, np.column_stack([res.pair_x, res.pair_y]), cells,
+                      point_data=_contact_point_data(res, k, disp), cell_data=cell_data,
+                      field_data=_when(res, k), components={"displacement": _XYZ})
+            entries.append((res.time[k], part, "contact", name))
+            files.append(folder / name)
+    entries.sort(key=lambda e: (e[0], e[1]))
     write_pvd(entries, folder / "fields.pvd")
     return files
 
 
-def write_pvd(entries: Iterable[tuple[float, int, str, str]], path: Path) -> None:
-    """ParaView collection: entries (timestep, part, name, file)."""
-    rows = "\n".join(
-        f'    <DataSet timestep="{t}" group="" part="{part}" name={quoteattr(name)} '
-        f"file={quoteattr(file)}/>" for t, part, name, file in entries)
-    Path(path).write_text('<?xml version="1.0"?>\n'
-                          '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
-                          f"  <Collection>\n{rows}\n  </Collection>\n</VTKFile>\n")
+def _when(res: Results, k: int) -> dict[str, np.ndarray]:
+    return {"TimeValue": np.array([res.time[k]]), "increment": np.array([k + 1]),
+            "step": np.array([int(res.step[k])])}
+
+
+def _contact_cells(res: Results) -> tuple[list, dict[str, np.ndarray]]:
+    """Line cells along each contact set (quadratic edges [start, end, mid] in
+    VTK's order), a vertex for every pair on no edge; cell data: set and body."""
+    blocks, set_id, body_id = [], [], []
+    on_edge = np.zeros(res.n_pairs, dtype=bool)
+    lay = res.layout
+    for i, cs in enumerate(lay.sets if lay is not None else ()):
+        c = cs.cells
+        if len(c):
+            if c.shape[1] == 3:
+                blocks.append((VTK_QUADRATIC_EDGE, c[:, [0, 2, 1]]))
+            else:
+                blocks.append((VTK_LINE, c))
+            on_edge[c.ravel()] = True
+            set_id.append(np.full(len(c), i))
+            body_id.append(np.full(len(c), cs.body))
+    alone = np.flatnonzero(~on_edge)
+    if len(alone):
+        blocks.append((VTK_VERTEX, alone[:, None]))
+        set_id.append(lay.set_of()[alone] if lay is not None else np.full(len(alone), -1))
+        body_id.append(lay.body[alone] if lay is not None else np.full(len(alone), -1))
+    return blocks, {"contact_set": np.concatenate(set_id).astype(np.int64),
+                    "body_id": np.concatenate(body_id).astype(np.int64)}
+
+
+def _contact_displacement(res: Results) -> np.ndarray | None:
+    """(K,p,3) displacement of each pair's body-1 node, None without a layout."""
+    lay = res.layout
+    if lay is None:
+        return None
+    d = np.zeros((res.increments, res.n_pairs, 3))
+    for i, b in enumerate(res.bodies):
+        sel = lay.body == i
+        d[:, sel, :2] = b.u[:, lay.node[sel], :]
+    return d
+
+
+def _contact_point_data(res: Results, k: int, disp: np.ndarray | None) -> dict[str, np.ndarray]:
+    pd = {name: getattr(res, name)[k] for name in (
+        "P", "S_T", "Q", "pressure", "shear", "pressure_lumped", "shear_lumped", "gap", "slip",
+        "slip_total", "T1", "T2", "temperature_jump", "conductance")}
+    pd["status"] = res.status[k].astype(np.int8)
+    pd["s"] = res.s
+    pd["area"] = res.area
+    pd["pair"] = np.arange(res.n_pairs, dtype=np.int64)
+    if disp is not None:
+        pd["displacement"] = disp[k]
+    return pd

@@ -1,10 +1,20 @@
 """Figures (PNG, Agg, no pyplot state) of contact results, after the paper's Figs 5-13.
 
 Scene level (one curve / row per friction case), written to the scene folder:
-``pressure.png`` p(x), ``stick_slip.png`` status per pair, ``shear.png`` tau(x),
-``profile_<body>_<boundary>.png`` u_y(x) of each listed profile; all at the final
-increment. Per case, in its ``mu_<label>`` folder: ``temperature.png`` (filled
-map of every body) and ``deformed.png`` (mesh, magnification in the title).
+``pressure.png`` p(s), ``stick_slip.png`` status per pair, ``shear.png`` tau(s),
+all at the final increment, ``history.png`` the contact forces and heat flow
+against the load time, and ``profile_<body>_<boundary>.png`` u_y(x) of each
+listed profile. Per case, in its ``mu_<label>`` folder: ``temperature.png``
+(filled map of every body), ``deformed.png`` (mesh, magnification in the
+title), ``pressure_history.png`` and ``status_history.png``
+(:mod:`thermocontact.history_plots`).
+
+Along the contact the figures use the arc length s of the pairs along their
+contact boundary, and show the lumped tractions P/A and S_T/A
+(``pressure_lumped``, ``shear_lumped``: what ABAQUS and CalculiX report as
+CPRESS and CSHEAR, never negative and exactly 0 where open) rather than the
+consistent recovery ``pressure``/``shear``, which oscillates in sign next to
+the edge of the contact zone (docs/output.md).
 
 Sweep level: :mod:`thermocontact.sweep_plots` (its names are re-exported here);
 :func:`plot_dir` redraws either kind from saved results.
@@ -25,12 +35,15 @@ from matplotlib.tri import Triangulation
 
 from .figures import new_figure, save_png
 from .files import atomic_file, profile_filename  # noqa: F401  (atomic_file: re-exported)
+from .history_plots import (STATUS_COLORS, along, along_label, case_history_figures,  # noqa: F401
+                            load_history, pressure_history, status_history, zoom)
 from .results import MeshInfo, Results
 from .sweep_plots import (  # noqa: F401  (re-exported: thermocontact.plots.X keeps working)
     SWEEP_QUANTITIES, axis_label, outcome_map, sweep_figures, sweep_lines,
 )
 
-__all__ = ["scene_figures", "case_figures", "plot_dir", "sweep_figures", "outcome_map", "triangles", "outline", "magnification"]
+__all__ = ["scene_figures", "case_figures", "plot_dir", "sweep_figures", "outcome_map", "triangles",
+           "outline", "magnification", "load_history", "pressure_history", "status_history"]
 
 _STATUS_STYLE = {0: ("open", "white", "0.4"), 1: ("stick", "tab:blue", "tab:blue"),
                  2: ("slip", "tab:red", "tab:red")}
@@ -56,11 +69,12 @@ def scene_figures(results: Sequence[Results], out: str | Path) -> list[Path]:
     rs = sorted(results, key=lambda r: r.mu)
     files = []
     if rs and rs[0].n_pairs:
-        files.append(_line_plot(rs, "pressure", "contact pressure p (MPa)", "contact pressure",
-                                out / "pressure.png"))
-        files.append(_line_plot(rs, "shear", "frictional shear stress \u03c4 (MPa)",
+        files.append(_line_plot(rs, "pressure_lumped", "contact pressure p = P/A (MPa)",
+                                "contact pressure", out / "pressure.png"))
+        files.append(_line_plot(rs, "shear_lumped", "frictional shear stress \u03c4 = S_T/A (MPa)",
                                 "frictional shear stress", out / "shear.png"))
         files.append(stick_slip(rs, out / "stick_slip.png"))
+        files.append(load_history(rs, out / "history.png"))
     for body, bnd in rs[0].profiles if rs else ():
         files.append(profile_plot(rs, body, bnd, out / profile_filename(body, bnd, "png")))
     return files
@@ -69,10 +83,18 @@ def scene_figures(results: Sequence[Results], out: str | Path) -> list[Path]:
 def _line_plot(rs: Sequence[Results], key: str, ylabel: str, what: str, path: Path) -> Path:
     fig = new_figure(figsize=(6.4, 4.2), layout="constrained")
     ax = fig.add_subplot()
-    for r in rs:
-        o = np.argsort(r.pair_x, kind="stable")
-        ax.plot(r.pair_x[o], getattr(r, key)[-1][o], "o-", ms=3.5, label=_mu(r))
-    ax.set_xlabel("x (mm)")
+    styles = ("-", "--", ":", "-.")
+    for i, r in enumerate(rs):
+        sets = along(r)
+        for j, a in enumerate(sets):
+            label = _mu(r) if len(sets) == 1 else f"{_mu(r)}, {a.label}"
+            ax.plot(a.pos, getattr(r, key)[-1][a.order], "o", ls=styles[j % len(styles)], ms=3.5,
+                    color=f"C{i}", label=label)
+    xlabel = along_label(along(rs[0]))
+    if all(len(along(r)) == 1 for r in rs):  # one contact set: zoom on where it is closed
+        a = along(rs[0])[0]
+        xlabel = zoom(ax, a.pos, np.any([r.status[-1][a.order] != 0 for r in rs], axis=0), xlabel)
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(_title(rs, what))
     ax.grid(alpha=0.3)
@@ -85,14 +107,23 @@ def stick_slip(rs: Sequence[Results], path: Path) -> Path:
     fig = new_figure(figsize=(6.4, 0.9 + 0.75 * len(rs)), layout="constrained")
     axes = fig.subplots(len(rs), 1, sharex=True, squeeze=False)[:, 0]
     for ax, r in zip(axes, rs):
-        st = r.status[-1]
-        for s, (_, face, edge) in _STATUS_STYLE.items():
-            m = st == s
-            ax.scatter(r.pair_x[m], np.zeros(m.sum()), s=36, c=face, edgecolors=edge, zorder=3)
-        ax.axhline(0.0, color="0.8", lw=1, zorder=1)
+        sets = along(r)
+        for j, a in enumerate(sets):
+            st = r.status[-1][a.order]
+            y = -float(j)  # one row per contact set
+            for s, (_, face, edge) in _STATUS_STYLE.items():
+                m = st == s
+                ax.scatter(a.pos[m], np.full(m.sum(), y), s=36, c=face, edgecolors=edge, zorder=3)
+            ax.axhline(y, color="0.8", lw=1, zorder=1)
+        ax.set_ylim(-len(sets) + 0.5, 0.5)
         ax.set_yticks([])
         ax.set_ylabel(_mu(r), rotation=0, ha="right", va="center")
-    axes[-1].set_xlabel("x (mm)")
+    xlabel = along_label(along(rs[0]))
+    if all(len(along(r)) == 1 for r in rs):
+        a = along(rs[0])[0]
+        xlabel = zoom(axes[-1], a.pos, np.any([r.status[-1][a.order] != 0 for r in rs], axis=0),
+                      xlabel)
+    axes[-1].set_xlabel(xlabel)
     axes[0].set_title(_title(rs, "stick / slip zones"))
     handles = [Line2D([], [], ls="", marker="o", mfc=f, mec=e, label=n)
                for n, f, e in _STATUS_STYLE.values()]
@@ -152,7 +183,8 @@ def _map_figure(r: Results, extra_w: float) -> Figure:
 
 def case_figures(r: Results, out: str | Path) -> list[Path]:
     out = Path(out)
-    return [temperature_map(r, out / "temperature.png"), deformed(r, out / "deformed.png")]
+    return [temperature_map(r, out / "temperature.png"), deformed(r, out / "deformed.png"),
+            *case_history_figures(r, out)]
 
 
 def temperature_map(r: Results, path: Path, k: int = -1) -> Path:

@@ -1,0 +1,217 @@
+"""Figures of the load history (PNG, Agg, no pyplot state).
+
+Per case, in its ``mu_<label>`` folder:
+
+* ``pressure_history.png`` — the contact pressure P/A (``pressure_lumped``)
+  along the contact for every increment, one colour per increment (by load time);
+* ``status_history.png`` — open / stick / slip of every pair over the
+  increments: a map of increment against the position along the contact.
+
+Per scene, beside the other multi-mu figures: ``history.png`` — the total
+normal force, the resultant tangential force and the total heat flow against
+the load time, one line per friction case.
+
+Every plot along the contact uses the arc length s of the pairs along their
+contact boundary (:mod:`thermocontact.contact_line`), one panel or line style
+per contact set; results without a contact layout fall back to x.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize
+from matplotlib.patches import Patch
+
+from .figures import new_figure, save_png
+from .results import Results
+
+__all__ = ["Along", "along", "along_label", "closed_window", "zoom", "case_history_figures", "pressure_history",
+           "status_history", "load_history", "STATUS_COLORS"]
+
+#: face colours of open, stick, slip in every status figure
+STATUS_COLORS = ("0.93", "tab:blue", "tab:red")
+
+
+@dataclass(frozen=True)
+class Along:
+    """One contact set as plotted: its pairs in order along it and their positions."""
+
+    label: str
+    order: np.ndarray
+    pos: np.ndarray
+    axis: str
+
+
+def along(r: Results) -> list[Along]:
+    """The contact sets of ``r`` with their pairs sorted by s (by x without a layout)."""
+    lay = r.layout
+    if lay is None or not lay.sets or np.isnan(lay.s).any():
+        o = np.argsort(r.pair_x, kind="stable")
+        return [Along("contact", o, r.pair_x[o], "x (mm)")]
+    out = []
+    for cs in lay.sets:
+        o = cs.pairs[np.argsort(lay.s[cs.pairs], kind="stable")]
+        where = f"{cs.body_name}.{cs.boundary}" if cs.boundary else f"the pairs of {cs.label}"
+        out.append(Along(cs.label, o, lay.s[o], f"s (mm) along {where}"))
+    return out
+
+
+def closed_window(pos: np.ndarray, closed: np.ndarray, margin: int = 3,
+                  fill: float = 0.6) -> tuple[float, float] | None:
+    """x limits that zoom on the pairs that close (``closed`` (n,) along ``pos``),
+    ``margin`` pairs beyond them on each side; None when they span more than
+    ``fill`` of the contact (or none closes): then the whole contact is shown."""
+    idx = np.flatnonzero(closed)
+    if len(idx) == 0 or len(pos) < 2:
+        return None
+    lo, hi = pos[max(idx[0] - margin, 0)], pos[min(idx[-1] + margin, len(pos) - 1)]
+    full = float(pos[-1] - pos[0])
+    if full <= 0 or (hi - lo) > fill * full:
+        return None
+    pad = 0.02 * float(hi - lo)
+    return float(lo - pad), float(hi + pad)
+
+
+def zoom(ax, pos: np.ndarray, closed: np.ndarray, label: str) -> str:
+    """Zoom ``ax`` on the closed pairs (:func:`closed_window`); the x label, marked when zoomed."""
+    w = closed_window(pos, closed)
+    if w is None:
+        return label
+    ax.set_xlim(*w)
+    return f"{label}, zoomed on the pairs that close"
+
+
+def along_label(sets: Sequence[Along]) -> str:
+    """The axis label of positions along one or several contact sets."""
+    names = {a.axis for a in sets}
+    return names.pop() if len(names) == 1 else "s (mm) along each contact boundary"
+
+
+def _mu(r: Results) -> str:
+    return f"\u03bc = {r.mu_label}"
+
+
+def case_history_figures(r: Results, out: str | Path) -> list[Path]:
+    """The per-case history figures of ``r`` into ``out`` (none without pairs)."""
+    out = Path(out)
+    if not r.n_pairs:
+        return []
+    return [pressure_history(r, out / "pressure_history.png"),
+            status_history(r, out / "status_history.png")]
+
+
+def _time_norm(r: Results) -> Normalize:
+    t = r.time
+    lo, hi = float(t.min()), float(t.max())
+    return Normalize(lo, hi if hi > lo else lo + 1.0)
+
+
+def pressure_history(r: Results, path: Path) -> Path:
+    """P/A along the contact at every increment, coloured by load time."""
+    sets = along(r)
+    fig = new_figure(figsize=(6.8, 1.2 + 3.2 * len(sets)), layout="constrained")
+    axes = fig.subplots(len(sets), 1, squeeze=False)[:, 0]
+    norm = _time_norm(r)
+    cmap = colormaps["viridis"]
+    p = r.pressure_lumped
+    for ax, a in zip(axes, sets):
+        for k in range(r.increments):
+            ax.plot(a.pos, p[k, a.order], "-", marker="o", ms=2.2, lw=1.1,
+                    color=cmap(norm(r.time[k])))
+        ax.set_xlabel(zoom(ax, a.pos, (r.status[:, a.order] != 0).any(axis=0), a.axis))
+        ax.set_ylabel("contact pressure P/A (MPa)")
+        ax.grid(alpha=0.3)
+        if len(sets) > 1:
+            ax.set_title(a.label, fontsize=9)
+    sm = ScalarMappable(norm=norm, cmap=cmap)
+    fig.colorbar(sm, ax=list(axes), label="load time")
+    fig.suptitle(f"{r.scene}, {_mu(r)}: contact pressure at each of {r.increments} increments",
+                 fontsize=10)
+    return save_png(fig, path)
+
+
+def _edges(v: np.ndarray) -> np.ndarray:
+    """Cell edges around the points v (sorted): midpoints, and half a spacing beyond the ends."""
+    v = np.asarray(v, dtype=float)
+    if len(v) == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+
+
+def status_history(r: Results, path: Path) -> Path:
+    """Status of every pair (columns, along the contact) at every increment (rows)."""
+    sets = along(r)
+    K = r.increments
+    fig = new_figure(figsize=(6.8, 1.3 + (1.0 + min(0.22 * K, 4.5)) * len(sets)),
+                     layout="constrained")
+    axes = fig.subplots(len(sets), 1, squeeze=False)[:, 0]
+    cmap = ListedColormap(STATUS_COLORS)
+    norm = BoundaryNorm([-0.5, 0.5, 1.5, 2.5], 3)
+    rows = np.arange(1, K + 1)
+    for ax, a in zip(axes, sets):
+        st = r.status[:, a.order]
+        closed = (st != 0).any(axis=0)
+        w = closed_window(a.pos, closed)
+        shown = len(a.pos) if w is None else int(((a.pos >= w[0]) & (a.pos <= w[1])).sum())
+        ax.pcolormesh(_edges(a.pos), _edges(rows), st, cmap=cmap, norm=norm,
+                      edgecolors="white", linewidth=0.3 if shown <= 80 and K <= 60 else 0.0)
+        ax.set_xlabel(zoom(ax, a.pos, closed, a.axis))
+        ax.set_ylabel("increment")
+        ax.set_ylim(K + 0.5, 0.5)  # first increment on top: the history reads downwards
+        _increment_ticks(ax, r)
+        if len(sets) > 1:
+            ax.set_title(a.label, fontsize=9)
+    fig.legend(handles=[Patch(facecolor=c, edgecolor="0.5", label=n)
+                        for n, c in zip(("open", "stick", "slip"), STATUS_COLORS)],
+               loc="outside lower center", ncols=3)
+    fig.suptitle(f"{r.scene}, {_mu(r)}: contact status over the increments", fontsize=10)
+    return save_png(fig, path)
+
+
+def _increment_ticks(ax, r: Results) -> None:
+    """Increment numbers on the left, their load times on the right."""
+    K = r.increments
+    step = max(1, int(np.ceil(K / 12)))
+    ticks = np.arange(1, K + 1, step)
+    ax.set_yticks(ticks)
+    right = ax.secondary_yaxis("right")
+    right.set_yticks(ticks)
+    right.set_yticklabels([f"{r.time[k - 1]:.3g}" for k in ticks], fontsize=8)
+    right.set_ylabel("load time", fontsize=9)
+
+
+def load_history(rs: Sequence[Results], path: Path) -> Path:
+    """Total normal force, resultant tangential force and (thermal problems)
+    total heat flow against the load time, one line per friction case."""
+    thermal = any(int(r.extra.get("thermal_rows", 0) or 0) > 0 or np.any(r.Q != 0) for r in rs)
+    rows = [("total_normal_force", "\u03a3 P (N/mm)"),
+            ("resultant_tangential_force", "\u03a3 S_T (N/mm)")]
+    if thermal:
+        rows.append(("total_heat_flow", "\u03a3 Q (W/mm)"))
+    fig = new_figure(figsize=(6.4, 1.0 + 2.1 * len(rows)), layout="constrained")
+    axes = fig.subplots(len(rows), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, (key, label) in zip(axes, rows):
+        for r in rs:
+            ax.plot(r.time, getattr(r, key), "o-", ms=3, label=_mu(r))
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        for t in _step_ends(rs[0]):
+            ax.axvline(t, color="0.5", ls=":", lw=0.9)
+    axes[-1].set_xlabel("load time")
+    axes[0].legend(fontsize=8)
+    what = "contact forces and heat flow" if thermal else "contact forces"
+    axes[0].set_title(f"{rs[0].scene}: {what} over the load history", fontsize=10)
+    return save_png(fig, path)
+
+
+def _step_ends(r: Results) -> list[float]:
+    """Load times at which one step ends and the next begins."""
+    k = np.flatnonzero(np.diff(r.step) != 0)
+    return [float(r.time[i]) for i in k]
