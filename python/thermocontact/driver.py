@@ -1,18 +1,81 @@
-"""Run a scene: build the problem once, solve it once per friction coefficient."""
+"""Run a scene: build the problem once, set it up once, solve it once per
+friction coefficient.
+
+:func:`prepare_scene` is everything but the solve (the scene's problem built,
+assembled, factorised and condensed, the contact layout found): what
+``thermocontact check`` runs and what :func:`run_scene` starts with, so both
+report the same errors.
+
+Progress: the core reports an increment only when its ``Problem.solve`` has
+an ``on_increment`` callback (then the bar advances per increment); until it
+has, the bar advances by a whole case when it is solved and shows the time
+spent on the current one, and off a terminal a line goes to stderr every
+:data:`HEARTBEAT_S` seconds of a case that is still solving.
+"""
 
 from __future__ import annotations
 
+import inspect
 import os
 import sys
+import threading
+import time
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 from .build import Built, BuiltProblem, build, build_problem  # noqa: F401  (Built, build: re-exported)
+from .contact_line import ContactLayout, contact_layout
 from .errors import OutputError
 from .results import MeshInfo, Results
 from .scene import Scene, load_scene
 
-__all__ = ["run_scene", "check_output_dir"]
+__all__ = ["run_scene", "check_output_dir", "prepare_scene", "Prepared", "layout_of",
+           "HEARTBEAT_S"]
+
+#: seconds between the progress lines printed off a terminal
+HEARTBEAT_S = 10.0
+
+
+@dataclass(eq=False)
+class Prepared:
+    """A scene ready to solve: the built problem (set up), the stage times of
+    ``Problem.setup``, the meshes and the contact layout."""
+
+    scene: Scene
+    built: BuiltProblem
+    setup_timings: dict[str, float]
+    meshes: dict[str, MeshInfo]
+    layout: ContactLayout | None
+
+    @property
+    def cases(self) -> list[tuple[float, str]]:
+        fr = self.scene.contact.friction
+        return list(zip(fr.mu, fr.labels))
+
+    def results(self, data: dict, label: str) -> Results:
+        sc = self.scene
+        return Results(data, sc.name, self.meshes, mu_label=label, setup_timings=self.setup_timings,
+                       profiles=sc.output.profiles, layout=self.layout)
+
+
+def prepare_scene(scene: Scene) -> Prepared:
+    """Build the scene's problem and set it up (assembly, factorisation,
+    condensation): every check short of solving."""
+    built: BuiltProblem = build_problem(scene)
+    # setup() may also report non-timing facts (e.g. 'thermal': bool): keep the seconds
+    setup_t = {k: v for k, v in built.problem.setup().items() if isinstance(v, float)}
+    meshes = {b.name: MeshInfo.from_core(b.mesh) for b in built.bodies}
+    return Prepared(scene, built, setup_t, meshes, layout_of(built, meshes))
+
+
+def layout_of(built: BuiltProblem, meshes: dict[str, MeshInfo]) -> ContactLayout | None:
+    """Where the built problem's pairs lie (None if its pair sets do not account
+    for every pair of the problem)."""
+    if sum(len(ps.nodes1) for ps in built.pairs) != built.problem.n_pairs:
+        return None
+    return contact_layout([meshes[b.name] for b in built.bodies], [b.name for b in built.bodies],
+                          [(ps.body1, ps.nodes1, ps.label) for ps in built.pairs])
 
 
 def run_scene(scene_or_path: Scene | str | Path,
@@ -27,7 +90,9 @@ def run_scene(scene_or_path: Scene | str | Path,
     ``mu`` replaces the scene's friction coefficients (strings keep their text
     as the folder label). ``out``: write ``out/mu_<label>/`` per case (as soon
     as it is solved) and the multi-mu figures into ``out``. ``progress``: a tqdm
-    bar over the cases; None shows it on a TTY once the run lasts over a second.
+    bar over the increments of every case; None shows it on a TTY once the run
+    lasts over a second, and off a TTY prints a line every :data:`HEARTBEAT_S`
+    seconds of a long case; False shows nothing.
     ``figures``/``fields`` override the scene's ``[output]`` switches.
     ``on_case(results, folder)`` is called after each case.
 
@@ -42,22 +107,16 @@ def run_scene(scene_or_path: Scene | str | Path,
     figures = scene.output.figures if figures is None else figures
     fields = scene.output.fields if fields is None else fields
 
-    built: BuiltProblem = build_problem(scene)
-    # setup() also reports non-timing facts (e.g. 'thermal': bool): keep the seconds
-    setup_t = {k: v for k, v in built.problem.setup().items() if isinstance(v, float)}
-    meshes = {b.name: MeshInfo.from_core(b.mesh) for b in built.bodies}
-    fr = scene.contact.friction
-    cases = list(zip(fr.mu, fr.labels))
-
-    bar = _progress(cases, progress, scene.name)
+    prep = prepare_scene(scene)
+    cases = prep.cases
+    n = scene.load.increments
+    bar = _Progress(scene.name, len(cases), n, progress)
     results = []
     try:
-        for m, label in bar:
-            if hasattr(bar, "set_postfix_str"):
-                bar.set_postfix_str(f"mu={label}")
-            data = built.problem.solve(m, scene.load.increments, scene.solver.options())
-            r = Results(data, scene.name, meshes, mu_label=label, setup_timings=setup_t,
-                        profiles=scene.output.profiles)
+        for m, label in cases:
+            with bar.case(label) as on_increment:
+                data = _solve(prep, m, on_increment)
+            r = prep.results(data, label)
             folder = None
             if out is not None:
                 from .output import write_case
@@ -65,14 +124,10 @@ def run_scene(scene_or_path: Scene | str | Path,
                 folder = write_case(r, out, fields=fields, figures=figures)
             results.append(r)
             if on_case is not None:
-                if hasattr(bar, "external_write_mode"):
-                    with bar.external_write_mode():  # keep printed lines off the bar
-                        on_case(r, folder)
-                else:
+                with bar.printing():
                     on_case(r, folder)
     finally:
-        if hasattr(bar, "close"):
-            bar.close()
+        bar.close()
     if out is not None and figures:
         from .plots import scene_figures
 
@@ -80,14 +135,97 @@ def run_scene(scene_or_path: Scene | str | Path,
     return results
 
 
-def _progress(cases: list, progress: bool | None, name: str):
-    if progress is False or (progress is None and not sys.stderr.isatty()):
-        return cases
-    from tqdm import tqdm
+def _solve(prep: Prepared, mu: float, on_increment: Callable | None) -> dict:
+    """One friction case: the core's solve dict."""
+    sc = prep.scene
+    live = on_increment is not None and core_reports_increments(prep.built.problem)
+    kw = {"on_increment": on_increment} if live else {}
+    return prep.built.problem.solve(mu, sc.load.increments, sc.solver.options(), **kw)
 
-    # delay: a run that finishes within a second draws no bar at all
-    return tqdm(cases, desc=name, unit="case", delay=0.0 if progress else 1.0,
-                file=sys.stderr, leave=False)
+
+def core_reports_increments(problem: Any) -> bool:
+    """Whether ``problem.solve`` takes an ``on_increment`` callback."""
+    try:
+        return "on_increment" in inspect.signature(problem.solve).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+class _Progress:
+    """Progress over the increments of every case (see the module docstring)."""
+
+    def __init__(self, name: str, n_cases: int, increments: int, progress: bool | None) -> None:
+        self.name, self.n = name, increments
+        tty = sys.stderr.isatty()
+        self.bar = None
+        self.heartbeat = progress is None and not tty
+        if progress or (progress is None and tty):
+            from tqdm import tqdm
+
+            # delay: a run that finishes within a second draws no bar at all
+            self.bar = tqdm(total=n_cases * increments, desc=name, unit="increment",
+                            delay=0.0 if progress else 1.0, file=sys.stderr, leave=False)
+
+    def case(self, label: str):
+        return _Case(self, label)
+
+    def printing(self):
+        """Keep printed lines off the bar."""
+        if self.bar is not None:
+            return self.bar.external_write_mode()
+        from contextlib import nullcontext
+
+        return nullcontext()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+class _Case:
+    def __init__(self, p: _Progress, label: str) -> None:
+        self.p, self.label = p, label
+        self.done = 0
+        self.stop = threading.Event()
+        self.thread: threading.Thread | None = None
+
+    def __enter__(self) -> Callable | None:
+        self.t0 = time.perf_counter()
+        self.start = self.p.bar.n if self.p.bar is not None else 0
+        if self.p.bar is None and not self.p.heartbeat:
+            return None
+        self.thread = threading.Thread(target=self._tick, daemon=True)
+        self.thread.start()
+        return self._on_increment
+
+    def _on_increment(self, k: int, n: int, *_: Any) -> None:
+        """Called by a core that reports increments (k of n, 1-based)."""
+        self.done = int(k)
+        if self.p.bar is not None:
+            self.p.bar.update(self.start + self.done - self.p.bar.n)
+
+    def _status(self) -> str:
+        el = time.perf_counter() - self.t0
+        what = (f"increment {self.done}/{self.p.n}" if self.done else f"solving {self.p.n} increments")
+        return f"mu={self.label}: {what}, {el:.0f} s"
+
+    def _tick(self) -> None:
+        beat = HEARTBEAT_S
+        while not self.stop.wait(0.5):
+            if self.p.bar is not None:
+                self.p.bar.set_postfix_str(self._status(), refresh=True)
+            elif time.perf_counter() - self.t0 >= beat:
+                print(f"{self.p.name}: {self._status()}", file=sys.stderr, flush=True)
+                beat += HEARTBEAT_S
+
+    def __exit__(self, et, ev, tb) -> bool:
+        self.stop.set()
+        if self.thread is not None:
+            self.thread.join()
+        if self.p.bar is not None and et is None:
+            self.p.bar.update(self.start + self.p.n - self.p.bar.n)
+            self.p.bar.set_postfix_str(f"mu={self.label}")
+        return False
 
 
 def check_output_dir(out: str | Path) -> None:
