@@ -11,8 +11,10 @@ def test_readme_example_runs():
     code = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)[0]
     ns: dict = {}
     exec(compile(code.replace("print(", "_ = ("), "README.md", "exec"), ns)
-    p = ns["res"]["pressure"][-1]
-    assert p.shape == (17,) and np.all(p > 150.0) and p[-1] == p.max()
+    res = ns["res"]
+    assert isinstance(res, ns["tc"].Results)
+    for p in (res.pressure[-1], res.pressure_lumped[-1]):
+        assert p.shape == (17,) and np.all(p > 150.0) and p[-1] == p.max()
 
 
 def test_python_api_example_runs(tmp_path, monkeypatch):

@@ -1,10 +1,12 @@
 """thermocontact: 2-D thermo-mechanical frictional contact as a linear
-complementarity problem (Lemke), after the paper in docs/.
+complementarity problem (Lemke), after "Formulation of thermo-mechanical
+frictional contact based on complementarity relations" (docs/formulation.md).
 
 The numerical core is the compiled extension ``thermocontact._core``; this
 package adds scene files (:func:`load_scene`), problem building
 (:func:`build_problem`), a driver (:func:`run_scene`), results
-(:class:`Results`), output files and figures.
+(:class:`Results`; :class:`Problem` is the core's Problem whose ``solve``
+returns them), output files and figures.
 Units: mm, N, MPa, degC, W.
 """
 
@@ -26,7 +28,6 @@ from ._core import (
     NoEquilibrium,
     PenetrationError,
     PivotLimit,
-    Problem,
     RigidBodyError,
     SolverError,
     StatusOscillation,
@@ -39,6 +40,7 @@ from .errors import OutputError, SceneError
 from .scene import Scene, load_scene
 from .build import BuiltProblem, build_problem
 from .results import Results
+from .problem import Problem
 from .driver import run_scene
 
 __all__ = [
