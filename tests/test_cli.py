@@ -118,3 +118,115 @@ def test_paper(capsys, tmp_path):
             assert (case / "temperature.png").exists() and (case / "deformed.png").exists()
             assert len(list(case.glob("fields_*.vtu"))) == 10 * (2 if name == "example2" else 1)
     assert (tmp_path / "example2" / "mu_0.3" / "profile_body2_top.csv").exists()
+
+
+# ---------------------------------------------------------------- check
+def test_check_sets_the_problem_up(capsys):
+    code, out, err = run(capsys, "check", str(SCENES / "example2.toml"))
+    assert code == 0 and err == ""
+    text = " ".join(out.split())
+    assert "Set up in" in text and "factorization" in text and "condensation" in text
+    assert "21 pairs along body1.bottom" in text
+
+
+def test_check_fails_where_run_fails(capsys, tmp_path):
+    import re
+
+    f = tmp_path / "unsupported.toml"
+    src = (SCENES / "example1.toml").read_text()
+    # no support at all: a scene the loader and the build accept, the set-up rejects
+    f.write_text(re.sub(r"\[\[bodies\.plate\.displacement\]\][^\[]*", "", src))
+    code, out, err = run(capsys, "run", str(f), "--mu", "0")
+    code2, out2, err2 = run(capsys, "check", str(f))
+    assert (code2, err2) == (code, err) == (2, err) and out2 == ""
+    assert err == ("error: body 'plate': the supports leave rigid-body motion free (tx, ty, rz); "
+                   "constrain it or declare it with free_modes\n")
+
+
+def test_check_takes_run_overrides(capsys):
+    code, out, err = run(capsys, "check", str(SCENES / "example2.toml"), "--mu", "0.2",
+                         "--method", "penalty")
+    assert code == 0, err
+    assert "mu = 0.2;" in " ".join(out.split())
+
+
+# ---------------------------------------------------------------- show
+def test_show_case_scene_and_paper_folders(capsys, tmp_path):
+    code, out, err = run(capsys, "run", str(SCENES / "example1.toml"), "--out",
+                         str(tmp_path / "example1"), "--no-figures")
+    assert code == 0, err
+    code, out, err = run(capsys, "show", str(tmp_path / "example1"))
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[0].split()[:3] == ["case", "mu", "incr"] and len(lines) == 2 + 3
+    assert lines[2].split()[:5] == ["mu_0", "0", "10", "1", "2501.43"]
+    code, out, err = run(capsys, "show", str(tmp_path))
+    assert code == 0 and out.splitlines()[2].startswith("example1/mu_0 ")
+    code, out, err = run(capsys, "show", str(tmp_path / "example1" / "mu_0.3"), "--increments")
+    assert code == 0, err
+    inc = [x for x in out.splitlines() if x.startswith("mu=0.3 increment")]
+    assert len(inc) == 10 and "36 pivots" in inc[0] and "0 open, 2 stick, 15 slip" in inc[-1]
+    code, out, err = run(capsys, "show", str(tmp_path / "nothing"))
+    assert code == 2 and err.startswith("error: ")
+
+
+def test_show_sweep_folder(capsys, tmp_path):
+    from thermocontact.files import SWEEP_FORMAT
+
+    doc = {"format": SWEEP_FORMAT, "version": 1, "sweep": {"name": "s", "keys": ["contact.friction.mu"]},
+           "columns": ["point", "contact.friction.mu", "status", "error_class", "error",
+                       "total_normal_force", "wall_s"],
+           "rows": [{"point": "mu=0", "values": {"contact.friction.mu": 0}, "status": "solved",
+                     "error_class": None, "error": None, "total_normal_force": 12.5, "wall_s": 0.1},
+                    {"point": "mu=9", "values": {"contact.friction.mu": 9}, "status": "failed",
+                     "error_class": "CyclingError", "error": "went round", "total_normal_force": None,
+                     "wall_s": 0.2}]}
+    import json
+
+    (tmp_path / "sweep.json").write_text(json.dumps(doc))
+    code, out, err = run(capsys, "show", str(tmp_path))
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[0] == "sweep s: 2 points, 1 solved, 1 failed"
+    assert lines[3].split()[:4] == ["mu=0", "0", "solved", "-"]
+    assert "CyclingError: went round" in lines[4]
+
+
+# ---------------------------------------------------------------- run
+def test_run_verbose_prints_every_increment(capsys):
+    code, out, err = run(capsys, "run", str(SCENES / "example2.toml"), "--mu", "0.1", "-v")
+    assert code == 0, err
+    inc = [x for x in out.splitlines() if x.startswith("mu=0.1 increment")]
+    assert len(inc) == 10
+    assert "21 open" in inc[0] and "(step 1, time 0.8)" in inc[7] and "pivots" in inc[7]
+    assert out.splitlines()[-1].startswith("mu=0.1: first contact at increment 8")
+
+
+def test_heat_from_body_2_is_no_warning(capsys, tmp_path):
+    """Heat may flow either way: a rigid body hotter than the plate is no warning;
+    summary.json still counts the pairs with Q < 0."""
+    import json
+
+    f = tmp_path / "hot_lid.toml"
+    text = (SCENES / "example1.toml").read_text()
+    assert "temperature = 0.0" in text
+    f.write_text(text.replace("temperature = 0.0", "temperature = 500.0", 1))
+    code, out, err = run(capsys, "run", str(f), "--mu", "0", "--out", str(tmp_path / "o"),
+                         "--no-figures")
+    assert code == 0 and "warning" not in err
+    s = json.loads((tmp_path / "o" / "mu_0" / "summary.json").read_text())
+    assert sum(s["thermal_violations"]) > 0
+
+
+def test_python_warnings_are_one_line(capsys, monkeypatch):
+    import warnings
+
+    import thermocontact.cli as cli
+
+    def noisy(args):
+        warnings.warn("something\n odd")
+        return 0
+
+    monkeypatch.setattr(cli, "_plot", noisy)
+    code, out, err = run(capsys, "plot", "x")
+    assert code == 0 and err == "warning: something odd\n"

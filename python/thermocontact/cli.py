@@ -1,4 +1,4 @@
-"""Command line: ``thermocontact {run,check,plot,paper,export,sweep}``.
+"""Command line: ``thermocontact {run,check,plot,show,paper,export,sweep}``.
 
 Errors of the input or the solver (ThermocontactError, SceneError) and of the
 file system (OSError) print a single line ``error: <message>`` to stderr and
@@ -8,7 +8,12 @@ exits with 130; any other exception (a bug) prints ``error: internal error:
 interrupted with ``--out``, the line ends with what was written: case folders
 are written atomically, so each ``mu_<label>/`` is complete or absent
 (``nothing was written to DIR``, or ``only mu_0 was written to DIR (complete);
-mu_0.1 was not``). ``--debug`` re-raises instead, with the traceback.
+mu_0.1 was not``). ``--debug`` re-raises instead, with the traceback. A Python
+warning prints one line ``warning: <message>`` to stderr.
+
+``check`` runs everything but the solve (the scene read, the problem built
+and set up: assembly, factorisation, condensation), so it fails exactly where
+``run`` would before its first increment.
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ from __future__ import annotations
 import argparse
 import sys
 import textwrap
+import warnings
 from pathlib import Path
 from typing import Sequence
 
@@ -47,11 +53,19 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--method", choices=("lemke", "staggered", "penalty"),
                    help="solution method replacing the scene's solver.method (docs/methods.md)")
     r.add_argument("--no-figures", action="store_true", help="write no PNG figures")
+    r.add_argument("-v", "--verbose", action="store_true",
+                   help="print one line per increment (pivots, restarts, statuses, residual, "
+                        "time) after each case")
     r.set_defaults(func=_run)
 
-    c = sub.add_parser("check", parents=[dbg], help="validate a scene and build its problem",
-                       description="Validate a scene and build the problem without solving.")
+    c = sub.add_parser("check", parents=[dbg], help="validate a scene and set its problem up",
+                       description="Validate a scene, build its problem and set it up (assembly, "
+                                   "factorisation, condensation): everything run does but solve.")
     c.add_argument("scene", type=Path, metavar="SCENE.toml")
+    c.add_argument("--mu", action="append", metavar="MU",
+                   help="friction coefficient replacing the scene's (repeatable), as for run")
+    c.add_argument("--method", choices=("lemke", "staggered", "penalty"),
+                   help="solution method replacing the scene's solver.method, as for run")
     c.set_defaults(func=_check)
 
     pl = sub.add_parser("plot", parents=[dbg], help="redraw the figures of a results folder",
@@ -60,10 +74,21 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("dir", type=Path, metavar="DIR")
     pl.set_defaults(func=_plot)
 
+    sh = sub.add_parser("show", parents=[dbg], help="print the summary of a results folder",
+                        description="Print the summary table of a finished run: a case folder "
+                                    "(mu_<mu>/), a scene folder, a folder of scene folders, or a "
+                                    "sweep folder (sweep.json).")
+    sh.add_argument("dir", type=Path, metavar="DIR")
+    sh.add_argument("--increments", action="store_true",
+                    help="also one line per increment of every case")
+    sh.set_defaults(func=_show)
+
     pa = sub.add_parser("paper", parents=[dbg], help="run the paper's two examples",
                         description="Run example1 and example2 (all mu, all figures).")
     pa.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
                     help="output folder (default: results/)")
+    pa.add_argument("-v", "--verbose", action="store_true",
+                    help="print one line per increment after each case")
     pa.set_defaults(func=_paper)
 
     ex = sub.add_parser("export", parents=[dbg], help="write the scene for another FE code",
@@ -91,9 +116,20 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"warning: {_one_line(message) if isinstance(message, BaseException) else ' '.join(str(message).split())}",
+          file=sys.stderr if file is None else file)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     debug = getattr(args, "debug", False)
+    with warnings.catch_warnings():
+        warnings.showwarning = _warning_line
+        return _main(args, debug)
+
+
+def _main(args, debug: bool) -> int:
     try:
         return args.func(args)
     except (ThermocontactError, OSError) as e:
@@ -144,12 +180,12 @@ def _written_note(out: Path, labels: Sequence[str], written: Sequence[Path]) -> 
 # ---------------------------------------------------------------------------
 def _run(args) -> int:
     _solve(args.scene, args.mu, args.out, figures=False if args.no_figures else None,
-           method=args.method)
+           method=args.method, verbose=args.verbose)
     return 0
 
 
-def _solve(scene: Path, mu, out: Path | None, figures: bool | None, method: str | None = None) -> None:
-    from .driver import run_scene
+def _scene(scene: Path, mu, method: str | None):
+    """The scene with run's and check's overrides."""
     from .scene import load_scene
 
     sc = load_scene(scene)
@@ -157,18 +193,24 @@ def _solve(scene: Path, mu, out: Path | None, figures: bool | None, method: str 
         sc = sc.with_mu(mu)
     if method is not None:
         sc = sc.with_values({"solver.method": method})
+    return sc
+
+
+def _solve(scene: Path, mu, out: Path | None, figures: bool | None, method: str | None = None,
+           verbose: bool = False) -> None:
+    from .driver import run_scene
+
+    sc = _scene(scene, mu, method)
     written: list[Path] = []
 
     def report(r, folder):
         if folder is not None:
             written.append(Path(folder))
+        if verbose:
+            from .show import increment_lines
+
+            print("\n".join(increment_lines(r)))
         print(_case_line(r) + (f" -> {folder}" if folder else ""))
-        bad = r.thermal_violations
-        if bad.any():
-            ks = ", ".join(str(k + 1) for k in bad.nonzero()[0])
-            print(f"warning: mu={r.mu_label}: body 1 is not the hot side at some closed pairs "
-                  f"(increments {ks}); the thermal complementarity assumes it is",
-                  file=sys.stderr)
 
     try:
         run_scene(sc, out=out, figures=figures, on_case=report)
@@ -193,11 +235,18 @@ def _case_line(r) -> str:
 
 
 def _check(args) -> int:
-    from .build import build_problem
-    from .scene import load_scene
+    from .driver import prepare_scene
 
-    built = build_problem(load_scene(args.scene))
-    print(textwrap.fill(built.summary(), width=88))
+    prep = prepare_scene(_scene(args.scene, args.mu, args.method))
+    print(textwrap.fill(prep.built.summary(), width=88))
+    t = prep.setup_timings
+    stages = ", ".join(f"{k} {1e3 * v:.3g} ms" for k, v in t.items())
+    sets = prep.layout.sets if prep.layout is not None else ()
+    where = "; ".join(f"{s.label}: {len(s.pairs)} pairs along {s.body_name}.{s.boundary}"
+                      for s in sets if s.boundary)
+    print(textwrap.fill(f"Set up in {1e3 * sum(t.values()):.3g} ms ({stages}); "
+                        + (f"contact lines {where}; " if where else "")
+                        + "ready to solve.", width=88))
     return 0
 
 
@@ -209,11 +258,18 @@ def _plot(args) -> int:
     return 0
 
 
+def _show(args) -> int:
+    from .show import show_dir
+
+    print(show_dir(args.dir, increments=args.increments))
+    return 0
+
+
 def _paper(args) -> int:
     for name in PAPER_SCENES:
         out = args.out / name
         print(f"{name}:")
-        _solve(SCENES / f"{name}.toml", None, out, figures=True)
+        _solve(SCENES / f"{name}.toml", None, out, figures=True, verbose=args.verbose)
         print(f"figures in {out}")
     return 0
 

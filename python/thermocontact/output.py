@@ -117,6 +117,8 @@ def summary(res: Results) -> dict:
         "total_heat_flow": _float_list(res.total_heat_flow),
         "status_counts": {name: (res.status == code).sum(axis=1).tolist()
                           for code, name in enumerate(STATUS)},
+        "peak_pressure_lumped": finite_or_none(float(res.pressure_lumped[-1].max()))
+        if res.n_pairs else None,
     }
 
 
