@@ -357,7 +357,8 @@ def test_mesh_file_group_named_in_output_profiles(tmp_path):
 @pytest.mark.parametrize("cells,words", [
     ([("triangle", [[0, 1, 2], [0, 2, 3]], 3), ("line", [[0, 1]], 1)], ("'triangle'",)),
     ([("triangle6", [[0, 1, 2, 4, 5, 8]], 3), BOTTOM3], ("'triangle6'",)),
-    ([("quad9", [[0, 1, 2, 3, 4, 5, 6, 7, 8]], 3), BOTTOM3], ("'quad9'",)),
+    ([("quad9", [[0, 1, 2, 3, 4, 5, 6, 7, 8]], 3), BOTTOM3],
+     ("'quad9'", "Mesh.SecondOrderIncomplete = 1")),
     ([("tetra", [[0, 1, 2, 8]], 3), BOTTOM3], ("'tetra'",)),
     ([Q8, ("quad", [[4, 1, 5, 8]], 3), BOTTOM3], ("mixes quad8 and quad",)),
     ([Q8, ("line", [[0, 4]], 1)], ("quad8 elements but 'line'", "expected 'line3'")),
@@ -367,6 +368,19 @@ def test_mesh_file_element_types_other_than_q8_q4(tmp_path, cells, words):
     _write_msh(tmp_path / "m.msh", cells)
     e = _file_error(tmp_path, _file_scene(), "bodies.b.mesh.path", *words)
     assert "m.msh" in e.reason
+
+
+def test_mesh_file_read_quietly(tmp_path, capfd):
+    """meshio prints a blank line per file it reads, and exits on a file it cannot
+    read: neither reaches the terminal; the unreadable file is a SceneError."""
+    _write_msh(tmp_path / "m.msh", [Q8, BOTTOM3])
+    capfd.readouterr()
+    Scene.from_dict(_file_scene(), str(tmp_path / "s.toml"))
+    assert capfd.readouterr() == ("", "")
+    (tmp_path / "m.msh").write_text("not a mesh\n")
+    e = _file_error(tmp_path, _file_scene(), "bodies.b.mesh.path", "cannot read mesh file")
+    assert "Couldn't read file" in e.reason
+    assert capfd.readouterr() == ("", "")
 
 
 def test_mesh_file_not_planar(tmp_path):

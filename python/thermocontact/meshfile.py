@@ -4,11 +4,20 @@ Cells ``quad8`` give a Q8 mesh, ``quad`` a Q4 mesh. Line cells (``line3`` for
 Q8, ``line`` for Q4) that belong to a physical group become named boundaries,
 named by the group's physical name (or its number when it has none); lines
 of no physical group (physical tag 0) are ignored. Every
-other cell type is rejected, since the core has no element for it.
+other cell type is rejected, since the core has no element for it; gmsh's
+default second-order quadrangle is the 9-node ``quad9``: the message then
+names the option that makes gmsh write 8-node ones
+(``Mesh.SecondOrderIncomplete = 1``).
+
+meshio's own output while reading (a blank line per file it tries, its
+"Warning:" and "Error:" lines) is captured: what matters goes into the
+:class:`MeshFileError`, nothing reaches the terminal.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -42,10 +51,13 @@ def read_mesh(path: Path) -> MeshData:
     """Read ``path`` with meshio; raise :class:`MeshFileError` on anything unusable."""
     import meshio  # imported here: only file meshes need it
 
+    said = io.StringIO()
     try:
-        m = meshio.read(path)
-    except Exception as e:  # meshio raises many unrelated types on bad input
-        raise MeshFileError(f"cannot read mesh file '{path}': {e}") from e
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+            m = meshio.read(path)
+    except (Exception, SystemExit) as e:  # meshio raises many types, and exits on some files
+        what = " ".join(said.getvalue().split()) or str(e) or type(e).__name__
+        raise MeshFileError(f"cannot read mesh file '{path}': {what}") from None
 
     pts = np.asarray(m.points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] < 2 or len(pts) == 0:
@@ -66,9 +78,14 @@ def read_mesh(path: Path) -> MeshData:
             tags = None if phys is None else np.asarray(phys[i], dtype=np.int64)
             lines.setdefault(block.type, []).append((data, tags))
         else:
+            hint = ""
+            if block.type == "quad9":
+                hint = ("; gmsh writes 8-node quad8 cells with the option "
+                        "Mesh.SecondOrderIncomplete = 1 (in the .geo file, or "
+                        "-setnumber Mesh.SecondOrderIncomplete 1 on the command line)")
             raise MeshFileError(
                 f"mesh file '{path}' contains unsupported cells of type '{block.type}' "
-                "(supported: quad8, quad, line3, line)")
+                f"(supported: quad8, quad, line3, line){hint}")
 
     if not elems:
         raise MeshFileError(f"mesh file '{path}' has no quad8 or quad cells")
