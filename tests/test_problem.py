@@ -56,3 +56,17 @@ def test_results_write_like_a_scene_case(tmp_path):
     r = plate_problem().solve(0.1, 3)
     folder = write_case(r, tmp_path, figures=False)
     assert (folder / "contact_3.vtu").exists() and folder.name == "mu_0.1"
+
+
+def test_array_likes_are_accepted_everywhere():
+    """Mesh() and fix_nodes take lists and integer arrays of any width (the issue's
+    item): what the stub's ArrayLike promises."""
+    X = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+    for elements, edges in (([[0, 1, 2, 3]], {"bottom": [[0, 1]]}),
+                            (np.array([[0, 1, 2, 3]], np.int32), {"bottom": np.array([[0, 1]], np.uint8)})):
+        m = tc.Mesh(X, elements, edges)
+        assert m.n_nodes == 4 and m.boundary_nodes("bottom").tolist() == [0, 1]
+        b = tc.Body("b", m, tc.Material(1e3, 0.3, 1.0, 1e-5))
+        b.fix_nodes([0, 1], "y")
+        b.fix_nodes(np.array([0], np.int16), "x")
+        b.temperature_nodes((0, 1), 1.0)

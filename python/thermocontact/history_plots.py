@@ -3,7 +3,8 @@
 Per case, in its ``mu_<label>`` folder:
 
 * ``pressure_history.png`` — the contact pressure P/A (``pressure_lumped``)
-  along the contact for every increment, one colour per increment (by load time);
+  along the contact for every increment (every m-th of a history longer than
+  :data:`MAX_LINES`), one colour per increment (by load time);
 * ``status_history.png`` — open / stick / slip of every pair over the
   increments: a map of increment against the position along the contact.
 
@@ -36,6 +37,8 @@ __all__ = ["Along", "along", "along_label", "closed_window", "zoom", "case_histo
 
 #: face colours of open, stick, slip in every status figure
 STATUS_COLORS = ("0.93", "tab:blue", "tab:red")
+#: most pressure curves in one pressure_history.png (longer histories show every m-th)
+MAX_LINES = 60
 
 
 @dataclass(frozen=True)
@@ -120,8 +123,11 @@ def pressure_history(r: Results, path: Path) -> Path:
     norm = _time_norm(r)
     cmap = colormaps["viridis"]
     p = r.pressure_lumped
+    K = r.increments
+    every = max(1, -(-K // MAX_LINES))  # at most MAX_LINES lines, the last increment always
+    shown = sorted(set(range(every - 1, K, every)) | {K - 1})
     for ax, a in zip(axes, sets):
-        for k in range(r.increments):
+        for k in shown:
             ax.plot(a.pos, p[k, a.order], "-", marker="o", ms=2.2, lw=1.1,
                     color=cmap(norm(r.time[k])))
         ax.set_xlabel(zoom(ax, a.pos, (r.status[:, a.order] != 0).any(axis=0), a.axis))
@@ -131,8 +137,9 @@ def pressure_history(r: Results, path: Path) -> Path:
             ax.set_title(a.label, fontsize=9)
     sm = ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(sm, ax=list(axes), label="load time")
-    fig.suptitle(f"{r.scene}, {_mu(r)}: contact pressure at each of {r.increments} increments",
-                 fontsize=10)
+    which = (f"each of {K} increments" if every == 1
+             else f"{len(shown)} of {K} increments (one in {every})")
+    fig.suptitle(f"{r.scene}, {_mu(r)}: contact pressure at {which}", fontsize=10)
     return save_png(fig, path)
 
 
