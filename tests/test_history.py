@@ -130,7 +130,7 @@ def test_two_step_scene_equals_one_step_scene_when_the_second_holds():
     two["steps"] = steps(("load", 4, 1.0), ("hold", 3, 1.0))
     _, (r1,) = solve(Scene.from_dict(one))
     b2, (r2,) = solve(Scene.from_dict(two))
-    assert r2.increments == 7 and list(r2.extra["step"]) == [1] * 4 + [2] * 3
+    assert r2.increments == 7 and list(r2.step) == [1] * 4 + [2] * 3
     scale = np.abs(r1.P).max()
     for k in ("P", "S_T", "Q", "slip", "T1", "T2"):
         a, b = getattr(r1, k), getattr(r2, k)
@@ -221,7 +221,7 @@ def test_punch_slide_saturates_at_mu_p():
     the total tangential force is mu times the total normal force."""
     sc = load_scene(SCENES / "punch_slide.toml")
     b, (r,) = solve(sc)
-    assert r.increments == 15 and list(r.extra["step"]) == [1] * 5 + [2] * 10
+    assert r.increments == 15 and list(r.step) == [1] * 5 + [2] * 10
     closed = r.status[-1] > 0
     assert closed.sum() > 10 and (r.status[-1][closed] == 2).all()
     P, S = r.P[-1].sum(), r.S_T[-1].sum()

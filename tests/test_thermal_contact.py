@@ -27,8 +27,8 @@ def test_two_slabs_series_resistance():
     assert r.Q[-1].sum() == pytest.approx(10.0 * q, rel=1e-8)
     np.testing.assert_allclose(r.T1[-1] - r.T2[-1], q / H, rtol=1e-8)
     assert q / H == pytest.approx(29.90, abs=5e-3)
-    np.testing.assert_allclose(r.extra["conductance"][-1], H, rtol=0, atol=0)
-    np.testing.assert_allclose(r.Q[-1], H * r.extra["area"] * (r.T1[-1] - r.T2[-1]), rtol=1e-10)
+    np.testing.assert_allclose(r.conductance[-1], H, rtol=0, atol=0)
+    np.testing.assert_allclose(r.Q[-1], H * r.area * (r.T1[-1] - r.T2[-1]), rtol=1e-10)
     built = build_problem(load_scene(SCENES / "two_slabs.toml"))
     assert checks.violations(r, built) == []      # T1 != T2 is the law, not a violation
 
@@ -49,10 +49,10 @@ def test_barber_conductance_every_mu_solves():
     rs = run_scene(sc, progress=False)
     assert [r.mu_label for r in rs] == ["0", "0.5", "1", "1.5"]
     for r in rs:
-        A = r.extra["area"]
+        A = r.area
         closed = r.status[-1] > 0
         assert closed.any()
-        h = r.extra["conductance"][-1]
+        h = r.conductance[-1]
         p = r.P[-1] / A
         np.testing.assert_allclose(h[closed], h_of(p[closed]), rtol=1e-9)
         expect = np.where(closed, h_of(p), 0.0) * A * (r.T1[-1] - r.T2[-1])
@@ -78,8 +78,8 @@ def test_table_law_equals_the_power_law_it_tabulates():
     _, (b,) = solve(table)
     np.testing.assert_allclose(b.Q, a.Q, rtol=1e-8)
     np.testing.assert_allclose(b.T1, a.T1, rtol=1e-8)
-    h = 0.01 * (a.P[-1] / a.extra["area"]) / 50.0
-    np.testing.assert_allclose(a.Q[-1], h * a.extra["area"] * (a.T1[-1] - a.T2[-1]), rtol=1e-8)
+    h = 0.01 * (a.P[-1] / a.area) / 50.0
+    np.testing.assert_allclose(a.Q[-1], h * a.area * (a.T1[-1] - a.T2[-1]), rtol=1e-8)
 
 
 def test_insulated_law():
@@ -97,7 +97,7 @@ def test_gap_conductance_across_an_open_gap():
     _, (r,) = solve(Scene.from_dict(d))
     assert (r.status[-1] == 0).all()
     hg = 2.6e-5 / (r.gap[-1] + 1e-3)
-    np.testing.assert_allclose(r.Q[-1], hg * r.extra["area"] * (r.T1[-1] - r.T2[-1]), rtol=1e-8)
+    np.testing.assert_allclose(r.Q[-1], hg * r.area * (r.T1[-1] - r.T2[-1]), rtol=1e-8)
     # in series with the slabs: q = 100 / (L1/k1 + 1/h_g + L2/k2)
     q = 100.0 / (L1 / K1 + (0.002 + 1e-3) / 2.6e-5 + L2 / K2)
     assert r.Q[-1].sum() == pytest.approx(10.0 * q, rel=1e-8)

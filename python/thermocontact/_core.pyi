@@ -227,6 +227,7 @@ class Problem:
         thermal_tol: float | None = None, max_thermal_iterations: int | None = None,
         fallback: bool | None = None, max_cutbacks: int | None = None,
         history: dict[str, Any] | None = None,
+        on_increment: Any | None = None,
     ) -> dict[str, Any]:
         """Solve the load increments k = 1..increments (load factor k/increments).
 
@@ -238,6 +239,9 @@ class Problem:
         outer iteration on pressure- or gap-dependent conductances.
         ``history``: ``{"time": (K,), "step": (K,) 1-based, "amplitudes": (K, C)}``
         with column 0 the constant 1 (channel c's amplitude per increment); then
-        ``increments`` must be K.
+        ``increments`` must be K. ``on_increment(k, n, info)`` is called after each
+        increment (info: time, step, pivots, restarts, residual, method,
+        sub_increments, lcp_seconds, open/stick/slip counts); an exception it
+        raises, or Ctrl-C, stops the solve and is raised.
         Unknown or invalid options raise InputError naming the option.
         Returns a dict: see python/thermocontact/results.py for the keys."""

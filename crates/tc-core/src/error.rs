@@ -56,6 +56,8 @@ pub enum Error {
     /// No method solved an increment: the chosen method's error, what the
     /// fallbacks ran into, and whether a solution exists (when it was checked).
     Unsolved { increment: usize, primary: Box<Error>, tried: Vec<String>, diagnosis: Option<String> },
+    /// The caller stopped the solve after an increment.
+    Stopped { increment: usize },
     /// The active-set method's sets did not settle.
     ActiveSet { increment: usize, iterations: usize, detail: String },
     /// The outer iteration on pressure- or gap-dependent conductances did not converge.
@@ -145,6 +147,7 @@ impl fmt::Display for Error {
                 }
                 Ok(())
             }
+            Error::Stopped { increment } => write!(f, "stopped after increment {increment}"),
             Error::ActiveSet { increment, iterations, detail } => {
                 write!(f, "increment {increment}: active-set method: no converged active set after {iterations} iterations: {detail}")
             }

@@ -71,6 +71,7 @@ pub fn to_py(e: Error) -> PyErr {
         Error::Penetration { .. } => PenetrationError::new_err(msg),
         Error::ConductanceIteration { .. } => ConductanceDivergence::new_err(msg),
         Error::ActiveSet { .. } => ActiveSetDivergence::new_err(msg),
+        Error::Stopped { .. } => ThermocontactError::new_err(msg),
         Error::Lcp { failure, .. } => match failure {
             LcpFailure::RayTermination { .. } => LcpRayTermination::new_err(msg),
             LcpFailure::PivotLimit { .. } => PivotLimit::new_err(msg),

@@ -74,6 +74,25 @@ impl Problem {
     }
 }
 
+/// What ``on_increment`` is told about an increment.
+fn increment_info<'py>(py: Python<'py>, inc: &tc_core::Increment) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let st = &inc.contact.stats;
+    d.set_item("time", inc.time)?;
+    d.set_item("step", inc.step + 1)?;
+    d.set_item("pivots", st.pivots)?;
+    d.set_item("restarts", st.restarts)?;
+    d.set_item("residual", st.residual)?;
+    d.set_item("method", st.method)?;
+    d.set_item("sub_increments", st.sub_increments)?;
+    d.set_item("lcp_seconds", inc.lcp_seconds)?;
+    let count = |s: tc_core::Status| inc.contact.status.iter().filter(|x| **x == s).count();
+    d.set_item("open", count(tc_core::Status::Open))?;
+    d.set_item("stick", count(tc_core::Status::Stick))?;
+    d.set_item("slip", count(tc_core::Status::Slip))?;
+    Ok(d)
+}
+
 /// A load history from its dict: ``time`` (K,), ``amplitudes`` (K, C) with
 /// column 0 the constant 1, optional ``step`` (K,) 1-based.
 fn history_of(d: &Bound<'_, PyDict>) -> PyResult<History> {
@@ -310,7 +329,7 @@ impl Problem {
     /// Returns a dict: see thermocontact.results for the keys.
     #[pyo3(signature = (mu, increments, options=None, *, method=None, max_pivots=None, max_restarts=None, warm_start=None,
         pairing=None, verify_tol=None, max_iterations=None, penalty_factor=None, kn=None, kt=None, hc=None, penetration_tol=None,
-        thermal_tol=None, max_thermal_iterations=None, fallback=None, max_cutbacks=None, history=None))]
+        thermal_tol=None, max_thermal_iterations=None, fallback=None, max_cutbacks=None, history=None, on_increment=None))]
     #[allow(clippy::too_many_arguments)]
     fn solve<'py>(
         &self,
@@ -335,6 +354,7 @@ impl Problem {
         fallback: Option<Bound<'py, PyAny>>,
         max_cutbacks: Option<Bound<'py, PyAny>>,
         history: Option<&Bound<'py, PyDict>>,
+        on_increment: Option<Py<PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         if increments < 1 {
             return Err(input(format!("increments = {increments} must be >= 1")));
@@ -366,11 +386,39 @@ impl Problem {
         let opt = options::parse(options, &kwargs)?;
         let pb = self.built(py)?;
         let pb2 = pb.clone();
-        let sol = guarded(py, move || match &history {
-            Some(h) => pb2.solve_history(mu, h, &opt),
-            None => pb2.solve(mu, increments as usize, &opt),
-        })?;
-        solution_dict(py, &pb, &sol)
+        let history = match history {
+            Some(h) => h,
+            None => {
+                pb.check_result_memory(increments as usize).map_err(crate::errors::to_py)?;
+                History::ramp(increments as usize)
+            }
+        };
+        // the callback runs with the GIL, after each increment; a signal
+        // (Ctrl-C) or an exception it raises stops the solve and is raised here
+        let raised: Mutex<Option<PyErr>> = Mutex::new(None);
+        let n = history.len();
+        let out = guarded(py, || {
+            pb2.solve_reporting(mu, &history, &opt, &mut |k, inc| {
+                let Some(cb) = &on_increment else { return true };
+                Python::attach(|py| {
+                    let call = py.check_signals().and_then(|_| {
+                        let info = increment_info(py, inc)?;
+                        cb.call1(py, (k, n, info)).map(|_| ())
+                    });
+                    match call {
+                        Ok(()) => true,
+                        Err(e) => {
+                            *raised.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                            false
+                        }
+                    }
+                })
+            })
+        });
+        if let Some(e) = raised.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            return Err(e);
+        }
+        solution_dict(py, &pb, &out?)
     }
 
     fn __repr__(&self, py: Python<'_>) -> String {

@@ -54,7 +54,20 @@ impl Problem {
 
     /// Solves the increments of a load history.
     pub fn solve_history(&self, mu: f64, history: &History, opt: &SolveOptions) -> Result<Solution> {
-        self.solve_inner(mu, history, opt, false, &mut |_, _, _| {})
+        self.solve_inner(mu, history, opt, false, &mut |_, _, _| {}, &mut |_, _| true)
+    }
+
+    /// [`Problem::solve_history`], telling `on_increment(k, increment)` after
+    /// each increment; when it returns false the solve stops with
+    /// [`Error::Stopped`] (a user's interrupt, say).
+    pub fn solve_reporting(
+        &self,
+        mu: f64,
+        history: &History,
+        opt: &SolveOptions,
+        on_increment: &mut dyn FnMut(usize, &super::Increment) -> bool,
+    ) -> Result<Solution> {
+        self.solve_inner(mu, history, opt, false, &mut |_, _, _| {}, on_increment)
     }
 
     /// [`Problem::solve_history`], showing `observe(k, formulation, r)` each
@@ -66,7 +79,7 @@ impl Problem {
         opt: &SolveOptions,
         observe: &mut dyn FnMut(usize, &Formulation<'_>, &[f64]),
     ) -> Result<Solution> {
-        self.solve_inner(mu, history, opt, true, observe)
+        self.solve_inner(mu, history, opt, true, observe, &mut |_, _| true)
     }
 
     fn solve_inner(
@@ -76,6 +89,7 @@ impl Problem {
         opt: &SolveOptions,
         observing: bool,
         observe: &mut dyn FnMut(usize, &Formulation<'_>, &[f64]),
+        on_increment: &mut dyn FnMut(usize, &super::Increment) -> bool,
     ) -> Result<Solution> {
         if !(mu >= 0.0) || !mu.is_finite() {
             return Err(Error::Input { what: format!("friction coefficient mu = {mu} must be finite and >= 0") });
@@ -116,6 +130,9 @@ impl Problem {
             timings.lcp += inc.lcp_seconds;
             timings.recovery += (seconds - inc.lcp_seconds).max(0.0);
             inc.lcp_seconds = inc.lcp_seconds.min(seconds);
+            if !on_increment(k, &inc) {
+                return Err(Error::Stopped { increment: k });
+            }
             out.push(inc);
         }
         Ok(Solution {
@@ -132,7 +149,7 @@ impl Problem {
 
     /// Every increment keeps its fields: the results of `n` increments are
     /// bounded by the memory limit before anything is run.
-    fn check_result_memory(&self, n: usize) -> Result<()> {
+    pub fn check_result_memory(&self, n: usize) -> Result<()> {
         let nodes: usize = self.bodies.iter().map(|b| b.n_nodes()).sum();
         let per_increment = 8.0 * (3 * nodes + 12 * self.pairs.len()) as f64;
         let needed_mb = n as f64 * per_increment / 1e6;
