@@ -119,7 +119,7 @@ def test_barber_block_each_method_fails_with_its_error():
     pb = barber_block(2)
     with pytest.raises(c.CyclingError, match="Barber"):
         pb.solve(0.0, 1)
-    with pytest.raises(c.StatusOscillation, match="increment 1: staggered method: the contact status oscillates"):
+    with pytest.raises(c.StatusOscillation, match=r"increment 1 \(mu = 0\): staggered method: the contact status oscillates"):
         pb.solve(0.0, 1, {"method": "staggered"})
     with pytest.raises(c.NewtonDivergence, match="increment 1"):
         pb.solve(0.0, 1, {"method": "penalty"})
@@ -175,7 +175,7 @@ def test_penalty_error_falls_as_one_over_factor_until_round_off(example1):
     assert 80 < err[1e2] / err[1e4] < 120 and 80 < err[1e4] / err[1e6] < 120
     # far beyond, the penetration (~1e-17 mm) is below the round-off of the gap and the
     # active set is decided by round-off: it oscillates or runs into the iteration limit
-    with pytest.raises(c.NewtonDivergence, match="increment 1: penalty method"):
+    with pytest.raises(c.NewtonDivergence, match=r"increment 1 \(mu = 0\): penalty method"):
         example1.solve(0.0, 10, {"method": "penalty", "penalty_factor": 1e16})
 
 
@@ -208,7 +208,7 @@ def test_lemke_at_large_mu_on_example2_obeys_coulomb_or_is_rejected(example2_bui
 
 def test_verification_rejects_what_misses_the_tolerance(example2):
     """A candidate above verify_tol is an error naming the increment, never an answer."""
-    with pytest.raises(c.VerificationError, match="increment 8: LCP solution failed verification"):
+    with pytest.raises(c.VerificationError, match=r"increment 8 \(mu = 0.3\): LCP solution failed verification"):
         example2.solve(0.3, 10, {"verify_tol": 1e-300})
 
 

@@ -13,6 +13,7 @@ Units: mm, N, MPa, degC, W.
 from ._core import (
     Body,
     ActiveSetDivergence,
+    NoContactState,
     BoundaryError,
     ConductanceDivergence,
     ContactError,
@@ -49,7 +50,7 @@ __all__ = [
     "ThermocontactError", "InputError", "MaterialError", "MeshError", "BoundaryError",
     "ContactError", "RigidBodyError", "MemoryLimitError", "SolverError", "FactorizationError",
     "LcpRayTermination", "PivotLimit", "CyclingError", "NoEquilibrium", "VerificationError",
-    "StatusOscillation", "NewtonDivergence", "PenetrationError", "ConductanceDivergence", "ActiveSetDivergence",
+    "StatusOscillation", "NewtonDivergence", "PenetrationError", "ConductanceDivergence", "ActiveSetDivergence", "NoContactState",
     "check_options",
     "SceneError", "OutputError", "Scene", "load_scene", "run_scene", "Results", "__version__",
     "BuiltProblem", "build_problem",

@@ -19,7 +19,12 @@ def check_options(options: dict[str, Any]) -> None:
     """Checks solver options without solving: raises InputError naming the first bad one."""
 
 # --- exception hierarchy ---------------------------------------------------
-class ThermocontactError(Exception): ...
+class ThermocontactError(Exception):
+    increment: int | None
+    """The 1-based increment an error of the solve belongs to; None elsewhere."""
+    mu: float | None
+    """The friction coefficient of an increment no method solved; None elsewhere."""
+
 class InputError(ThermocontactError): ...
 class MaterialError(InputError): ...
 class MeshError(InputError): ...
@@ -39,6 +44,7 @@ class NewtonDivergence(SolverError): ...
 class PenetrationError(SolverError): ...
 class ConductanceDivergence(SolverError): ...
 class ActiveSetDivergence(SolverError): ...
+class NoContactState(SolverError): ...
 
 class Mesh:
     """2-D mesh of Q8 (8-node serendipity) or Q4 quadrilaterals.
@@ -217,7 +223,7 @@ class Problem:
         returns the stage timings in seconds."""
     def solve(
         self, mu: float, increments: int, options: dict[str, Any] | None = None, *,
-        method: Literal["lemke", "staggered", "penalty", "active_set"] | None = None,
+        method: Literal["lemke", "staggered", "penalty", "active_set", "enumeration"] | None = None,
         max_pivots: int | None = None, max_restarts: int | None = None,
         warm_start: bool | None = None, pairing: bool | None = None,
         verify_tol: float | None = None, max_iterations: int | None = None,

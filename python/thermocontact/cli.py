@@ -50,7 +50,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--mu", action="append", metavar="MU",
                    help="friction coefficient replacing the scene's (repeatable)")
     r.add_argument("--out", type=Path, metavar="DIR", help="write DIR/mu_<mu>/ per case")
-    r.add_argument("--method", choices=("lemke", "staggered", "penalty", "active_set"),
+    r.add_argument("--method", choices=("lemke", "staggered", "penalty", "active_set", "enumeration"),
                    help="solution method replacing the scene's solver.method (docs/methods.md)")
     r.add_argument("--no-figures", action="store_true", help="write no PNG figures")
     r.add_argument("-v", "--verbose", action="store_true",

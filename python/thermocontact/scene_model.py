@@ -421,7 +421,7 @@ class LoadSpec:
 
 
 #: Solution methods of the contact conditions (docs/methods.md).
-METHODS = ("lemke", "staggered", "penalty", "active_set")
+METHODS = ("lemke", "staggered", "penalty", "active_set", "enumeration")
 
 
 @dataclass(frozen=True)

@@ -55,9 +55,12 @@ pub enum Error {
     NewtonDivergence { increment: usize, iterations: usize, detail: String },
     /// No method solved an increment: the chosen method's error, what the
     /// fallbacks ran into, and whether a solution exists (when it was checked).
-    Unsolved { increment: usize, primary: Box<Error>, tried: Vec<String>, diagnosis: Option<String> },
+    Unsolved { increment: usize, mu: f64, primary: Box<Error>, tried: Vec<String>, diagnosis: Option<String>, hint: String },
     /// The caller stopped the solve after an increment.
     Stopped { increment: usize },
+    /// The enumeration of the contact statuses found no state; `verdict`
+    /// says whether that is proven.
+    NoState { increment: usize, verdict: String },
     /// The active-set method's sets did not settle.
     ActiveSet { increment: usize, iterations: usize, detail: String },
     /// The outer iteration on pressure- or gap-dependent conductances did not converge.
@@ -75,6 +78,40 @@ fn list(v: &[usize]) -> String {
         s.push(format!("... ({} in all)", v.len()));
     }
     s.join(", ")
+}
+
+impl Error {
+    /// The error itself, or for an unsolved increment the chosen method's.
+    pub fn root(&self) -> &Error {
+        match self {
+            Error::Unsolved { primary, .. } => primary.root(),
+            e => e,
+        }
+    }
+    /// The increment an error of the solve belongs to (1-based).
+    pub fn increment(&self) -> Option<usize> {
+        match self {
+            Error::Lcp { increment, .. }
+            | Error::NoEquilibrium { increment, .. }
+            | Error::Verification { increment, .. }
+            | Error::StatusOscillation { increment, .. }
+            | Error::NewtonDivergence { increment, .. }
+            | Error::Unsolved { increment, .. }
+            | Error::Stopped { increment }
+            | Error::ActiveSet { increment, .. }
+            | Error::ConductanceIteration { increment, .. }
+            | Error::Penetration { increment, .. }
+            | Error::NoState { increment, .. } => Some(*increment),
+            _ => None,
+        }
+    }
+    /// [`Error::root`] by value.
+    pub fn into_root(self) -> Error {
+        match self {
+            Error::Unsolved { primary, .. } => primary.into_root(),
+            e => e,
+        }
+    }
 }
 
 impl fmt::Display for Error {
@@ -140,14 +177,20 @@ impl fmt::Display for Error {
             Error::NewtonDivergence { increment, iterations, detail } => {
                 write!(f, "increment {increment}: penalty method: Newton did not converge in {iterations} iterations: {detail}")
             }
-            Error::Unsolved { primary, tried, diagnosis, .. } => {
-                write!(f, "{primary}; also tried: {}", tried.join("; "))?;
+            Error::Unsolved { increment, mu, primary, tried, diagnosis, hint } => {
+                let head = primary.to_string();
+                let body = head.strip_prefix(&format!("increment {increment}: ")).unwrap_or(&head);
+                write!(f, "increment {increment} (mu = {mu}): {body}")?;
+                if !tried.is_empty() {
+                    write!(f, "; also tried, none verified: {}", tried.join("; "))?;
+                }
                 if let Some(d) = diagnosis {
                     write!(f, "; {d}")?;
                 }
-                Ok(())
+                write!(f, "; {hint}")
             }
             Error::Stopped { increment } => write!(f, "stopped after increment {increment}"),
+            Error::NoState { increment, verdict } => write!(f, "increment {increment}: enumeration: no contact state found ({verdict})"),
             Error::ActiveSet { increment, iterations, detail } => {
                 write!(f, "increment {increment}: active-set method: no converged active set after {iterations} iterations: {detail}")
             }

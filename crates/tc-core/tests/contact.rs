@@ -168,7 +168,7 @@ fn without_pairing_example2_conducts_across_open_gaps_or_insulates_closed_pairs(
     // without it: the thermal complementarity alone is satisfied by Q = 0 everywhere
     // with Θ > 0 (B_θθ is negative definite), so closed pairs stay insulated — a
     // wrong state, which the verification on the model refuses
-    match sol {
+    match sol.map_err(tc_core::Error::into_root) {
         Err(tc_core::Error::Verification { increment: 8, detail }) => {
             assert!(detail.contains("closed in perfect thermal contact but T1 - T2"), "{detail}")
         }

@@ -109,7 +109,7 @@ fn sweep(first: u64, count: u64, frictionless: bool, thermal: bool) -> (usize, V
             Ok(_) => solved += 1,
             Err(e) => {
                 let mut note = String::new();
-                if let Error::Lcp { increment: 1, .. } = e {
+                if let Error::Lcp { increment: 1, .. } = e.root() {
                     let (m, r, groups) = first_lcp(&pb, &s);
                     let rmax = r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
                     let tiny: Vec<usize> = (0..r.len()).filter(|&i| r[i] != 0.0 && r[i].abs() <= 1e-12 * rmax).collect();

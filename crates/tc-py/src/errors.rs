@@ -16,6 +16,10 @@ macro_rules! exceptions {
         /// Adds every exception class to the module.
         pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
             $( m.add(stringify!($name), $name::type_object(m.py()))?; )*
+            // what an error of the solve names, None elsewhere
+            let base = ThermocontactError::type_object(m.py());
+            base.setattr("increment", m.py().None())?;
+            base.setattr("mu", m.py().None())?;
             Ok(())
         }
         /// The names of the exception classes, in declaration order.
@@ -44,12 +48,31 @@ exceptions! {
     PenetrationError(SolverError): "The penalty method's penetration exceeds its tolerance.",
     ConductanceDivergence(SolverError): "The outer iteration on pressure- or gap-dependent thermal conductances did not settle.",
     ActiveSetDivergence(SolverError): "The active-set method's sets did not settle (they cycle, or the iteration limit was reached).",
+    NoContactState(SolverError): "The enumeration of the contact statuses found no consistent state (the message says whether that is proven).",
 }
 
 /// The Python exception of a core error, with the core's message (an
 /// unsolved increment is raised as its chosen method's error class).
 pub fn to_py(e: Error) -> PyErr {
     let msg = e.to_string();
+    let increment = e.increment();
+    let mu = match &e {
+        Error::Unsolved { mu, .. } => Some(*mu),
+        _ => None,
+    };
+    let err = class_of(e, msg);
+    if increment.is_some() || mu.is_some() {
+        Python::attach(|py| {
+            let v = err.value(py);
+            // attributes of the instance; the classes default them to None
+            let _ = v.setattr("increment", increment);
+            let _ = v.setattr("mu", mu);
+        });
+    }
+    err
+}
+
+fn class_of(e: Error, msg: String) -> PyErr {
     let e = match e {
         Error::Unsolved { primary, .. } => *primary,
         e => e,
@@ -72,6 +95,7 @@ pub fn to_py(e: Error) -> PyErr {
         Error::ConductanceIteration { .. } => ConductanceDivergence::new_err(msg),
         Error::ActiveSet { .. } => ActiveSetDivergence::new_err(msg),
         Error::Stopped { .. } => ThermocontactError::new_err(msg),
+        Error::NoState { .. } => NoContactState::new_err(msg),
         Error::Lcp { failure, .. } => match failure {
             LcpFailure::RayTermination { .. } => LcpRayTermination::new_err(msg),
             LcpFailure::PivotLimit { .. } => PivotLimit::new_err(msg),

@@ -40,10 +40,10 @@ pub struct ActiveSet<'f> {
 
 /// Closed, sticking and slip direction (+1: D_T > 0) of every pair.
 #[derive(Clone, PartialEq)]
-struct Sets {
-    closed: Vec<bool>,
-    stick: Vec<bool>,
-    dir: Vec<f64>,
+pub(super) struct Sets {
+    pub closed: Vec<bool>,
+    pub stick: Vec<bool>,
+    pub dir: Vec<f64>,
 }
 
 impl Sets {
@@ -83,8 +83,14 @@ impl<'f> ActiveSet<'f> {
         }
     }
 
-    /// Solves the linear system of `sets`: (P, S, Q, φ) per pair/mode.
-    fn solve_sets(&self, sets: &Sets, step: &Step<'_>) -> Option<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> {
+    /// Whether pair `i` has friction.
+    pub(super) fn friction(&self, i: usize) -> bool {
+        self.friction[i]
+    }
+
+    /// The linear system of `sets` in its unknowns (P_C, S_K, Q of closed
+    /// thermal pairs, φ): the matrix, the right-hand side and the index lists.
+    fn system(&self, sets: &Sets, step: &Step<'_>) -> (DMatrix<f64>, DVector<f64>, [Vec<usize>; 3]) {
         let (ops, mu) = (self.form.ops, self.form.mu);
         let p = self.form.pairs.len();
         let nm = ops.a.ncols();
@@ -145,8 +151,38 @@ impl<'f> ActiveSet<'f> {
             }
             b[row] = -step.lt.h[m];
         }
+        (a, b, [c_idx, k_idx, t_idx])
+    }
+
+    /// Solves the linear system of `sets`: (P, S, Q, φ) per pair/mode; `None`
+    /// when it is singular.
+    pub(super) fn solve_sets(&self, sets: &Sets, step: &Step<'_>) -> Option<Forces> {
+        let (a, b, idx) = self.system(sets, step);
         // nothing closed and no free mode: every unknown is zero
-        let y = if n == 0 { DVector::zeros(0) } else { a.lu().solve(&b)? };
+        let y = if b.is_empty() { DVector::zeros(0) } else { a.lu().solve(&b)? };
+        Some(self.unpack(sets, &y, &idx))
+    }
+
+    /// The solution of a singular system of `sets` of least norm, and whether
+    /// the system is consistent at all (its least-squares residual at the
+    /// round-off of its terms).
+    pub(super) fn solve_singular(&self, sets: &Sets, step: &Step<'_>) -> (Forces, bool) {
+        let (a, b, idx) = self.system(sets, step);
+        let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+        let svd = a.clone().svd(true, true);
+        let y = svd.solve(&b, 1e-12 * scale).unwrap_or_else(|_| DVector::zeros(b.len()));
+        let res = (&a * &y - &b).amax();
+        let bscale = b.amax() + (a.abs() * y.abs()).amax();
+        (self.unpack(sets, &y, &idx), res <= 1e-9 * bscale.max(1e-300))
+    }
+
+    fn unpack(&self, sets: &Sets, y: &DVector<f64>, idx: &[Vec<usize>; 3]) -> Forces {
+        let mu = self.form.mu;
+        let p = self.form.pairs.len();
+        let nm = self.form.ops.a.ncols();
+        let [c_idx, k_idx, t_idx] = idx;
+        let (nc, nk, nt) = (c_idx.len(), k_idx.len(), t_idx.len());
+        let slip = |i: usize| self.friction[i] && !sets.stick[i];
         let (mut pv, mut s, mut q) = (vec![0.0; p], vec![0.0; p], vec![0.0; p]);
         for (u, &i) in c_idx.iter().enumerate() {
             pv[i] = y[u];
@@ -161,71 +197,138 @@ impl<'f> ActiveSet<'f> {
             q[t] = y[nc + nk + u];
         }
         let phi = (0..nm).map(|m| y[nc + nk + nt + m]).collect();
-        Some((pv, s, q, phi))
+        Forces { pv, s, q, phi }
     }
 
     /// δ = W F + C Q + A φ + c.
-    fn delta(&self, pv: &[f64], s: &[f64], q: &[f64], phi: &[f64], step: &Step<'_>) -> Vec<f64> {
+    fn delta(&self, f: &Forces, step: &Step<'_>) -> Vec<f64> {
         let ops = self.form.ops;
-        let p = pv.len();
+        let p = f.pv.len();
         let mut d = step.lt.c.clone();
         for (r, dr) in d.iter_mut().enumerate() {
             let mut v = 0.0;
             for j in 0..p {
-                v += -ops.w[(r, 2 * j)] * pv[j] + ops.w[(r, 2 * j + 1)] * s[j] + ops.c[(r, j)] * q[j];
+                v += -ops.w[(r, 2 * j)] * f.pv[j] + ops.w[(r, 2 * j + 1)] * f.s[j] + ops.c[(r, j)] * f.q[j];
             }
-            for (m, ph) in phi.iter().enumerate() {
+            for (m, ph) in f.phi.iter().enumerate() {
                 v += ops.a[(r, m)] * ph;
             }
             *dr += v;
         }
         d
     }
+
+    /// The conditions `f` violates under `sets`, each with its size relative
+    /// to the length or force scale; `rel`: the tolerance relative to those
+    /// scales.
+    pub(super) fn check(&self, sets: &Sets, f: &Forces, step: &Step<'_>, rel: f64) -> Check {
+        let mu = self.form.mu;
+        let p = self.form.pairs.len();
+        let delta = self.delta(f, step);
+        let gap: Vec<f64> = (0..p).map(|i| step.lt.gap0[i] - delta[2 * i]).collect();
+        let slip: Vec<f64> = (0..p).map(|i| delta[2 * i + 1] - step.dt_prev[i]).collect();
+        let lscale = delta.iter().chain(&step.lt.gap0).fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+        let fscale = f.pv.iter().chain(&f.s).fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+        let (tl, tf) = (rel * lscale, rel * fscale);
+        let mut changes: Vec<(f64, usize, Change)> = Vec::new();
+        for i in 0..p {
+            if sets.closed[i] {
+                if f.pv[i] < -tf {
+                    changes.push((-f.pv[i] / fscale, i, Change::Open));
+                    continue;
+                }
+                if self.friction[i] {
+                    if sets.stick[i] {
+                        if f.s[i].abs() > mu * f.pv[i] + tf {
+                            changes.push(((f.s[i].abs() - mu * f.pv[i]) / fscale, i, Change::Slip));
+                        }
+                    } else if sets.dir[i] * slip[i] < -tl {
+                        changes.push((slip[i].abs() / lscale, i, Change::Stick));
+                    }
+                }
+            } else if gap[i] < -tl {
+                changes.push((-gap[i] / lscale, i, Change::Close));
+            }
+        }
+        Check { changes, gap, slip, delta, lscale }
+    }
+
+    /// The contact state of consistent `sets` and their forces.
+    pub(super) fn state(&self, sets: &Sets, f: Forces, c: &Check, iterations: usize) -> ContactState {
+        let mu = self.form.mu;
+        let p = self.form.pairs.len();
+        let status =
+            (0..p).map(|i| Status::classify(sets.closed[i], self.friction[i].then_some(!sets.stick[i]), c.slip[i], mu, c.lscale)).collect();
+        let heat_reversed = (0..p).filter(|&i| f.q[i] < 0.0).collect();
+        let slip = (0..p).map(|i| if sets.closed[i] && self.friction[i] && sets.stick[i] { 0.0 } else { c.slip[i] }).collect();
+        ContactState {
+            normal_force: f.pv,
+            tangential_force: f.s,
+            heat_flow: f.q,
+            phi: f.phi,
+            gap: (0..p).map(|i| if sets.closed[i] { 0.0 } else { c.gap[i] }).collect(),
+            slip,
+            delta_t: (0..p).map(|i| c.delta[2 * i + 1]).collect(),
+            status,
+            heat_reversed,
+            stats: SolveStats {
+                pivots: 0,
+                restarts: 0,
+                start: StartKind::Cold,
+                residual: 0.0,
+                iterations,
+                penetration: 0.0,
+                elastic_slip: 0.0,
+                thermal_change: 0.0,
+                method: "",
+                sub_increments: 1,
+            },
+        }
+    }
+}
+
+/// The unknowns of one set's system, per pair (P, S, Q) and per mode (φ).
+pub(super) struct Forces {
+    pub pv: Vec<f64>,
+    pub s: Vec<f64>,
+    pub q: Vec<f64>,
+    pub phi: Vec<f64>,
+}
+
+/// What a set change does to pair i.
+#[derive(Clone, Copy)]
+pub(super) enum Change {
+    Open,
+    Slip,
+    Stick,
+    Close,
+}
+
+/// The conditions a set's solution violates, and its kinematics.
+pub(super) struct Check {
+    /// (size relative to its scale, pair, change)
+    pub changes: Vec<(f64, usize, Change)>,
+    pub gap: Vec<f64>,
+    pub slip: Vec<f64>,
+    pub delta: Vec<f64>,
+    pub lscale: f64,
 }
 
 impl ContactMethod for ActiveSet<'_> {
     fn solve(&mut self, step: &Step<'_>) -> Result<ContactState> {
-        let mu = self.form.mu;
-        let p = self.form.pairs.len();
         let mut sets = self.start(step);
         let mut seen = HashSet::new();
         let mut one_at_a_time = false;
         for it in 1..=self.max_iter {
-            let Some((pv, s, q, phi)) = self.solve_sets(&sets, step) else {
+            let Some(f) = self.solve_sets(&sets, step) else {
                 return Err(Error::ActiveSet {
                     increment: step.increment,
                     iterations: it,
                     detail: "singular system (a free rigid mode or a thermal body held by no closed pair?)".into(),
                 });
             };
-            let delta = self.delta(&pv, &s, &q, &phi, step);
-            let gap: Vec<f64> = (0..p).map(|i| step.lt.gap0[i] - delta[2 * i]).collect();
-            let slip: Vec<f64> = (0..p).map(|i| delta[2 * i + 1] - step.dt_prev[i]).collect();
-            let lscale = delta.iter().chain(&step.lt.gap0).fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
-            let fscale = pv.iter().chain(&s).fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
-            let (tl, tf) = (1e-12 * lscale, 1e-12 * fscale);
-            // every change the solution calls for, with its size relative to the scales
-            let mut changes: Vec<(f64, usize, u8)> = Vec::new();
-            for i in 0..p {
-                if sets.closed[i] {
-                    if pv[i] < -tf {
-                        changes.push((-pv[i] / fscale, i, 0)); // open
-                        continue;
-                    }
-                    if self.friction[i] {
-                        if sets.stick[i] {
-                            if s[i].abs() > mu * pv[i] + tf {
-                                changes.push(((s[i].abs() - mu * pv[i]) / fscale, i, 1));
-                                // slip
-                            }
-                        } else if sets.dir[i] * slip[i] < -tl {
-                            changes.push((slip[i].abs() / lscale, i, 2)); // stick
-                        }
-                    }
-                } else if gap[i] < -tl {
-                    changes.push((-gap[i] / lscale, i, 3)); // close
-                }
-            }
+            let check = self.check(&sets, &f, step, 1e-12);
+            let mut changes = check.changes.clone();
             // all at once (semi-smooth Newton); one at a time, the largest, once the sets have cycled
             if one_at_a_time && changes.len() > 1 {
                 let best = changes.iter().copied().fold(changes[0], |b, c| if c.0 > b.0 { c } else { b });
@@ -234,50 +337,23 @@ impl ContactMethod for ActiveSet<'_> {
             let mut new = sets.clone();
             for &(_, i, what) in &changes {
                 match what {
-                    0 => {
+                    Change::Open => {
                         new.closed[i] = false;
                         new.stick[i] = true;
                     }
-                    1 => {
+                    Change::Slip => {
                         new.stick[i] = false;
-                        new.dir[i] = -s[i].signum();
+                        new.dir[i] = -f.s[i].signum();
                     }
-                    2 => new.stick[i] = true,
-                    _ => {
+                    Change::Stick => new.stick[i] = true,
+                    Change::Close => {
                         new.closed[i] = true;
                         new.stick[i] = true;
                     }
                 }
             }
             if new == sets {
-                let status = (0..p)
-                    .map(|i| Status::classify(sets.closed[i], self.friction[i].then_some(!sets.stick[i]), slip[i], mu, lscale))
-                    .collect();
-                let heat_reversed = (0..p).filter(|&i| q[i] < 0.0).collect();
-                let slip = (0..p).map(|i| if sets.closed[i] && self.friction[i] && sets.stick[i] { 0.0 } else { slip[i] }).collect();
-                return Ok(ContactState {
-                    normal_force: pv,
-                    tangential_force: s,
-                    heat_flow: q,
-                    phi,
-                    gap: (0..p).map(|i| if sets.closed[i] { 0.0 } else { gap[i] }).collect(),
-                    slip,
-                    delta_t: (0..p).map(|i| delta[2 * i + 1]).collect(),
-                    status,
-                    heat_reversed,
-                    stats: SolveStats {
-                        pivots: 0,
-                        restarts: 0,
-                        start: StartKind::Cold,
-                        residual: 0.0,
-                        iterations: it,
-                        penetration: 0.0,
-                        elastic_slip: 0.0,
-                        thermal_change: 0.0,
-                        method: "",
-                        sub_increments: 1,
-                    },
-                });
+                return Ok(self.state(&sets, f, &check, it));
             }
             if !seen.insert(new.key()) {
                 if one_at_a_time {

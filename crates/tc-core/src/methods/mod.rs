@@ -7,6 +7,7 @@
 
 pub mod active_set;
 pub mod conductance;
+pub mod enumeration;
 pub mod lemke;
 pub mod mechanical;
 pub mod penalty;

@@ -11,7 +11,6 @@
 //! the slip of eq 38 is incremental, and its statuses) and whatever the
 //! method keeps (Lemke: the LCP basis).
 
-pub mod diagnosis;
 pub mod equilibrium;
 pub mod geometry;
 pub mod options;

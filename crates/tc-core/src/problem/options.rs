@@ -20,10 +20,13 @@ pub enum Method {
     Penalty,
     /// Exact primal–dual active sets (semi-smooth Newton on the complementarity conditions).
     ActiveSet,
+    /// Every assignment of the contact statuses (small problems: up to 2^18
+    /// assignments); exact, and a proof when none is consistent.
+    Enumeration,
 }
 
 impl Method {
-    pub const ALL: [Method; 4] = [Method::Lemke, Method::Staggered, Method::Penalty, Method::ActiveSet];
+    pub const ALL: [Method; 5] = [Method::Lemke, Method::Staggered, Method::Penalty, Method::ActiveSet, Method::Enumeration];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -31,6 +34,7 @@ impl Method {
             Method::Staggered => "staggered",
             Method::Penalty => "penalty",
             Method::ActiveSet => "active_set",
+            Method::Enumeration => "enumeration",
         }
     }
 
@@ -38,7 +42,7 @@ impl Method {
         Method::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| Error::Option {
             key: "method",
             value: format!("'{s}'"),
-            expected: "lemke, staggered, penalty or active_set",
+            expected: "lemke, staggered, penalty, active_set or enumeration",
         })
     }
 }

@@ -22,6 +22,7 @@ use crate::error::{Error, Result};
 use crate::load::HistoryPoint;
 use crate::methods::active_set::ActiveSet;
 use crate::methods::conductance::ConductanceIteration;
+use crate::methods::enumeration::{Enumeration, Verdict};
 use crate::methods::lemke::Lemke;
 use crate::methods::penalty::Penalty;
 use crate::methods::staggered::Staggered;
@@ -31,6 +32,8 @@ use crate::methods::{ContactMethod, Step};
 pub(super) struct Chain<'f> {
     methods: Vec<(&'static str, Box<dyn ContactMethod + 'f>)>,
     max_cutbacks: usize,
+    /// Whether the fallbacks, the cutbacks and the enumeration run.
+    fallback: bool,
 }
 
 /// What the load loop carries from one (sub-)increment to the next.
@@ -67,6 +70,8 @@ impl<'f> Chain<'f> {
             Method::Penalty => vec![("penalty", Box::new(Penalty::new(form, &opt.penalty, opt.max_iterations)))],
             Method::ActiveSet if nonlinear => return Err(unsupported("active-set")),
             Method::ActiveSet => vec![("active set", Box::new(ActiveSet::new(form, opt.max_iterations)))],
+            Method::Enumeration if nonlinear => return Err(unsupported("enumeration")),
+            Method::Enumeration => vec![("enumeration", Box::new(Enumeration::new(form)))],
         };
         // the penalty method is an approximation of its own: no exact fallback
         // replaces its answers; without the pairing the answer is meant to show
@@ -84,8 +89,9 @@ impl<'f> Chain<'f> {
                 }
             }
         }
+        let fallback = opt.fallback && opt.pairing && opt.method != Method::Penalty;
         let max_cutbacks = if opt.fallback && opt.pairing { opt.max_cutbacks } else { 0 };
-        Ok(Chain { methods, max_cutbacks })
+        Ok(Chain { methods, max_cutbacks, fallback })
     }
 }
 
@@ -174,9 +180,30 @@ impl Problem {
         match self.advance(k, form, affine, chain, at, carry, friction, opt, depth, &mut tried) {
             Ok(s) => Ok(s),
             Err(Fail::Input(e)) => Err(e),
+            Err(Fail::Exhausted) if !chain.fallback || opt.method == Method::Enumeration => {
+                Err(self.unsolved(k, form.mu, None, &mut tried))
+            }
             Err(Fail::Exhausted) => {
-                let (_, r) = self.point_lcp(form, affine, at, carry);
-                Err(self.unsolved(k, form, &r, &mut tried))
+                // the last resort, at the user's increment: every contact status
+                let (lt, r) = self.point_lcp(form, affine, at, carry);
+                let step = Step { increment: k, lt: &lt, r: &r, dt_prev: &carry.dt_prev, prev: carry.prev.as_ref() };
+                let t = std::time::Instant::now();
+                let found = Enumeration::new(form).search(&step, |state| {
+                    let mut inc = self.recover(at, state);
+                    inc.lcp_seconds = t.elapsed().as_secs_f64();
+                    self.verify_state(k, at, &inc, &lt, form.mu, friction, opt.method).ok().map(|_| inc)
+                });
+                match found {
+                    Ok(mut inc) => {
+                        inc.contact.stats.method = "enumeration";
+                        carry.dt_prev.clone_from(&inc.contact.delta_t);
+                        carry.prev = Some(inc.contact.clone());
+                        carry.amps.clone_from(&at.amps);
+                        carry.time = at.time;
+                        Ok(inc)
+                    }
+                    Err(verdict) => Err(self.unsolved(k, form.mu, Some(verdict), &mut tried)),
+                }
             }
         }
     }
@@ -247,22 +274,58 @@ impl Problem {
     }
 
     /// The error of an increment nothing solved: the chosen method's, with
-    /// what else was tried and the diagnosis.
-    fn unsolved(&self, k: usize, form: &Formulation<'_>, r: &[f64], tried: &mut Vec<(String, Error)>) -> Error {
+    /// what else was tried, the enumeration's verdict and what to try.
+    fn unsolved(&self, k: usize, mu: f64, verdict: Option<Verdict>, tried: &mut Vec<(String, Error)>) -> Error {
         if tried.is_empty() {
             return Error::Verification { increment: k, detail: "no method could be tried".into() };
         }
         let (_, first) = tried.remove(0);
-        if tried.is_empty() {
-            return first;
-        }
-        const SHOWN: usize = 8;
-        let mut also: Vec<String> = tried.iter().take(SHOWN).map(|(n, e)| format!("{n}: {}", short(e))).collect();
-        if tried.len() > SHOWN {
-            also.push(format!("... ({} attempts in all)", tried.len() + 1));
-        }
-        let diagnosis = self.diagnose(k, form, r);
-        Error::Unsolved { increment: k, primary: Box::new(first), tried: also, diagnosis }
+        let also = summarise(tried);
+        let hint = advice(&first, verdict.as_ref(), !self.modes.is_empty());
+        let diagnosis = verdict.map(|v| v.to_string());
+        Error::Unsolved { increment: k, mu, primary: Box::new(first), tried: also, diagnosis, hint }
+    }
+}
+
+/// The other attempts in a few words: each method's failure at the full
+/// increment, then the cutbacks as one line (their messages repeat).
+fn summarise(tried: &[(String, Error)]) -> Vec<String> {
+    let mut out: Vec<String> =
+        tried.iter().filter(|(n, _)| !n.contains(" of the increment")).map(|(n, e)| format!("{n} ({})", short(e))).collect();
+    let cut: Vec<&String> = tried.iter().map(|(n, _)| n).filter(|n| n.contains(" of the increment")).collect();
+    if let Some(deepest) =
+        cut.iter().filter_map(|n| n.rsplit_once(" on 1/")).filter_map(|(_, d)| d.split(' ').next()?.parse::<usize>().ok()).max()
+    {
+        out.push(format!("every method again on halves of the increment down to 1/{deepest} ({} attempts)", cut.len()));
+    }
+    out
+}
+
+/// What the user can try, from the failure and the verdict.
+fn advice(first: &Error, verdict: Option<&Verdict>, free_modes: bool) -> String {
+    use crate::lcp::LcpFailure as F;
+    // the enumeration as the chosen method carries its verdict in its error
+    let barber = matches!(first, Error::NoState { verdict, .. } if verdict.starts_with("proven") && verdict.contains("Barber"));
+    let barber = barber || matches!(verdict, Some(Verdict::Proven { thermal: true, .. }));
+    match verdict {
+        _ if barber => "try a thermal contact law whose conductance vanishes with the pressure \
+             (scene: [contact.pairs.thermal] law = \"conductance\" with h0, p0, m; Python: add_pairs(thermal=...); docs/stability.md)"
+            .into(),
+        Some(Verdict::Proven { .. }) if free_modes => "the loads on the free rigid-body motions cannot be carried by the contact: \
+             raise mu, reduce the tangential load, or support the body"
+            .into(),
+        Some(Verdict::Proven { .. }) => "check the loads and the contact geometry (the normals, the initial gaps)".into(),
+        _ => match first {
+            Error::Lcp { failure: F::PivotLimit { .. }, .. } => "raise solver.max_pivots, or use more increments".into(),
+            Error::Lcp { failure: F::RayTermination { .. }, .. } => {
+                "check that the bodies are pushed together and not into each other (the normals' direction, the initial gaps); \
+                 use more increments or solver.method = \"active_set\""
+                    .into()
+            }
+            _ => "use more increments (load.increments), another solver.method, or, for thermal contact, \
+                  a conductance law (contact.pairs.thermal)"
+                .into(),
+        },
     }
 }
 

@@ -1,0 +1,230 @@
+//! Enumeration of the contact statuses: the last resort of an increment no
+//! other method solved, and the proof that none could.
+//!
+//! Every pair is open, or closed and — with friction — sticking or slipping
+//! in either direction. Such an assignment makes the contact conditions
+//! linear (the system of [`super::active_set`]); its solution is a state of
+//! the increment when it satisfies every inequality:
+//!
+//! ```text
+//!   closed: P ≥ 0,  sticking: |S| ≤ μP,  slipping along s: s·ΔD_T ≥ 0,  open: D_n ≥ 0.
+//! ```
+//!
+//! Every state of the increment satisfies the equations of at least one
+//! assignment, so when no assignment yields one, no state exists: a proof.
+//! A singular system is solved in the least-squares sense: inconsistent, it
+//! has no state; consistent, it has a family of them, and unless its
+//! least-norm member satisfies the inequalities the assignment stays
+//! undecided (and the verdict unproven). The 2^p or 4^p assignments are
+//! enumerated up to [`MAX_ASSIGNMENTS`]; beyond that, for thermal problems
+//! with up to [`MAX_THERMAL`] conducting pairs, the thermal statuses alone:
+//! each fixes the heat flows, the mechanical LCP (by Lemke's method) gives
+//! the mechanical state, which must close exactly the assumed pairs. Without
+//! friction that LCP has one solution, so no consistent status is again a
+//! proof; with friction it may have several, and the verdict is unproven.
+
+use super::active_set::{ActiveSet, Sets};
+use super::mechanical::MechanicalLcp;
+use super::{ContactMethod, Formulation, Step};
+use crate::contact::ContactState;
+use crate::error::{Error, Result};
+use crate::lcp::LcpOptions;
+
+/// The full enumeration stops being tried above this many assignments (each
+/// one dense solve of at most 2p + modes unknowns).
+pub const MAX_ASSIGNMENTS: u64 = 1 << 18;
+/// The thermal statuses are enumerated for at most this many conducting pairs.
+pub const MAX_THERMAL: usize = 12;
+/// The inequalities' tolerance, relative to the length and force scales:
+/// looser than the methods' so that the proof does not rest on round-off.
+const REL: f64 = 1e-9;
+
+/// Why no state was returned.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Verdict {
+    /// No assignment of `count` statuses yields a state.
+    Proven { count: u64, thermal: bool, friction: bool, pairs: usize },
+    /// The enumeration could not decide; the reason says why.
+    Unproven(String),
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Verdict::Proven { count, thermal, friction, pairs } => {
+                let what = if *friction { "open, sticking or slipping either way" } else { "open or closed" };
+                write!(f, "proven: none of the {count} assignments of the contact statuses ({what}) of the {pairs} pairs satisfies the contact conditions")?;
+                if *thermal {
+                    write!(f, " — with this thermal contact law (closed pairs conduct, open ones insulate) no steady state exists here (Barber's paradox)")?;
+                } else {
+                    write!(f, ": no state exists at this increment")?;
+                }
+                Ok(())
+            }
+            Verdict::Unproven(why) => write!(f, "unproven: {why}"),
+        }
+    }
+}
+
+pub struct Enumeration<'f> {
+    form: &'f Formulation<'f>,
+    sets: ActiveSet<'f>,
+    mech: MechanicalLcp<'f>,
+}
+
+impl<'f> Enumeration<'f> {
+    pub fn new(form: &'f Formulation<'f>) -> Self {
+        Enumeration { form, sets: ActiveSet::new(form, 1), mech: MechanicalLcp::new(form, &LcpOptions::default()) }
+    }
+
+    /// The number of assignments of the full enumeration (saturating).
+    fn assignments(&self) -> u64 {
+        let p = self.form.pairs.len();
+        (0..p).fold(1u64, |n, i| n.saturating_mul(if self.sets.friction(i) { 4 } else { 2 }))
+    }
+
+    /// Searches the statuses for a state `accept` takes (it verifies the
+    /// state on the model); the first accepted is returned, else the verdict.
+    pub fn search<T>(&mut self, step: &Step<'_>, mut accept: impl FnMut(ContactState) -> Option<T>) -> std::result::Result<T, Verdict> {
+        if self.form.nonlinear_thermal() {
+            return Err(Verdict::Unproven("the statuses are not enumerated for pressure- or gap-dependent conductances".into()));
+        }
+        let count = self.assignments();
+        if count <= MAX_ASSIGNMENTS {
+            return self.full(step, count, &mut accept);
+        }
+        let h = self.form.layout.therm.len();
+        if h == 0 {
+            return Err(Verdict::Unproven(format!(
+                "{} pairs have {count} status assignments, too many to enumerate (at most {MAX_ASSIGNMENTS})",
+                self.form.pairs.len()
+            )));
+        }
+        if h > MAX_THERMAL {
+            return Err(Verdict::Unproven(format!(
+                "{h} conducting pairs are too many to check every contact status (at most {MAX_THERMAL})"
+            )));
+        }
+        self.thermal(step, &mut accept)
+    }
+
+    /// Every assignment of open / stick / slip± to every pair.
+    fn full<T>(
+        &mut self,
+        step: &Step<'_>,
+        count: u64,
+        accept: &mut impl FnMut(ContactState) -> Option<T>,
+    ) -> std::result::Result<T, Verdict> {
+        let p = self.form.pairs.len();
+        let radix: Vec<u64> = (0..p).map(|i| if self.sets.friction(i) { 4 } else { 2 }).collect();
+        let (mut undecided, mut refused) = (0u64, 0u64);
+        for code in 0..count {
+            let mut sets = Sets { closed: vec![false; p], stick: vec![true; p], dir: vec![1.0; p] };
+            let mut c = code;
+            for i in 0..p {
+                let d = c % radix[i];
+                c /= radix[i];
+                sets.closed[i] = d > 0;
+                sets.stick[i] = d <= 1;
+                sets.dir[i] = if d == 3 { -1.0 } else { 1.0 };
+            }
+            let (f, exact) = match self.sets.solve_sets(&sets, step) {
+                Some(f) => (f, true),
+                None => match self.sets.solve_singular(&sets, step) {
+                    (_, false) => continue, // no solution of the equations: no state here
+                    (f, true) => (f, false),
+                },
+            };
+            let check = self.sets.check(&sets, &f, step, REL);
+            if !check.changes.is_empty() {
+                undecided += u64::from(!exact);
+                continue;
+            }
+            match accept(self.sets.state(&sets, f, &check, 1)) {
+                Some(t) => return Ok(t),
+                None => refused += 1,
+            }
+        }
+        let friction = !self.form.layout.fric.is_empty();
+        let thermal = !self.form.layout.therm.is_empty();
+        match (undecided, refused) {
+            (0, 0) => Err(Verdict::Proven { count, thermal, friction, pairs: p }),
+            (u, 0) => Err(Verdict::Unproven(format!(
+                "{u} of the {count} status assignments have singular equations whose solutions could not all be checked"
+            ))),
+            (_, r) => Err(Verdict::Unproven(format!(
+                "{r} of the {count} status assignments satisfy the contact conditions to {REL:.0e} but fail the verification on the model"
+            ))),
+        }
+    }
+
+    /// Every status of the conducting pairs, the mechanical state by Lemke.
+    fn thermal<T>(&mut self, step: &Step<'_>, accept: &mut impl FnMut(ContactState) -> Option<T>) -> std::result::Result<T, Verdict> {
+        let (m, lay, r) = (&self.form.m, &self.form.layout, step.r);
+        let h = lay.therm.len();
+        let (mut inconclusive, mut refused) = (0usize, 0usize);
+        for mask in 0u32..(1u32 << h) {
+            let closed: Vec<bool> = (0..h).map(|j| mask & (1 << j) != 0).collect();
+            // thermal rows with the status fixed: closed Θ − R Q = 0, open Q = 0
+            let c: Vec<usize> = (0..h).filter(|&j| closed[j]).collect();
+            let mut q = vec![0.0; h];
+            if !c.is_empty() {
+                let a = nalgebra::DMatrix::from_fn(c.len(), c.len(), |i, j| m[(lay.q(c[i]), lay.q(c[j]))]);
+                let b = nalgebra::DVector::from_fn(c.len(), |i, _| -r[lay.q(c[i])]);
+                let Some(x) = a.lu().solve(&b) else {
+                    inconclusive += 1;
+                    continue;
+                };
+                for (i, &j) in c.iter().enumerate() {
+                    q[j] = x[i];
+                }
+            }
+            self.mech.forget_basis();
+            let Ok(sol) = self.mech.solve(step.increment, r, &q) else {
+                inconclusive += 1;
+                continue;
+            };
+            // closed by the values, so that a degenerate pair (P = 0 = D_n) fits either status
+            let zs = sol.z[..lay.p].iter().chain(&step.lt.gap0).fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+            let ws = sol.w[..lay.p].iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+            let fits = (0..h).all(|j| {
+                let i = lay.therm[j];
+                if closed[j] {
+                    sol.z[i] <= REL * zs
+                } else {
+                    sol.w[i] <= REL * ws
+                }
+            });
+            if !fits {
+                continue;
+            }
+            let full = self.mech.full_solution(r, &sol, &q, &closed, sol.pivots, true);
+            match accept(self.form.state(&full, step.lt, step.dt_prev)) {
+                Some(t) => return Ok(t),
+                None => refused += 1,
+            }
+        }
+        let friction = !lay.fric.is_empty();
+        if inconclusive == 0 && refused == 0 && !friction {
+            return Err(Verdict::Proven { count: 1u64 << h, thermal: true, friction: false, pairs: h });
+        }
+        Err(Verdict::Unproven(if refused > 0 {
+            format!("{refused} thermal statuses give states that fail the verification on the model")
+        } else if inconclusive > 0 {
+            format!("no consistent contact status among the 2^{h} statuses of the {h} conducting pairs, but {inconclusive} of them could not be decided (their mechanical LCP failed)")
+        } else {
+            format!(
+                "no consistent contact status among the 2^{h} statuses of the {h} conducting pairs; with friction a status's \
+                 mechanical state need not be unique, so this is no proof"
+            )
+        }))
+    }
+}
+
+/// As a method of its own (`solver.method = "enumeration"`): the first
+/// consistent assignment; the chain verifies it like any answer.
+impl ContactMethod for Enumeration<'_> {
+    fn solve(&mut self, step: &Step<'_>) -> Result<ContactState> {
+        self.search(step, Some).map_err(|v| Error::NoState { increment: step.increment, verdict: v.to_string() })
+    }
+}
