@@ -174,3 +174,32 @@ def test_a_problem_shared_between_threads_serialises():
     for t in threads:
         t.join()
     assert not errors and len(out) == 6 and np.allclose(out, out[0], rtol=0, atol=0)
+
+
+def test_an_initial_overclosure_is_reported_and_a_large_one_warns(tmp_path):
+    """The rigid plane 1 mm into Example 1's plate: solved (an interference is
+    legitimate), summary.json says by how much and where, and a warning names the
+    pair set; Example 1 as published starts touching (0 mm) without a warning."""
+    import json
+    import warnings
+
+    sc = example1(**{"rigid.upper.point": [0.0, 9.0]})
+    with pytest.warns(UserWarning, match=r"pair set plate.top - upper starts overclosed \(1 mm at pair 0\)"):
+        run_scene(sc, out=tmp_path / "a", progress=False, figures=False, fields=False)
+    s = json.loads((tmp_path / "a" / "mu_0.3" / "summary.json").read_text())
+    o = s["initial_overclosure"]["plate.top - upper"]
+    assert o["mm"] == pytest.approx(1.0) and o["interference"] == 0.0
+    assert o["strain"] == pytest.approx(1.0 / np.hypot(10.0, 10.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = run_scene(example1(), progress=False)
+    assert res[0].extra["initial_overclosure"]["plate.top - upper"]["mm"] == 0.0
+
+
+def test_summary_names_the_method_and_pieces_of_every_increment(tmp_path):
+    import json
+
+    run_scene(example1(), out=tmp_path, progress=False, figures=False, fields=False)
+    s = json.loads((tmp_path / "mu_0.3" / "summary.json").read_text())
+    assert s["method_used"] == ["lemke"] * s["increments"]
+    assert s["sub_increments"] == [1] * s["increments"]

@@ -86,6 +86,29 @@ class BuiltProblem:
             self._history = lp.history()
         return self._history
 
+    def initial_overclosure(self) -> dict[str, dict[str, float | int]]:
+        """Per pair set (its label): the largest initial overclosure of its pairs
+        (``mm`` = max(0, -gap); the pair ``index`` within the set), the set's
+        ``interference`` (mm, taken off every gap over the history; 0 without) and
+        ``strain``: the larger of the two overlaps over the size of the smallest
+        body involved (its bounding-box diagonal), the elastic strain it takes to
+        resolve them. An overclosure is legitimate (a shrink fit); a large one is
+        usually a mistake (bodies that overlap, a gap of the wrong sign)."""
+        sizes = [float(np.hypot(*np.ptp(np.asarray(b.mesh.coords), axis=0))) for b in self.bodies]
+        inter = {i: ps.interference.value for i, ps in enumerate(self.scene.contact.pairs)
+                 if ps.interference is not None}
+        out = {}
+        for i, ps in enumerate(self.pairs):
+            over = np.maximum(-np.asarray(ps.gaps, float), 0.0)
+            k = int(np.argmax(over)) if len(over) else 0
+            mm = float(over[k]) if len(over) else 0.0
+            it = float(inter.get(i, 0.0)) if len(self.pairs) == len(self.scene.contact.pairs) else 0.0
+            size = min(sizes[ps.body1], sizes[ps.body2] if ps.body2 is not None else np.inf)
+            worst = max(mm, float(np.max(over + it)) if len(over) else it)
+            out[ps.label] = {"mm": mm, "index": k, "interference": it,
+                             "strain": worst / size if size > 0 else 0.0}
+        return out
+
     def summary(self) -> str:
         """One paragraph: bodies, nodes, elements, pairs, friction cases, increments."""
         sc = self.scene

@@ -20,6 +20,7 @@ import os
 import sys
 import threading
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -55,6 +56,7 @@ class Prepared:
 
     def results(self, data: dict, label: str) -> Results:
         sc = self.scene
+        data = {**data, "initial_overclosure": self.built.initial_overclosure()}
         return Results(data, sc.name, self.meshes, mu_label=label, setup_timings=self.setup_timings,
                        profiles=sc.output.profiles, layout=self.layout)
 
@@ -66,7 +68,29 @@ def prepare_scene(scene: Scene) -> Prepared:
     # setup() may also report non-timing facts (e.g. 'thermal': bool): keep the seconds
     setup_t = {k: v for k, v in built.problem.setup().items() if isinstance(v, float)}
     meshes = {b.name: MeshInfo.from_core(b.mesh) for b in built.bodies}
+    warn_overclosure(built)
     return Prepared(scene, built, setup_t, meshes, layout_of(built, meshes))
+
+
+#: An initial overlap above this elastic strain (overlap over the smaller body's
+#: size) is reported as a warning: beyond the yield strain of most metals, so
+#: rarely meant (a shrink fit is ~1e-3).
+OVERCLOSURE_WARNING_STRAIN = 2e-3
+
+
+def warn_overclosure(built: BuiltProblem) -> None:
+    """A warning per pair set that starts overclosed by more than
+    :data:`OVERCLOSURE_WARNING_STRAIN` of its smaller body (summary.json's
+    ``initial_overclosure`` has every set's numbers)."""
+    for label, o in built.initial_overclosure().items():
+        if o["strain"] > OVERCLOSURE_WARNING_STRAIN:
+            what = f"{o['mm']:.4g} mm at pair {o['index']}" if o["mm"] > 0 else "0 mm"
+            if o["interference"]:
+                what += f", plus an interference of {o['interference']:.4g} mm"
+            warnings.warn(f"{built.scene.source}: pair set {label} starts overclosed ({what}): a strain of "
+                          f"{o['strain']:.2%} of the smaller body to resolve, above "
+                          f"{OVERCLOSURE_WARNING_STRAIN:.1%}; intended (a shrink fit)? Otherwise check the "
+                          "bodies' positions and the gaps' sign", stacklevel=3)
 
 
 def layout_of(built: BuiltProblem, meshes: dict[str, MeshInfo]) -> ContactLayout | None:

@@ -119,7 +119,17 @@ def summary(res: Results) -> dict:
                           for code, name in enumerate(STATUS)},
         "peak_pressure_lumped": finite_or_none(float(res.pressure_lumped[-1].max()))
         if res.n_pairs else None,
+        # per pair set: its largest initial overlap (mm, at which pair), its
+        # interference and the strain they take (None when unknown)
+        "initial_overclosure": res.extra.get("initial_overclosure"),
+        # which method of the fallback chain solved each increment, in how many pieces
+        "method_used": _str_list(res.extra.get("method_used")),
+        "sub_increments": _int_list(res.extra.get("sub_increments")),
     }
+
+
+def _str_list(v) -> list | None:
+    return None if v is None else [str(x) for x in np.asarray(v).ravel()]
 
 
 def _int_list(v) -> list | None:
