@@ -37,7 +37,7 @@ from ._core import (
     __version__,
     check_options,
 )
-from .errors import OutputError, SceneError
+from .errors import OutputBusyError, OutputError, ResultsError, SceneError
 from .scene import Scene, load_scene
 from .build import BuiltProblem, build_problem
 from .results import Results
@@ -51,6 +51,6 @@ __all__ = [
     "LcpRayTermination", "PivotLimit", "CyclingError", "NoEquilibrium", "VerificationError",
     "StatusOscillation", "NewtonDivergence", "PenetrationError", "ConductanceDivergence", "ActiveSetDivergence",
     "check_options",
-    "SceneError", "OutputError", "Scene", "load_scene", "run_scene", "Results", "__version__",
+    "SceneError", "OutputError", "OutputBusyError", "ResultsError", "Scene", "load_scene", "run_scene", "Results", "__version__",
     "BuiltProblem", "build_problem",
 ]

@@ -119,23 +119,28 @@ class BuiltProblem:
 
 
 # --------------------------------------------------------------------------
-def make_mesh(spec) -> "_core.Mesh":
-    """The core mesh of a RectangleMesh or FileMesh spec."""
+def make_mesh(spec, memory_limit_mb: float | None = None) -> "_core.Mesh":
+    """The core mesh of a RectangleMesh or FileMesh spec; ``memory_limit_mb``
+    (the scene's ``solver.memory_limit_mb``) bounds a rectangle's mesh (None: the
+    core's default), as it bounds the rest of the problem."""
     if isinstance(spec, FileMesh):
         d = spec.data
         return _core.Mesh(d.coords, d.elements, d.boundaries)
+    kw = {} if memory_limit_mb is None else {"memory_limit_mb": memory_limit_mb}
     return _core.Mesh.rectangle(spec.x[0], spec.x[1], spec.y[0], spec.y[1], spec.nx, spec.ny,
-                                spec.grading_x, spec.grading_y, spec.element)
+                                spec.grading_x, spec.grading_y, spec.element, **kw)
 
 
 def make_body(spec: BodySpec, materials: dict[str, MaterialSpec],
-              calls: list[tuple[str, tuple, dict]] | None = None) -> "_core.Body":
+              calls: list[tuple[str, tuple, dict]] | None = None, *,
+              memory_limit_mb: float | None = None) -> "_core.Body":
     """A core Body with every boundary condition of ``spec`` applied: ``calls``, the
     body's entry of :attr:`LoadPlan.body_calls <thermocontact.history.LoadPlan>`
-    (None: the body's loads in a single step, without named amplitudes)."""
+    (None: the body's loads in a single step, without named amplitudes);
+    ``memory_limit_mb``: see :func:`make_mesh`."""
     m = materials[spec.material]
-    body = _core.Body(spec.name, make_mesh(spec.mesh), _core.Material(m.E, m.nu, m.k, m.alpha),
-                      spec.gauss)
+    body = _core.Body(spec.name, make_mesh(spec.mesh, memory_limit_mb),
+                      _core.Material(m.E, m.nu, m.k, m.alpha), spec.gauss)
     if calls is None:
         from types import SimpleNamespace
 
@@ -268,7 +273,8 @@ def build_problem(scene: Scene, *,
     exceed the memory limit; the core checks the condensed matrices at setup."""
     check_memory(scene)
     lp = load_plan(scene)
-    bodies = [make_body(b, scene.materials, lp.body_calls[b.name]) for b in scene.bodies]
+    bodies = [make_body(b, scene.materials, lp.body_calls[b.name],
+                        memory_limit_mb=scene.solver.memory_limit_mb) for b in scene.bodies]
     if prepare is not None:
         prepare(bodies)
     lim = scene.solver.memory_limit_mb

@@ -2,15 +2,17 @@
 
 The compiled core defines the hierarchy rooted at :class:`ThermocontactError`;
 this module adds :class:`SceneError` for problems found in a scene file (or a
-scene dict) before anything reaches the core, and :class:`OutputError` for an
-output folder that cannot be written (found before anything is solved).
+scene dict) before anything reaches the core, :class:`OutputError` for an
+output folder that cannot be written (found before anything is solved), its
+subclass :class:`OutputBusyError` for a folder another run is writing into,
+and :class:`ResultsError` for saved results that cannot be read or combined.
 """
 
 from __future__ import annotations
 
 from ._core import ThermocontactError
 
-__all__ = ["OutputError", "SceneError", "ThermocontactError"]
+__all__ = ["OutputBusyError", "OutputError", "ResultsError", "SceneError", "ThermocontactError"]
 
 
 class SceneError(ThermocontactError, ValueError):
@@ -53,3 +55,37 @@ class OutputError(ThermocontactError, OSError):
 
     def __reduce__(self):
         return (type(self), (self.folder, self.reason))
+
+
+class OutputBusyError(OutputError):
+    """Another run holds the lock of the output folder (``DIR/.thermocontact.lock``).
+
+    The message reads ``<folder>: cannot write the output folder: another
+    thermocontact run (pid <pid>) is writing into it; ...``; ``pid`` (and
+    ``host``) are that run's when its lock file says so, else None."""
+
+    def __init__(self, folder: str, reason: str, pid: int | None = None,
+                 host: str | None = None) -> None:
+        super().__init__(folder, reason)
+        self.pid = pid
+        self.host = host
+
+    def __reduce__(self):
+        return (type(self), (self.folder, self.reason, self.pid, self.host))
+
+
+class ResultsError(ThermocontactError, ValueError):
+    """Saved results (``results.npz``/``results.json``, ``summary.json``,
+    ``sweep.json``) cannot be read, or case folders that cannot be combined.
+
+    The message reads ``<path>: <what is wrong>``: the file that is truncated,
+    corrupt or not a regular file, or the folder whose cases come from different
+    scenes; the parts are kept as ``path`` and ``reason``."""
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"{self.path}: {reason}")
+
+    def __reduce__(self):
+        return (type(self), (self.path, self.reason))

@@ -9,7 +9,8 @@ default second-order quadrangle is the 9-node ``quad9``: the message then
 names the option that makes gmsh write 8-node ones
 (``Mesh.SecondOrderIncomplete = 1``).
 
-meshio's own output while reading (a blank line per file it tries, its
+Only a regular file is handed to meshio: a FIFO or a device would hang it
+(:mod:`thermocontact.inputfiles`). meshio's own output while reading (a blank line per file it tries, its
 "Warning:" and "Error:" lines) is captured: what matters goes into the
 :class:`MeshFileError`, nothing reaches the terminal.
 """
@@ -22,6 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from .inputfiles import not_regular
 
 __all__ = ["MeshFileError", "MeshData", "read_mesh"]
 
@@ -51,11 +54,20 @@ def read_mesh(path: Path) -> MeshData:
     """Read ``path`` with meshio; raise :class:`MeshFileError` on anything unusable."""
     import meshio  # imported here: only file meshes need it
 
+    try:
+        why = not_regular(path)
+    except FileNotFoundError:
+        why = "no such file"
+    except OSError as e:
+        why = e.strerror or str(e)
+    if why is not None:
+        raise MeshFileError(f"cannot read mesh file '{path}': {why}")
     said = io.StringIO()
     try:
         with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
             m = meshio.read(path)
-    except (Exception, SystemExit) as e:  # meshio raises many types, and exits on some files
+    except (Exception, SystemExit) as e:  # meshio raises many types, and sys.exit()s on
+        # a file none of its readers takes (meshio._helpers._read_file)
         what = " ".join(said.getvalue().split()) or str(e) or type(e).__name__
         raise MeshFileError(f"cannot read mesh file '{path}': {what}") from None
 

@@ -52,6 +52,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .contact_line import ContactLayout
+from .errors import ResultsError
+from .inputfiles import NotRegularFileError, check_regular, read_text
 
 __all__ = ["Results", "BodyResult", "MeshInfo", "STATUS"]
 
@@ -133,7 +135,8 @@ class Results:
     def __init__(self, data: Mapping[str, Any], scene: str, meshes: Mapping[str, MeshInfo], *,
                  mu_label: str | None = None, setup_timings: Mapping[str, float] | None = None,
                  profiles: Sequence[tuple[str, str]] = (),
-                 layout: ContactLayout | None = None) -> None:
+                 layout: ContactLayout | None = None,
+                 scene_fingerprint: str | None = None) -> None:
         miss = [k for k in sorted(_REQUIRED) if k not in data]
         if miss:
             raise ValueError(f"solve result lacks keys: {', '.join(miss)}")
@@ -189,6 +192,9 @@ class Results:
         if layout is not None and layout.n_pairs != p:
             raise ValueError(f"contact layout has {layout.n_pairs} pairs, results have {p}")
         self.layout = layout
+        #: :attr:`Scene.fingerprint <thermocontact.scene.Scene.fingerprint>` of the
+        #: scene solved (None when the results did not come from a scene)
+        self.scene_fingerprint = None if scene_fingerprint is None else str(scene_fingerprint)
         self.extra = {k: v for k, v in data.items() if k not in _KNOWN}
 
     # the read-only mapping view of the solve dict
@@ -363,7 +369,8 @@ class Results:
                 "timings": self.timings, "setup_timings": self.setup_timings,
                 "bodies": [b.name for b in self.bodies], "meshes": meshes,
                 "profiles": [list(p) for p in self.profiles], "layout": layout,
-                "extra": extra_json, "extra_arrays": extra_arrays}
+                "extra": extra_json, "extra_arrays": extra_arrays,
+                "scene_fingerprint": self.scene_fingerprint}
         npz, js = base.with_name(base.name + ".npz"), base.with_name(base.name + ".json")
         with open(npz, "wb") as f:
             np.savez_compressed(f, **arrays)
@@ -372,13 +379,28 @@ class Results:
 
     @classmethod
     def load(cls, path: str | Path) -> "Results":
-        """Read what :meth:`save` wrote (``path`` with or without ``.npz``/``.json``)."""
+        """Read what :meth:`save` wrote (``path`` with or without ``.npz``/``.json``).
+
+        Raises :class:`~thermocontact.errors.ResultsError` naming the file for a
+        missing, truncated or corrupt ``.json`` or ``.npz``, one that is not a
+        regular file, or two that do not belong together."""
         base = _base(path)
-        meta = json.loads(base.with_name(base.name + ".json").read_text())
-        if meta.get("format") != _FORMAT:
-            raise ValueError(f"{base}.json is not a thermocontact results file")
-        with np.load(base.with_name(base.name + ".npz"), allow_pickle=False) as z:
-            a = {k: z[k] for k in z.files}
+        js, npz = base.with_name(base.name + ".json"), base.with_name(base.name + ".npz")
+        meta = _read_meta(js)
+        try:
+            check_regular(npz)
+            with np.load(npz, allow_pickle=False) as z:
+                a = {k: z[k] for k in z.files}
+        except Exception as e:  # a truncated zip raises many types (BadZipFile, EOFError, zlib.error)
+            raise ResultsError(npz, f"cannot read the results: {_why(e)}") from None
+        try:
+            return cls._from_saved(meta, a)
+        except (KeyError, IndexError, TypeError, ValueError, AttributeError) as e:
+            raise ResultsError(npz, f"does not match {js.name} (truncated or corrupt results): "
+                                    f"{_why(e)}") from None
+
+    @classmethod
+    def _from_saved(cls, meta: dict, a: dict[str, np.ndarray]) -> "Results":
         data: dict[str, Any] = {k: a[k] for k in _ARRAYS if k in a}
         data.update(mu=meta["mu"], increments=meta["increments"], timings=meta["timings"])
         data["bodies"] = [{"name": n, **{k: a[f"body{i}.{k}"] for k in (*BODY_KEYS, "reaction")}}
@@ -399,11 +421,51 @@ class Results:
                                                               if k.startswith("layout.")})
         return cls(data, meta["scene"], meshes, mu_label=meta["mu_label"],
                    setup_timings=meta["setup_timings"],
-                   profiles=[tuple(p) for p in meta["profiles"]], layout=layout)
+                   profiles=[tuple(p) for p in meta["profiles"]], layout=layout,
+                   scene_fingerprint=meta.get("scene_fingerprint"))
 
     def __repr__(self) -> str:
         return (f"Results(scene={self.scene!r}, mu={self.mu!r}, increments={self.increments}, "
                 f"pairs={self.n_pairs}, bodies={[b.name for b in self.bodies]})")
+
+
+def _read_meta(js: Path) -> dict:
+    """The content of a results ``.json`` (ResultsError naming it if unusable)."""
+    try:
+        meta = json.loads(read_text(js))
+    except FileNotFoundError:
+        raise ResultsError(js, "cannot read the results: no such file") from None
+    except NotRegularFileError as e:
+        raise ResultsError(js, f"cannot read the results: {e.reason}") from None
+    except (OSError, ValueError, RecursionError) as e:  # JSON and UTF-8 errors are ValueErrors
+        raise ResultsError(js, f"cannot read the results: {_why(e)}") from None
+    if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
+        raise ResultsError(js, "not a thermocontact results file")
+    for key, typ in _META.items():
+        if not isinstance(meta.get(key), typ):
+            raise ResultsError(js, f"truncated or corrupt results: '{key}' is "
+                                   f"{'missing' if key not in meta else 'of the wrong type'}")
+    return meta
+
+
+#: the entries of a results .json that :meth:`Results.load` needs, and their types
+_META = {"scene": str, "mu": (int, float), "mu_label": str, "increments": int, "timings": dict,
+         "setup_timings": dict, "bodies": list, "meshes": list, "profiles": list,
+         "extra": dict, "extra_arrays": list}
+
+
+def _why(e: BaseException) -> str:
+    """An exception as one line without the file name (the caller names the file)."""
+    if isinstance(e, FileNotFoundError):
+        return "no such file"
+    if isinstance(e, NotRegularFileError):
+        return e.reason
+    if isinstance(e, OSError) and e.strerror:
+        return e.strerror
+    text = " ".join(str(e).split())
+    if isinstance(e, KeyError):
+        return f"missing entry {text}"
+    return f"{type(e).__name__}: {text}" if text else type(e).__name__
 
 
 def _arr(d: Mapping[str, Any], k: str, dtype) -> np.ndarray:

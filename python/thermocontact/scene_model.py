@@ -23,6 +23,7 @@ __all__ = [
     "StepSpec", "AmplitudeSpec", "LoadSpec", "SolverSpec", "OutputSpec", "METHODS", "mu_label",
     "RECTANGLE_BOUNDARIES", "FREE_MODES", "PRESETS", "THERMAL_LAWS", "GAP_COORDINATES",
     "MAX_INCREMENTS", "MAX_DIVISIONS", "MAX_BUDGET", "MAX_GAUSS", "MAX_GRADING_RATIO",
+    "MAX_NESTING", "MAX_TOML_BYTES",
 ]
 
 RECTANGLE_BOUNDARIES = ("bottom", "left", "right", "top")
@@ -35,6 +36,11 @@ MAX_BUDGET = 1_000_000_000    # solver.max_pivots, solver.max_restarts
 MAX_GAUSS = 4
 #: largest ratio of the largest to the smallest element of a graded rectangle
 MAX_GRADING_RATIO = 1e12
+#: deepest nesting of arrays and tables below a scene's (or sweep's) root table:
+#: a scene needs 5; Python's TOML parser recurses and fails at about 500
+MAX_NESTING = 32
+#: largest scene or sweep file read (bytes): a scene is a few kB, long tables a few MB
+MAX_TOML_BYTES = 64 * 2**20
 #: the preset amplitudes: 0 -> 1 over the load's step then held, and 1 from the step on
 PRESETS = ("ramp", "constant")
 #: thermal contact laws of a pair set (``contact.pairs[i].thermal.law``)

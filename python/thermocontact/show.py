@@ -20,7 +20,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .errors import ResultsError
 from .files import read_sweep
+from .inputfiles import NotRegularFileError, read_text
 from .results import Results
 
 __all__ = ["show_dir", "case_folders", "case_table", "sweep_table", "increment_lines", "table"]
@@ -65,7 +67,7 @@ def table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 def case_folders(folder: str | Path) -> list[Path]:
     """The case folders (holding ``summary.json``) of a case, scene or paper folder."""
     folder = Path(folder)
-    if (folder / "summary.json").is_file():
+    if (folder / "summary.json").exists():  # (a FIFO too: reading it then says why not)
         return [folder]
     cases = sorted(p.parent for p in folder.glob("mu_*/summary.json"))
     if cases:
@@ -84,7 +86,15 @@ def _last(v: Any) -> Any:
 
 def case_row(case: Path, root: Path) -> list[str]:
     """The table row of one case folder, from its summary.json."""
-    s = json.loads((case / "summary.json").read_text())
+    s = read_summary(case)
+    try:
+        return _case_row(s, case, root)
+    except (TypeError, KeyError, IndexError, AttributeError, ValueError) as e:
+        raise ResultsError(case / "summary.json", f"truncated or corrupt summary: "
+                                                  f"{type(e).__name__}: {e}") from None
+
+
+def _case_row(s: dict[str, Any], case: Path, root: Path) -> list[str]:
     counts = s.get("status_counts")
     status = ("/".join(str(counts[n][-1]) for n in ("open", "stick", "slip"))
               if counts and counts.get("open") else "-")
@@ -99,6 +109,21 @@ def case_row(case: Path, root: Path) -> list[str]:
             _num(solve, ".3g")]
 
 
+def read_summary(case: Path) -> dict[str, Any]:
+    """The content of ``case/summary.json`` (ResultsError naming it if unusable)."""
+    p = Path(case) / "summary.json"
+    try:
+        s = json.loads(read_text(p))
+    except NotRegularFileError as e:
+        raise ResultsError(p, f"cannot read the summary: {e.reason}") from None
+    except (OSError, ValueError, RecursionError) as e:
+        why = e.strerror if isinstance(e, OSError) and e.strerror else " ".join(str(e).split())
+        raise ResultsError(p, f"cannot read the summary: {why}") from None
+    if not isinstance(s, dict):
+        raise ResultsError(p, "not a thermocontact summary (truncated or corrupt)")
+    return s
+
+
 def case_table(folder: str | Path) -> str:
     folder = Path(folder)
     cases = case_folders(folder)
@@ -108,6 +133,14 @@ def case_table(folder: str | Path) -> str:
 def sweep_table(folder: str | Path) -> str:
     """The rows of a sweep folder's sweep.json, with a line of counts above them."""
     doc = read_sweep(folder)
+    try:
+        return _sweep_table(doc, folder)
+    except (TypeError, KeyError, IndexError, AttributeError, ValueError) as e:
+        raise ResultsError(Path(folder) / "sweep.json", f"truncated or corrupt sweep file: "
+                                                        f"{type(e).__name__}: {e}") from None
+
+
+def _sweep_table(doc: dict[str, Any], folder: str | Path) -> str:
     cols = [c for c in doc["columns"] if c not in ("error_class",)]
     keys = doc["sweep"].get("keys", [])
     rows = []
@@ -132,7 +165,7 @@ def show_dir(folder: str | Path, increments: bool = False) -> str:
     folder = Path(folder)
     if not folder.is_dir():
         raise FileNotFoundError(f"no such folder: {folder}")
-    if (folder / "sweep.json").is_file():
+    if (folder / "sweep.json").exists():
         return sweep_table(folder)
     cases = case_folders(folder)
     if not cases:
@@ -141,8 +174,8 @@ def show_dir(folder: str | Path, increments: bool = False) -> str:
     out = case_table(folder)
     if increments:
         for c in cases:
-            if (c / "results.json").is_file():
-                r = Results.load(c / "results")
+            if (c / "results.json").exists() or (c / "results.npz").exists():
+                r = Results.load(c / "results")  # ResultsError names the missing one
                 label = c.relative_to(folder).as_posix() if c != folder else c.name
                 out += f"\n\n{label}:\n" + "\n".join(increment_lines(r))
     return out

@@ -18,18 +18,19 @@ from typing import Any, Mapping, Sequence
 
 from . import _core
 from .errors import SceneError
+from .inputfiles import NotRegularFileError, read_bytes
 from .keypaths import join_key
 from .meshfile import MeshFileError, read_mesh
 from .scene_model import (
     FREE_MODES, GAP_COORDINATES, MAX_BUDGET, MAX_DIVISIONS, MAX_GAUSS, MAX_GRADING_RATIO,
-    MAX_INCREMENTS, METHODS, PRESETS, THERMAL_LAWS,
+    MAX_INCREMENTS, MAX_NESTING, MAX_TOML_BYTES, METHODS, PRESETS, THERMAL_LAWS,
     AmplitudeSpec, BodySpec, ContactSpec, Convection, Displacement, FileMesh, Friction,
     GapConductance, GapTable, HeatFlux, Interference, LoadSpec, MaterialSpec, Motion, OutputSpec,
     PairSpec, RectangleMesh, RigidCylinder, RigidPlane, SceneInfo, SolverSpec, StepSpec,
     Temperature, ThermalLaw, Traction, mu_label,
 )
 
-__all__ = ["TableValidator", "describe", "read_toml", "scene_fields"]
+__all__ = ["TableValidator", "describe", "read_toml", "scene_fields", "check_nesting"]
 
 #: a name of a material, body or rigid body
 NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
@@ -59,16 +60,47 @@ def _magnitude(x: int) -> str:
 
 
 def read_toml(path: str | Path) -> tuple[str, dict[str, Any]]:
-    """The text and the parsed content of a TOML file. Raises SceneError (key
-    ``<toml>``) for content that is not UTF-8 or not TOML, OSError if unreadable."""
-    blob = Path(path).read_bytes()
+    """The text and the parsed content of a TOML file. Raises SceneError for a
+    path that is not a regular file (a FIFO or a device would hang the reader) or
+    is larger than :data:`MAX_TOML_BYTES` (key ``<file>``), for content that is not
+    UTF-8, not TOML or nested deeper than :data:`MAX_NESTING` (key ``<toml>``);
+    OSError if the file cannot be read (e.g. it does not exist)."""
+    try:
+        blob = read_bytes(path, MAX_TOML_BYTES)
+    except NotRegularFileError as e:
+        raise SceneError(str(path), "<file>", e.reason) from None
     try:
         text = blob.decode("utf-8")
-        return text, tomllib.loads(text)
+        d = tomllib.loads(text)
     except UnicodeDecodeError as e:
         raise SceneError(str(path), "<toml>", f"not UTF-8 text: {e}") from None
     except tomllib.TOMLDecodeError as e:
         raise SceneError(str(path), "<toml>", f"invalid TOML: {e}") from None
+    except RecursionError:  # the parser recurses once per level of nesting
+        raise SceneError(str(path), "<toml>", f"arrays or tables nested too deeply (more than "
+                                              f"{MAX_NESTING} levels)") from None
+    check_nesting(d, str(path))
+    return text, d
+
+
+def check_nesting(d: Any, source: str, limit: int = MAX_NESTING) -> None:
+    """Raises SceneError (naming the key path) if arrays and tables nest deeper than
+    ``limit`` below ``d``; iterative, so any depth is checked without recursing."""
+    stack: list[tuple[Any, str, int]] = [(d, "", 0)]
+    while stack:
+        x, path, depth = stack.pop()
+        if isinstance(x, Mapping):
+            items = ((join_key(path, str(k)), v) for k, v in x.items())
+        elif isinstance(x, (list, tuple)):
+            items = ((f"{path}[{i}]", v) for i, v in enumerate(x))
+        else:
+            continue
+        for p, v in items:
+            if isinstance(v, (Mapping, list, tuple)):
+                if depth + 1 > limit:
+                    raise SceneError(source, p, f"arrays or tables nested too deeply (more than "
+                                                f"{limit} levels)")
+                stack.append((v, p, depth + 1))
 
 
 class TableValidator:
@@ -302,6 +334,7 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
     mesh files are read relative to ``base``, ``mu_literals`` are the friction
     coefficients as written (the folder labels) or None."""
     v = TableValidator(source)
+    check_nesting(d, source)
     v.table(d, "", _TOP, required=("scene", "materials", "bodies"))
     s = v.table(d["scene"], "scene", ("name", "description"), required=("name",))
     info = SceneInfo(v.str_(s["name"], "scene.name"),
