@@ -63,7 +63,8 @@ def test_the_folder_is_written_under_a_temporary_name(tmp_path, monkeypatch):
     monkeypatch.setattr(out_mod, "write_summary", spy)
     run_scene(SCENE, mu=0.1, out=out, progress=False, figures=False, fields=False)
     (tmpname, listing), = seen
-    assert tmpname == f".mu_0.1.tmp-{os.getpid()}" and listing == [tmpname]
+    # while it runs, the run also holds the folder's lock file (tests/test_safe_output.py)
+    assert tmpname == f".mu_0.1.tmp-{os.getpid()}" and listing == [tmpname, ".thermocontact.lock"]
     assert entries(out) == ["mu_0.1"]
 
 

@@ -160,7 +160,8 @@ def test_case_folder_contract(tmp_path):
 
     s = json.loads((folder / "summary.json").read_text())
     assert set(s) == OLD_SUMMARY | {"step", "time", "thermal_change", "resultant_tangential_force",
-                                    "total_heat_flow", "status_counts", "peak_pressure_lumped"}
+                                    "total_heat_flow", "status_counts", "peak_pressure_lumped",
+                                    "scene_fingerprint"}
     assert s["scene"] == "fab" and s["mu"] == 0.1 and s["increments"] == 3
     assert s["total_normal_force"] == pytest.approx(r.total_normal_force.tolist())
     assert s["stick_extent"] == 1.0 and s["first_contact_increment"] == 2
@@ -212,11 +213,17 @@ def test_no_pairs():
 
 
 def test_replaces_old_folder(tmp_path):
+    # the tool's own files of the older folder are replaced; a file it did not
+    # write is kept (moved into the new folder: tests/test_safe_output.py)
     old = tmp_path / "mu_0.1"
     old.mkdir()
     (old / "stale.txt").write_text("old")
+    (old / "contact.csv").write_text("old")
+    (old / "fields_1_slab.vtu").write_text("old")
     write_case(results(), tmp_path, fields=False, figures=False)
-    assert not (old / "stale.txt").exists() and (old / "contact.csv").exists()
+    assert (old / "stale.txt").read_text() == "old"
+    assert (old / "contact.csv").read_text().startswith("increment,")
+    assert not (old / "fields_1_slab.vtu").exists()
     assert sorted(os.listdir(tmp_path)) == ["mu_0.1"]
 
 
@@ -261,7 +268,7 @@ def test_case_dirname():
     assert case_dirname("0") == "mu_0"
     assert case_dirname("0.0") == "mu_0.0"
     assert case_dirname("1e-05") == "mu_1e-05"
-    assert case_dirname("a/b") == "mu_a_b"
+    assert case_dirname("a/b") == "mu_a%2Fb"  # injective: "a_b" stays mu_a_b
 
 
 def test_scene_figures_and_plot_dir(tmp_path):

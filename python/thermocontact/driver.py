@@ -56,7 +56,8 @@ class Prepared:
     def results(self, data: dict, label: str) -> Results:
         sc = self.scene
         return Results(data, sc.name, self.meshes, mu_label=label, setup_timings=self.setup_timings,
-                       profiles=sc.output.profiles, layout=self.layout)
+                       profiles=sc.output.profiles, layout=self.layout,
+                       scene_fingerprint=sc.fingerprint)
 
 
 def prepare_scene(scene: Scene) -> Prepared:
@@ -84,6 +85,7 @@ def run_scene(scene_or_path: Scene | str | Path,
               progress: bool | None = None, *,
               figures: bool | None = None,
               fields: bool | None = None,
+              fields_every: int | str | None = None,
               on_case: Callable[[Results, Path | None], None] | None = None) -> list[Results]:
     """Solve every friction case of a scene and return one :class:`Results` each.
 
@@ -93,19 +95,39 @@ def run_scene(scene_or_path: Scene | str | Path,
     bar over the increments of every case; None shows it on a TTY once the run
     lasts over a second, and off a TTY prints a line every :data:`HEARTBEAT_S`
     seconds of a long case; False shows nothing.
-    ``figures``/``fields`` override the scene's ``[output]`` switches.
-    ``on_case(results, folder)`` is called after each case.
+    ``figures``/``fields``/``fields_every`` override the scene's ``[output]``
+    settings (``fields_every``: the VTU files of every N-th increment and the
+    last, or ``"last"``). ``on_case(results, folder)`` is called after each case.
 
     An ``out`` that cannot be written raises :class:`OutputError` before
-    anything is built or solved; nothing is created until the first case is
-    solved, and each case folder appears complete or not at all."""
+    anything is built or solved, and so does one that another run is writing
+    into (:class:`~thermocontact.errors.OutputBusyError`): the run holds
+    ``out``'s lock (``out/.thermocontact.lock``, :class:`~thermocontact.files.output_lock`)
+    from before the set-up to the end, and a run that wrote nothing leaves
+    nothing (not even ``out`` if it created it). Each case folder appears
+    complete or not at all; files in it that the tool did not write survive a
+    rerun."""
     if out is not None:
         check_output_dir(out)
     scene = scene_or_path if isinstance(scene_or_path, Scene) else load_scene(scene_or_path)
     if mu is not None:
         scene = scene.with_mu(mu)
+    if out is None:
+        return _run(scene, None, figures, fields, fields_every, progress, on_case)
+    from .files import case_dirname, check_case_target, output_lock
+
+    with output_lock(out):
+        for label in scene.contact.friction.labels:
+            check_case_target(Path(out) / case_dirname(label))
+        return _run(scene, Path(out), figures, fields, fields_every, progress, on_case)
+
+
+def _run(scene: Scene, out: Path | None, figures: bool | None, fields: bool | None,
+         fields_every: int | str | None, progress: bool | None,
+         on_case: Callable[[Results, Path | None], None] | None) -> list[Results]:
     figures = scene.output.figures if figures is None else figures
     fields = scene.output.fields if fields is None else fields
+    every = scene.output.fields_every if fields_every is None else fields_every
 
     prep = prepare_scene(scene)
     cases = prep.cases
@@ -121,7 +143,7 @@ def run_scene(scene_or_path: Scene | str | Path,
             if out is not None:
                 from .output import write_case
 
-                folder = write_case(r, out, fields=fields, figures=figures)
+                folder = write_case(r, out, fields=fields, figures=figures, fields_every=every)
             results.append(r)
             if on_case is not None:
                 with bar.printing():
@@ -131,7 +153,7 @@ def run_scene(scene_or_path: Scene | str | Path,
     if out is not None and figures:
         from .plots import scene_figures
 
-        scene_figures(results, Path(out))
+        scene_figures(results, out)
     return results
 
 

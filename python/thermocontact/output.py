@@ -4,9 +4,10 @@ key with its unit and sign convention: docs/output.md):
 * ``contact.csv``   one row per pair per increment (increments 1-based, pairs 0-based)
 * ``summary.json``  scalar results and per-increment solver statistics
 * ``profile_<body>_<boundary>.csv``  final-increment boundary profiles
-* ``fields.pvd`` + ``fields_<k>_<body>.vtu`` + ``contact_<k>.vtu``  per increment:
-  nodal fields of every body and the contact line (a part of its own); the
-  collection's times are the load times
+* ``fields.pvd`` + ``fields_<k>_<body>.vtu`` + ``contact_<k>.vtu``  per increment
+  (or every N-th and the last, or the last only: ``fields_every``): nodal fields
+  of every body and the contact line (a part of its own); the collection's
+  times are the load times
 * ``results.npz`` + ``results.json``  everything, for ``thermocontact plot``/``show``
 * ``temperature.png``, ``deformed.png``, ``pressure_history.png``,
   ``status_history.png``  when figures are on
@@ -20,6 +21,10 @@ The folder is written as ``DIR/.mu_<label>.tmp-<pid>/`` and renamed into place
 at the end, replacing an older folder of the same name; on any error or
 interrupt the temporary folder is removed and the exception re-raised, so
 ``DIR/mu_<label>/`` is always either the old complete folder or the new one.
+It lists what it holds in ``.thermocontact-files``: a rerun replaces only those
+files and moves everything else of the older folder into the new one
+(:class:`thermocontact.files.atomic_dir`). :func:`write_case` holds the lock of
+``DIR`` (:class:`thermocontact.files.output_lock`) while it writes.
 """
 
 from __future__ import annotations
@@ -31,14 +36,15 @@ from typing import Sequence
 
 import numpy as np
 
-from .files import atomic_dir, atomic_file, case_dirname, profile_filename, safe_name  # noqa: F401  (atomic_file: re-exported)
+from .files import (atomic_dir, atomic_file, case_dirname, output_lock,  # noqa: F401  (atomic_file: re-exported)
+                    profile_filename, profile_filenames, safe_name)
 from .results import STATUS, Results, finite_or_none
 from .vtk_files import (TENSOR_COMPONENTS, VTK_LINE, VTK_QUAD, VTK_QUADRATIC_EDGE,
                         VTK_QUADRATIC_QUAD, VTK_VERTEX, write_pvd, write_vtu)
 
 __all__ = ["CONTACT_HEADER", "atomic_file", "case_dirname", "write_case", "write_contact_csv", "summary",
            "write_summary", "write_profile", "write_fields", "write_pvd", "atomic_dir",
-           "profile_filename", "contact_vtu_name"]
+           "profile_filename", "contact_vtu_name", "field_increments"]
 
 #: columns of contact.csv; new ones are appended, none is renamed or removed
 CONTACT_HEADER = ("increment", "pair", "x", "y", "P", "S_T", "Q", "pressure", "shear", "gap",
@@ -49,24 +55,43 @@ CONTACT_HEADER = ("increment", "pair", "x", "y", "P", "S_T", "Q", "pressure", "s
 
 # --------------------------------------------------------------------------
 def write_case(res: Results, out: str | Path, *, profiles: Sequence[tuple[str, str]] | None = None,
-               fields: bool = True, figures: bool = True) -> Path:
-    """Write the complete, atomic output folder of ``res`` under ``out``; returns it."""
+               fields: bool = True, figures: bool = True,
+               fields_every: int | str = 1) -> Path:
+    """Write the complete, atomic output folder of ``res`` under ``out``; returns it.
+
+    ``fields_every``: write the VTU files of every N-th increment and of the
+    last one (1: all), or ``"last"``: of the last increment only."""
     out = Path(out)
     final = out / case_dirname(res.mu_label)
     profiles = res.profiles if profiles is None else tuple(profiles)
-    with atomic_dir(final) as tmp:
+    names = profile_filenames(profiles)
+    with output_lock(out), atomic_dir(final) as tmp:
         write_contact_csv(res, tmp / "contact.csv")
         write_summary(res, tmp / "summary.json")
         for body, bnd in profiles:
-            write_profile(res, body, bnd, tmp / profile_filename(body, bnd))
+            write_profile(res, body, bnd, tmp / names[(body, bnd)])
         if fields:
-            write_fields(res, tmp)
+            write_fields(res, tmp, every=fields_every)
         res.save(tmp / "results")
         if figures:
             from . import plots  # matplotlib only when figures are wanted
 
             plots.case_figures(res, tmp)
     return final
+
+
+def field_increments(K: int, every: int | str = 1) -> list[int]:
+    """The increments (1-based) whose fields are written: every ``every``-th and
+    the last (K), or the last only for ``"last"``."""
+    if every == "last":
+        return [K] if K >= 1 else []
+    n = int(every)
+    if n < 1:
+        raise ValueError(f"fields_every must be >= 1 or 'last', got {every!r}")
+    ks = list(range(n, K + 1, n))
+    if K >= 1 and (not ks or ks[-1] != K):
+        ks.append(K)
+    return ks
 
 
 # --------------------------------------------------------------------------
@@ -119,6 +144,8 @@ def summary(res: Results) -> dict:
                           for code, name in enumerate(STATUS)},
         "peak_pressure_lumped": finite_or_none(float(res.pressure_lumped[-1].max()))
         if res.n_pairs else None,
+        # which scene: `thermocontact plot` combines only case folders of one scene
+        "scene_fingerprint": res.scene_fingerprint,
     }
 
 
@@ -155,13 +182,15 @@ def contact_vtu_name(k: int, K: int) -> str:
     return f"contact_{k:0{len(str(K))}d}.vtu"
 
 
-def write_fields(res: Results, folder: Path) -> list[Path]:
+def write_fields(res: Results, folder: Path, every: int | str = 1) -> list[Path]:
     """Per increment, one VTU per body (``fields_<k>_<body>.vtu``) and one of the
     contact line (``contact_<k>.vtu``, when there are pairs), grouped by
-    ``fields.pvd`` with the load time of each increment."""
+    ``fields.pvd`` with the load time of each increment; ``every``: only the
+    increments of :func:`field_increments` (the names keep k and its width)."""
     folder = Path(folder)
     K = res.increments
     width = len(str(K))
+    incs = [k - 1 for k in field_increments(K, every)]
     entries, files = [], []
     for part, b in enumerate(res.bodies):
         m = res.meshes[b.name]
@@ -169,7 +198,7 @@ def write_fields(res: Results, folder: Path) -> list[Path]:
         zeros = np.zeros((len(m.coords), 1))
         tensor, mises = b.stress_tensor, b.von_mises
         body_id = np.full(len(m.elements), part, dtype=np.int64)
-        for k in range(K):
+        for k in incs:
             name = f"fields_{k + 1:0{width}d}_{safe_name(b.name)}.vtu"
             write_vtu(folder / name, m.coords, cells, point_data={
                 "displacement": np.hstack([b.u[k], zeros]),
@@ -187,7 +216,7 @@ def write_fields(res: Results, folder: Path) -> list[Path]:
         part = len(res.bodies)
         cells, cell_data = _contact_cells(res)
         disp = _contact_displacement(res)
-        for k in range(K):
+        for k in incs:
             name = contact_vtu_name(k + 1, K)
             write_vtu(folder / name, np.column_stack([res.pair_x, res.pair_y]), cells,
                       point_data=_contact_point_data(res, k, disp), cell_data=cell_data,

@@ -34,7 +34,9 @@ from matplotlib.ticker import MaxNLocator
 from matplotlib.tri import Triangulation
 
 from .figures import new_figure, save_png
-from .files import atomic_file, profile_filename  # noqa: F401  (atomic_file: re-exported)
+from .errors import ResultsError
+from .files import (atomic_file, output_lock, profile_filename,  # noqa: F401  (atomic_file: re-exported)
+                    profile_filenames, record_files)
 from .history_plots import (STATUS_COLORS, along, along_label, case_history_figures,  # noqa: F401
                             load_history, pressure_history, status_history, zoom)
 from .results import MeshInfo, Results
@@ -75,8 +77,10 @@ def scene_figures(results: Sequence[Results], out: str | Path) -> list[Path]:
                                 "frictional shear stress", out / "shear.png"))
         files.append(stick_slip(rs, out / "stick_slip.png"))
         files.append(load_history(rs, out / "history.png"))
-    for body, bnd in rs[0].profiles if rs else ():
-        files.append(profile_plot(rs, body, bnd, out / profile_filename(body, bnd, "png")))
+    profiles = rs[0].profiles if rs else ()
+    names = profile_filenames(profiles, "png")
+    for body, bnd in profiles:
+        files.append(profile_plot(rs, body, bnd, out / names[(body, bnd)]))
     return files
 
 
@@ -248,20 +252,70 @@ def deformed(r: Results, path: Path, k: int = -1) -> Path:
 def plot_dir(folder: str | Path) -> list[Path]:
     """Redraw every figure from saved results: ``folder`` is a scene folder
     (holding ``mu_*/results.json``), a folder of scene folders (``paper``), or a
-    sweep folder (holding ``sweep.json``: the sweep figures, see :func:`sweep_figures`)."""
+    sweep folder (holding ``sweep.json``: the sweep figures, see :func:`sweep_figures`).
+
+    Holds the folder's lock while it writes. The case folders of a scene folder
+    must come from one scene (the ``scene_fingerprint`` of their results, else
+    their scene names): :class:`~thermocontact.errors.ResultsError` names the
+    folders otherwise, as it names a truncated or corrupt results file."""
     folder = Path(folder)
     if not folder.is_dir():
         raise FileNotFoundError(f"no such folder: {folder}")
-    if (folder / "sweep.json").is_file():
-        return sweep_figures(folder)
-    cases = sorted(folder.glob("mu_*/results.json"))
+    if (folder / "sweep.json").exists():
+        with output_lock(folder):
+            try:
+                return sweep_figures(folder)
+            except (TypeError, KeyError, IndexError, AttributeError) as e:
+                raise ResultsError(folder / "sweep.json", f"truncated or corrupt sweep file: "
+                                                          f"{type(e).__name__}: {e}") from None
+    cases = _cases(folder)
     if cases:
-        rs = [Results.load(c.with_suffix("")) for c in cases]
-        files = scene_figures(rs, folder)
-        for r, c in zip(rs, cases):
-            files += case_figures(r, c.parent)
+        with output_lock(folder):
+            # a case folder missing one of its results files is an error naming it
+            rs = [Results.load(c / "results") for c in cases]
+            check_one_scene(folder, rs, cases)
+            files = scene_figures(rs, folder)
+            for r, c in zip(rs, cases):
+                made = case_figures(r, c)
+                record_files(c, [f.name for f in made])
+                files += made
         return files
-    subs = sorted(p for p in folder.iterdir() if p.is_dir() and any(p.glob("mu_*/results.json")))
+    subs = sorted(p for p in folder.iterdir() if p.is_dir() and _cases(p))
     if not subs:
         raise FileNotFoundError(f"no results (mu_*/results.json) under {folder}")
     return [f for s in subs for f in plot_dir(s)]
+
+
+def _cases(folder: Path) -> list[Path]:
+    """The case folders ``mu_*/`` of a scene folder that hold results (either file)."""
+    return sorted(p for p in folder.glob("mu_*") if p.is_dir() and any(
+        (p / n).exists() for n in ("results.json", "results.npz")))
+
+
+def check_one_scene(folder: Path, rs: Sequence[Results], cases: Sequence[Path]) -> None:
+    """Raises ResultsError unless the results ``rs`` (of the case folders ``cases``)
+    come from one scene: equal fingerprints where known, else equal scene names."""
+    def groups(key) -> dict:
+        g: dict = {}
+        for r, c in zip(rs, cases):
+            k = key(r)
+            if k is not None:
+                g.setdefault(k, []).append(c.name)
+        return g
+
+    by_fp = groups(lambda r: r.scene_fingerprint)
+    by_name = groups(lambda r: r.scene)
+    if len(by_fp) > 1:
+        what = "; ".join(f"{', '.join(v)} (scene {_scene_of(rs, cases, v[0])}, fingerprint "
+                         f"{k[:12]})" for k, v in by_fp.items())
+    elif len(by_name) > 1:
+        what = "; ".join(f"{', '.join(v)} (scene {k})" for k, v in by_name.items())
+    else:
+        return
+    raise ResultsError(folder, f"its case folders come from different scenes: {what}; the "
+                               "figures would mix them: move the cases of one scene to a "
+                               "folder of their own")
+
+
+def _scene_of(rs: Sequence[Results], cases: Sequence[Path], name: str) -> str:
+    return next(r.scene for r, c in zip(rs, cases) if c.name == name)

@@ -12,16 +12,25 @@ Folder labels keep the friction coefficients as written: ``mu = 0.10`` names
 its case ``mu_0.10``, so the literal text of ``contact.friction.mu`` is read
 back from the file (:func:`_mu_literals`).
 
+:attr:`Scene.fingerprint` is a hash of what the scene describes (its parsed
+content, not its text), written into every case folder's ``summary.json`` so
+that case folders of different scenes are not combined.
+
 Units: mm, N, MPa, degC, W (conductivity W/(mm degC), heat flux W/mm^2).
 """
 
 from __future__ import annotations
 
 import copy
+import hashlib
+import json
 import re
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Mapping, Sequence
+
+import numpy as np
 
 from .errors import SceneError
 from .keypaths import set_path
@@ -37,12 +46,18 @@ from .history import plan as _plan
 from .validation import read_toml, scene_fields
 
 __all__ = [
-    "Scene", "SceneInfo", "MaterialSpec", "RectangleMesh", "FileMesh", "BodySpec",
+    "Scene", "FINGERPRINT_EXCLUDES", "SceneInfo", "MaterialSpec", "RectangleMesh", "FileMesh", "BodySpec",
     "Displacement", "Temperature", "Traction", "HeatFlux", "Convection",
     "RigidPlane", "RigidCylinder", "Motion", "PairSpec", "GapTable", "Interference",
     "ThermalLaw", "GapConductance", "Friction", "ContactSpec",
     "StepSpec", "AmplitudeSpec", "LoadSpec", "SolverSpec", "OutputSpec", "load_scene", "mu_label",
 ]
+
+
+#: what may differ between the case folders of one scene folder, so it is left out
+#: of :attr:`Scene.fingerprint`: the friction coefficient (one per case), the
+#: solver settings (``run --method``) and the output switches
+FINGERPRINT_EXCLUDES = ("contact.friction.mu", "solver", "output")
 
 
 @dataclass(frozen=True)
@@ -77,6 +92,25 @@ class Scene:
         """The load history for ``Problem.solve(..., history=...)``: ``time`` (K,),
         ``step`` (K,) 1-based, ``amplitudes`` (K, C) (:mod:`thermocontact.history`)."""
         return _plan(self).history()
+
+    @cached_property
+    def fingerprint(self) -> str:
+        """SHA-256 (hex) of the scene's canonical content: the parsed TOML without
+        :data:`FINGERPRINT_EXCLUDES`, keys sorted, integers as floats (``E = 206000``
+        and ``206000.0`` are one scene), the bodies' order (it is the core's body
+        index) and the content of every mesh file (not its path alone)."""
+        raw = copy.deepcopy(self.raw)
+        raw.pop("solver", None)
+        raw.pop("output", None)
+        fr = raw.get("contact", {}).get("friction") if isinstance(raw.get("contact"), dict) else None
+        if isinstance(fr, dict):
+            fr.pop("mu", None)
+        meshes = {b.name: _mesh_digest(b.mesh.data) for b in self.bodies
+                  if isinstance(b.mesh, FileMesh)}
+        doc = {"scene": _canonical(raw), "bodies": [b.name for b in self.bodies],
+               "mesh_files": meshes}
+        blob = json.dumps(doc, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+        return hashlib.sha256(blob.encode()).hexdigest()
 
     def body_index(self, name: str) -> int:
         for i, b in enumerate(self.bodies):
@@ -131,6 +165,31 @@ def load_scene(path: str | Path) -> Scene:
     Raises SceneError for malformed content, OSError if the file cannot be read."""
     text, d = read_toml(path)
     return Scene(**scene_fields(d, str(path), Path(path).parent, _mu_literals(text)))
+
+
+def _canonical(x: Any) -> Any:
+    """``x`` with every number a float (or its text when no float holds it)."""
+    if isinstance(x, dict):
+        return {str(k): _canonical(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_canonical(v) for v in x]
+    if isinstance(x, bool) or x is None or isinstance(x, str):
+        return x
+    if isinstance(x, int):
+        return float(x) if abs(x) < 2**53 else str(x)
+    if isinstance(x, float):
+        return x if x == x and abs(x) != float("inf") else repr(x)
+    return str(x)  # datetimes and other TOML values
+
+
+def _mesh_digest(m: MeshData) -> str:
+    h = hashlib.sha256(m.kind.encode())
+    h.update(np.ascontiguousarray(m.coords, dtype="<f8").tobytes())
+    h.update(np.ascontiguousarray(m.elements, dtype="<i8").tobytes())
+    for name in sorted(m.boundaries):
+        h.update(name.encode() + b"\0")
+        h.update(np.ascontiguousarray(m.boundaries[name], dtype="<i8").tobytes())
+    return h.hexdigest()
 
 
 # --------------------------------------------------------------------------

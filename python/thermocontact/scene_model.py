@@ -462,11 +462,15 @@ class SolverSpec:
 
 @dataclass(frozen=True)
 class OutputSpec:
-    """profiles: (body, boundary) pairs whose final displacement profile is written."""
+    """profiles: (body, boundary) pairs whose final displacement profile is written;
+    fields, figures: write the VTU files, the PNG figures; fields_every: the VTU
+    files of every N-th increment and of the last one (1: every increment), or
+    ``"last"``: of the last increment only."""
 
     profiles: tuple[tuple[str, str], ...] = ()
     fields: bool = True
     figures: bool = True
+    fields_every: int | str = 1
 
 
 def mu_label(mu: float) -> str:

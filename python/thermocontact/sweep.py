@@ -55,7 +55,8 @@ from typing import Any, Iterator, Mapping, Sequence
 from ._core import __version__
 from .driver import run_scene
 from .errors import SceneError
-from .files import SWEEP_FORMAT, atomic_dir, atomic_file, read_sweep
+from .files import SWEEP_FORMAT, atomic_dir, atomic_file, output_lock, read_sweep, settle_leftover
+from .inputfiles import not_regular
 from .keypaths import get_path, quote_key, split_path
 from .results import finite_or_none
 from .scene import Scene, load_scene
@@ -163,8 +164,10 @@ def sweep_from_dict(d: Mapping[str, Any], source: str = "<dict>", *,
         if rel is None:
             raise fail("sweep.scene", "missing required key (the base scene file)")
         scene_path = base_dir / rel
-        if not scene_path.is_file():
+        if not scene_path.exists():
             raise fail("sweep.scene", f"no such scene file: {scene_path}")
+        if not scene_path.is_file():  # a FIFO or a device would hang the reader
+            raise fail("sweep.scene", f"{scene_path}: {not_regular(scene_path)}")
         scene = load_scene(scene_path)  # its own errors name the scene file
     else:
         scene_path = Path(scene.source)
@@ -422,9 +425,19 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path, *, client: Any = None,
     made from the same base scene and values) are not run again; their rows are
     read back. ``figures``/``fields`` override the sweep file's and the scene's
     switches. ``retries``: how often dask re-runs a task whose worker was lost.
-    ``progress``: a tqdm bar (None: on a TTY)."""
+    ``progress``: a tqdm bar (None: on a TTY). Holds the lock of ``out``
+    (:class:`~thermocontact.files.output_lock`): a second sweep into it raises
+    :class:`~thermocontact.errors.OutputBusyError`."""
     sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
     out = Path(out)
+    with output_lock(out):
+        return _run_sweep(sw, out, client, scheduler, workers, resume, progress, figures, fields,
+                          retries)
+
+
+def _run_sweep(sw: Sweep, out: Path, client: Any, scheduler: str | None, workers: int | None,
+               resume: bool, progress: bool | None, figures: bool | None, fields: bool | None,
+               retries: int) -> SweepRun:
     pdir = out / "points"
     pdir.mkdir(parents=True, exist_ok=True)
     _clean_leftovers(pdir)
@@ -548,10 +561,17 @@ def _read_complete(folder: Path, p: Point, fingerprint: str) -> dict[str, Any] |
 
 
 def _clean_leftovers(pdir: Path) -> None:
-    """Remove temporary folders of interrupted point writes (``.<id>.tmp-<pid>``)."""
-    for q in pdir.glob(".*"):
-        if q.is_dir() and re.search(r"\.(tmp|old)-\d+$", q.name):
-            shutil.rmtree(q, ignore_errors=True)
+    """Settle the temporary folders of interrupted point writes (``.<id>.tmp-<pid>``,
+    ``.<id>.old-<pid>``): no task is running (the sweep holds the folder's lock),
+    so each is a leftover; a point folder moved aside is restored, files the tool
+    did not write are kept (:func:`thermocontact.files.settle_leftover`)."""
+    for q in sorted(pdir.glob(".*"), key=lambda q: ".old-" not in q.name):
+        m = re.fullmatch(r"\.(.+)\.(tmp|old)-\d+", q.name)
+        if m and q.is_dir():
+            try:
+                settle_leftover(q, pdir / m.group(1))
+            except OSError:
+                shutil.rmtree(q, ignore_errors=True)
 
 
 # --------------------------------------------------------------------------

@@ -402,7 +402,7 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
                              f"thermal contact only, and contact.pairs[{i}].thermal depends on the "
                              "pressure or the gap: use lemke or staggered")
 
-    ou = v.table(d.get("output", {}), "output", ("profiles", "fields", "figures"))
+    ou = v.table(d.get("output", {}), "output", ("profiles", "fields", "figures", "fields_every"))
     profiles = []
     if "profiles" in ou:
         items = ou["profiles"]
@@ -423,12 +423,36 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
             if (bname, bnd) in profiles:
                 raise v.fail(p, f"duplicate profile '{s}'")
             profiles.append((bname, bnd))
-    output = OutputSpec(tuple(profiles), v.bool_(ou, "fields", "output", True),
-                        v.bool_(ou, "figures", "output", True))
+    fields, every = _fields(v, ou)
+    output = OutputSpec(tuple(profiles), fields, v.bool_(ou, "figures", "output", True), every)
 
     return dict(source=source, base_dir=base, info=info, materials=mats, bodies=bodies,
                 rigid=rigid, contact=contact, load=load, solver=solver, output=output,
                 raw=copy.deepcopy(dict(d)))
+
+
+def _fields(v: TableValidator, ou: dict) -> tuple[bool, int | str]:
+    """``output.fields`` (true, false or "last") and ``output.fields_every`` (an
+    integer >= 1 or "last"): whether VTU files are written, and of which increments."""
+    every: int | str = 1
+    fields = ou.get("fields", True)
+    if fields == "last":
+        if "fields_every" in ou:
+            raise v.fail("output.fields_every", 'give fields = "last" or fields_every, not both')
+        return True, "last"
+    if not isinstance(fields, bool):
+        raise v.fail("output.fields", f'expected true, false or "last", got {describe(fields)}'
+                     + (f" '{fields}'" if isinstance(fields, str) else ""))
+    if "fields_every" in ou:
+        x = ou["fields_every"]
+        if x == "last":
+            every = "last"
+        elif isinstance(x, int) and not isinstance(x, bool):
+            every = v.int_(x, "output.fields_every", ge=1, le=MAX_INCREMENTS)
+        else:
+            raise v.fail("output.fields_every", f'expected an integer >= 1 or "last", got '
+                                                f"{describe(x)}")
+    return fields, every
 
 
 def _nu(v: TableValidator, x: Any, path: str) -> float:
