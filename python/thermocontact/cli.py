@@ -3,7 +3,11 @@
 Errors of the input or the solver (ThermocontactError, SceneError) and of the
 file system (OSError) print a single line ``error: <message>`` to stderr and
 exit with status 2; an interrupt (Ctrl-C) prints ``error: interrupted`` and
-exits with 130; any other exception (a bug) prints ``error: internal error:
+exits with 130; SIGTERM and SIGHUP are handled like Ctrl-C (the same clean-up:
+no temporary folder is left, the lock of the output folder is released) and
+print ``error: terminated by SIGTERM`` (``SIGHUP``), exiting with 128 + the
+signal number: 143 and 129 (a signal that was ignored when the command started,
+as under ``nohup``, stays ignored); any other exception (a bug) prints ``error: internal error:
 <type>: <message>`` and exits with 1. When ``run``/``paper`` fail or are
 interrupted with ``--out``, the line ends with what was written: case folders
 are written atomically, so each ``mu_<label>/`` is complete or absent
@@ -19,9 +23,12 @@ and set up: assembly, factorisation, condensation), so it fails exactly where
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import textwrap
+import threading
 import warnings
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Sequence
 
@@ -53,6 +60,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--method", choices=("lemke", "staggered", "penalty", "active_set"),
                    help="solution method replacing the scene's solver.method (docs/methods.md)")
     r.add_argument("--no-figures", action="store_true", help="write no PNG figures")
+    r.add_argument("--fields-every", type=_every, metavar="N|last",
+                   help="write the VTU files of every N-th increment and the last one, or of "
+                        "the last one only (replacing the scene's output.fields_every)")
     r.add_argument("-v", "--verbose", action="store_true",
                    help="print one line per increment (pivots, restarts, statuses, residual, "
                         "time) after each case")
@@ -116,6 +126,60 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _every(text: str) -> int | str:
+    """``--fields-every``: an integer >= 1 or ``last``."""
+    if text.strip().lower() == "last":
+        return "last"
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1 or 'last', got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1 or 'last', got {n}")
+    return n
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP arrived: raised in the main thread as Ctrl-C raises
+    KeyboardInterrupt, so that every clean-up that runs for Ctrl-C runs for it too."""
+
+    def __init__(self, signum: int) -> None:
+        self.signum = int(signum)
+        super().__init__(signal.Signals(signum).name)
+
+
+@contextmanager
+def _signals():
+    """SIGTERM and SIGHUP raise :class:`Terminated` while the command runs (once:
+    a second signal during the clean-up is ignored so that it finishes)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    raised = []
+
+    def handler(signum, frame):
+        if not raised:
+            raised.append(signum)
+            raise Terminated(signum)
+
+    old = {}
+    for name in ("SIGTERM", "SIGHUP"):
+        sig = getattr(signal, name, None)
+        if sig is None:
+            continue
+        try:
+            if signal.getsignal(sig) is signal.SIG_IGN:
+                continue  # e.g. SIGHUP under nohup: keep it ignored
+            old[sig] = signal.signal(sig, handler)
+        except (ValueError, OSError):
+            pass
+    try:
+        yield
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+
+
 def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
     print(f"warning: {_one_line(message) if isinstance(message, BaseException) else ' '.join(str(message).split())}",
           file=sys.stderr if file is None else file)
@@ -124,7 +188,7 @@ def _warning_line(message, category, filename, lineno, file=None, line=None) -> 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     debug = getattr(args, "debug", False)
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), _signals():
         warnings.showwarning = _warning_line
         return _main(args, debug)
 
@@ -140,6 +204,10 @@ def _main(args, debug: bool) -> int:
     except KeyboardInterrupt as e:
         if debug:
             raise
+        if isinstance(e, Terminated):
+            print(f"error: terminated by {signal.Signals(e.signum).name}{_written(e)}",
+                  file=sys.stderr)
+            return 128 + e.signum
         print(f"error: interrupted{_written(e)}", file=sys.stderr)
         return 130
     except Exception as e:  # a bug: still one line, and what was written
@@ -180,7 +248,7 @@ def _written_note(out: Path, labels: Sequence[str], written: Sequence[Path]) -> 
 # ---------------------------------------------------------------------------
 def _run(args) -> int:
     _solve(args.scene, args.mu, args.out, figures=False if args.no_figures else None,
-           method=args.method, verbose=args.verbose)
+           method=args.method, verbose=args.verbose, fields_every=args.fields_every)
     return 0
 
 
@@ -197,7 +265,7 @@ def _scene(scene: Path, mu, method: str | None):
 
 
 def _solve(scene: Path, mu, out: Path | None, figures: bool | None, method: str | None = None,
-           verbose: bool = False) -> None:
+           verbose: bool = False, fields_every: int | str | None = None) -> None:
     from .driver import run_scene
 
     sc = _scene(scene, mu, method)
@@ -213,7 +281,7 @@ def _solve(scene: Path, mu, out: Path | None, figures: bool | None, method: str 
         print(_case_line(r) + (f" -> {folder}" if folder else ""))
 
     try:
-        run_scene(sc, out=out, figures=figures, on_case=report)
+        run_scene(sc, out=out, figures=figures, fields_every=fields_every, on_case=report)
     except BaseException as e:
         if out is not None and not isinstance(e, OutputError):
             e.thermocontact_written = _written_note(out, sc.contact.friction.labels, written)
