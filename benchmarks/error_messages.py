@@ -59,6 +59,49 @@ def output_error():
                                  e.reason.replace(t, "/tmp/x")) from None
 
 
+def output_busy():
+    """A second run into a folder that a run (here another thread) is writing into."""
+    import threading
+
+    from thermocontact.files import output_lock
+
+    with tempfile.TemporaryDirectory() as t:
+        out = Path(t) / "results"
+        locked, done = threading.Event(), threading.Event()
+
+        def hold():
+            with output_lock(out):
+                locked.set()
+                done.wait()
+
+        th = threading.Thread(target=hold)
+        th.start()
+        locked.wait()
+        try:
+            tc.run_scene(tc.Scene.from_dict(block_scene(), "block.toml"), out=out, progress=False)
+        except tc.OutputBusyError as e:
+            raise tc.OutputBusyError(e.folder.replace(t, "/tmp/x"), e.reason, e.pid) from None
+        finally:
+            done.set()
+            th.join()
+
+
+def results_error():
+    """`thermocontact plot` on a case folder whose results.npz was cut short."""
+    from thermocontact.plots import plot_dir
+
+    with tempfile.TemporaryDirectory() as t:
+        out = Path(t) / "results"
+        tc.run_scene(tc.Scene.from_dict(block_scene(), "block.toml"), out=out, progress=False,
+                     figures=False, fields=False)
+        npz = next(out.glob("mu_*/results.npz"))
+        npz.write_bytes(npz.read_bytes()[:100])
+        try:
+            plot_dir(out)
+        except tc.ResultsError as e:
+            raise tc.ResultsError(e.path.replace(t, "/tmp/x"), e.reason) from None
+
+
 def slider(mu):
     m = c.Mesh.rectangle(0, 4, 0, 2, 4, 2)
     b = c.Body("slider", m, c.Material(**STEEL))
@@ -173,6 +216,9 @@ def internal():
 EXAMPLES = [
     ("SceneError", "a scene naming a boundary its mesh lacks", scene_error),
     ("OutputError", "`run_scene(..., out=...)` with a path under a regular file", output_error),
+    ("OutputBusyError", "a run into a folder another run is writing into", output_busy),
+    ("ResultsError", "`thermocontact plot` of a case folder whose `results.npz` was cut short",
+     results_error),
     ("InputError", "`Problem.solve` with mu < 0", lambda: heated().solve(-0.1, 10)),
     ("InputError", "a NaN in the gaps given to `add_pairs`",
      lambda: on_rigid(plate(), gap=float("nan")).setup()),
