@@ -18,18 +18,19 @@ from typing import Any, Mapping, Sequence
 
 from . import _core
 from .errors import SceneError
+from .inputfiles import NotRegularFileError, read_bytes
 from .keypaths import join_key
 from .meshfile import MeshFileError, read_mesh
 from .scene_model import (
     FREE_MODES, GAP_COORDINATES, MAX_BUDGET, MAX_DIVISIONS, MAX_GAUSS, MAX_GRADING_RATIO,
-    MAX_INCREMENTS, METHODS, PRESETS, THERMAL_LAWS,
+    MAX_INCREMENTS, MAX_NESTING, MAX_TOML_BYTES, METHODS, PRESETS, THERMAL_LAWS,
     AmplitudeSpec, BodySpec, ContactSpec, Convection, Displacement, FileMesh, Friction,
     GapConductance, GapTable, HeatFlux, Interference, LoadSpec, MaterialSpec, Motion, OutputSpec,
     PairSpec, RectangleMesh, RigidCylinder, RigidPlane, SceneInfo, SolverSpec, StepSpec,
     Temperature, ThermalLaw, Traction, mu_label,
 )
 
-__all__ = ["TableValidator", "describe", "read_toml", "scene_fields"]
+__all__ = ["TableValidator", "describe", "read_toml", "scene_fields", "check_nesting"]
 
 #: a name of a material, body or rigid body
 NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
@@ -59,16 +60,47 @@ def _magnitude(x: int) -> str:
 
 
 def read_toml(path: str | Path) -> tuple[str, dict[str, Any]]:
-    """The text and the parsed content of a TOML file. Raises SceneError (key
-    ``<toml>``) for content that is not UTF-8 or not TOML, OSError if unreadable."""
-    blob = Path(path).read_bytes()
+    """The text and the parsed content of a TOML file. Raises SceneError for a
+    path that is not a regular file (a FIFO or a device would hang the reader) or
+    is larger than :data:`MAX_TOML_BYTES` (key ``<file>``), for content that is not
+    UTF-8, not TOML or nested deeper than :data:`MAX_NESTING` (key ``<toml>``);
+    OSError if the file cannot be read (e.g. it does not exist)."""
+    try:
+        blob = read_bytes(path, MAX_TOML_BYTES)
+    except NotRegularFileError as e:
+        raise SceneError(str(path), "<file>", e.reason) from None
     try:
         text = blob.decode("utf-8")
-        return text, tomllib.loads(text)
+        d = tomllib.loads(text)
     except UnicodeDecodeError as e:
         raise SceneError(str(path), "<toml>", f"not UTF-8 text: {e}") from None
     except tomllib.TOMLDecodeError as e:
         raise SceneError(str(path), "<toml>", f"invalid TOML: {e}") from None
+    except RecursionError:  # the parser recurses once per level of nesting
+        raise SceneError(str(path), "<toml>", f"arrays or tables nested too deeply (more than "
+                                              f"{MAX_NESTING} levels)") from None
+    check_nesting(d, str(path))
+    return text, d
+
+
+def check_nesting(d: Any, source: str, limit: int = MAX_NESTING) -> None:
+    """Raises SceneError (naming the key path) if arrays and tables nest deeper than
+    ``limit`` below ``d``; iterative, so any depth is checked without recursing."""
+    stack: list[tuple[Any, str, int]] = [(d, "", 0)]
+    while stack:
+        x, path, depth = stack.pop()
+        if isinstance(x, Mapping):
+            items = ((join_key(path, str(k)), v) for k, v in x.items())
+        elif isinstance(x, (list, tuple)):
+            items = ((f"{path}[{i}]", v) for i, v in enumerate(x))
+        else:
+            continue
+        for p, v in items:
+            if isinstance(v, (Mapping, list, tuple)):
+                if depth + 1 > limit:
+                    raise SceneError(source, p, f"arrays or tables nested too deeply (more than "
+                                                f"{limit} levels)")
+                stack.append((v, p, depth + 1))
 
 
 class TableValidator:
@@ -302,6 +334,7 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
     mesh files are read relative to ``base``, ``mu_literals`` are the friction
     coefficients as written (the folder labels) or None."""
     v = TableValidator(source)
+    check_nesting(d, source)
     v.table(d, "", _TOP, required=("scene", "materials", "bodies"))
     s = v.table(d["scene"], "scene", ("name", "description"), required=("name",))
     info = SceneInfo(v.str_(s["name"], "scene.name"),
@@ -369,7 +402,7 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
                              f"thermal contact only, and contact.pairs[{i}].thermal depends on the "
                              "pressure or the gap: use lemke or staggered")
 
-    ou = v.table(d.get("output", {}), "output", ("profiles", "fields", "figures"))
+    ou = v.table(d.get("output", {}), "output", ("profiles", "fields", "figures", "fields_every"))
     profiles = []
     if "profiles" in ou:
         items = ou["profiles"]
@@ -390,12 +423,36 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
             if (bname, bnd) in profiles:
                 raise v.fail(p, f"duplicate profile '{s}'")
             profiles.append((bname, bnd))
-    output = OutputSpec(tuple(profiles), v.bool_(ou, "fields", "output", True),
-                        v.bool_(ou, "figures", "output", True))
+    fields, every = _fields(v, ou)
+    output = OutputSpec(tuple(profiles), fields, v.bool_(ou, "figures", "output", True), every)
 
     return dict(source=source, base_dir=base, info=info, materials=mats, bodies=bodies,
                 rigid=rigid, contact=contact, load=load, solver=solver, output=output,
                 raw=copy.deepcopy(dict(d)))
+
+
+def _fields(v: TableValidator, ou: dict) -> tuple[bool, int | str]:
+    """``output.fields`` (true, false or "last") and ``output.fields_every`` (an
+    integer >= 1 or "last"): whether VTU files are written, and of which increments."""
+    every: int | str = 1
+    fields = ou.get("fields", True)
+    if fields == "last":
+        if "fields_every" in ou:
+            raise v.fail("output.fields_every", 'give fields = "last" or fields_every, not both')
+        return True, "last"
+    if not isinstance(fields, bool):
+        raise v.fail("output.fields", f'expected true, false or "last", got {describe(fields)}'
+                     + (f" '{fields}'" if isinstance(fields, str) else ""))
+    if "fields_every" in ou:
+        x = ou["fields_every"]
+        if x == "last":
+            every = "last"
+        elif isinstance(x, int) and not isinstance(x, bool):
+            every = v.int_(x, "output.fields_every", ge=1, le=MAX_INCREMENTS)
+        else:
+            raise v.fail("output.fields_every", f'expected an integer >= 1 or "last", got '
+                                                f"{describe(x)}")
+    return fields, every
 
 
 def _nu(v: TableValidator, x: Any, path: str) -> float:
