@@ -105,20 +105,27 @@ def test_longer_boundary2_is_fine():
 
 
 def test_unmatched_boundary1_nodes_listed():
-    d = two_blocks(nx2=12)  # body 2 nodes every 0.625 mm: most of body 1's have no partner
+    # body 2 nodes every 0.625 mm: most of body 1's have no partner
+    d = two_blocks(nx2=12, discretization="node")
     with pytest.raises(SceneError) as e:
         build_problem(Scene.from_dict(d, "two.toml"))
     msg = str(e.value)
     assert msg.startswith("two.toml: contact.pairs[0]: boundary1 nodes without a partner")
     assert "(0.5, 0.05)" in msg
+    assert 'discretization = "mortar"' in msg
+    # the default (auto) pairs them by mortar instead
+    (ps,) = build_problem(Scene.from_dict(two_blocks(nx2=12), "two.toml")).pairs
+    assert ps.discretization == "mortar" and ps.nodes2 is None
 
 
 def test_unequal_node_counts():
-    d = two_blocks(nx2=30, x2=(0.0, 7.5))  # body 2: every 0.125 mm up to 7.5, body 1 every 0.5
+    # body 2: every 0.125 mm up to 7.5, body 1 every 0.5
+    d = two_blocks(nx2=30, x2=(0.0, 7.5), discretization="node")
     with pytest.raises(SceneError) as e:
         build_problem(Scene.from_dict(d, "two.toml"))
     assert "partner" in str(e.value)
-    d = two_blocks(nx2=60, x2=(0.0, 15.0))  # every 0.125 mm: all body-1 nodes match, extras inside
+    # every 0.125 mm: all body-1 nodes match, extras inside
+    d = two_blocks(nx2=60, x2=(0.0, 15.0), discretization="node")
     with pytest.raises(SceneError) as e:
         build_problem(Scene.from_dict(d, "two.toml"))
     assert "unequal node counts" in str(e.value)
@@ -126,11 +133,13 @@ def test_unequal_node_counts():
 
 
 def test_tolerance_key():
-    d = two_blocks(nx2=15, x2=(0.001, 15.001))  # body 2 shifted by 1 micron
+    # body 2 shifted by 1 micron
+    d = two_blocks(nx2=15, x2=(0.001, 15.001), discretization="node")
     with pytest.raises(SceneError):
         build_problem(Scene.from_dict(copy.deepcopy(d)))
     d["contact"]["pairs"][0]["tolerance"] = 0.002
-    assert len(build_problem(Scene.from_dict(d)).pairs[0].nodes1) == 21
+    (ps,) = build_problem(Scene.from_dict(d)).pairs
+    assert len(ps.nodes1) == 21 and ps.discretization == "node"
 
 
 def test_explicit_normal_sets_gap_direction():

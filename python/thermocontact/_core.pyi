@@ -206,7 +206,13 @@ class Problem:
     ) -> dict[str, Any]:
         """Pairs of a non-matching interface by dual mortar: one pair per covered slave
         node of ``slave_boundary``, its partner the master nodes with their weights.
-        Returns {pairs, uncovered, partial, max_distance, search_distance}."""
+        Returns {pairs, uncovered, partial, max_distance, search_distance, slave_nodes,
+        normals, gaps}: the number of pairs added; the slave nodes left out (uncovered:
+        no master along their normals; partial: [node, coverage] below min_coverage);
+        the largest normal distance met and the search distance used (mm); and per
+        added pair, in order, its slave node, its outward unit normal [nx, ny] and its
+        initial weighted gap (mm). ContactError (naming both boundaries and the slave
+        node) for a point beyond the search distance or no covered slave node."""
     @property
     def n_pairs(self) -> int: ...
     @property

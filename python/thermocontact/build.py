@@ -1,11 +1,18 @@
-"""Scene -> ``_core.Problem``: meshes, bodies with their boundary conditions, and
-node-to-node contact pairs with their normals and initial gaps.
+"""Scene -> ``_core.Problem``: meshes, bodies with their boundary conditions and
+formulations, and the contact pairs with their normals and initial gaps.
 
 Pair geometry (all lengths mm; n is body 1's outward unit normal at a pair):
 
-* body-body: every node of boundary1 is matched with the node of boundary2 at
-  the same position s = x.t along the contact tangent t (|s1 - s2| <= tol);
-  gap = (x2 - x1).n.
+* body-body, node-to-node: every node of boundary1 is matched with the node of
+  boundary2 at the same position s = x.t along the contact tangent t
+  (|s1 - s2| <= tol); gap = (x2 - x1).n. With ``slave = 2`` the roles swap:
+  body 2's nodes make the pairs, with body 2's outward normal.
+* body-body, mortar (``discretization = "mortar"``, or ``"auto"`` when the
+  nodes do not match): ``Problem.add_mortar`` makes one pair per slave node
+  covered by the master boundary, its partner the master nodes with their dual
+  mortar weights (docs/formulation.md section 8); normals and weighted gaps
+  come from the core. The slave is ``slave`` or, by default, the side with
+  more nodes where the two boundaries overlap along t (the finer side).
 * rigid plane (point p, outward normal m pointing at the body): gap = (x1 - p).m,
   n = -m.
 * rigid cylinder (centre c, radius R), u = unit vector from c toward the body:
@@ -15,6 +22,7 @@ Pair geometry (all lengths mm; n is body 1's outward unit normal at a pair):
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -40,8 +48,15 @@ ASSEMBLY_BYTES = {"Q8": 24 * (16 * 16 + 16 * 8 + 8 * 8), "Q4": 24 * (8 * 8 + 8 *
 
 @dataclass(frozen=True, eq=False)
 class PairSet:
-    """One ``add_pairs`` call: p pairs of body ``body1``'s ``nodes1`` (p,) against
-    body ``body2``'s ``nodes2`` (p,) or a rigid body; ``normals`` (p,2), ``gaps`` (p,) mm."""
+    """One ``add_pairs`` or ``add_mortar`` call: p pairs of body ``body1``'s
+    ``nodes1`` (p,) against body ``body2``'s ``nodes2`` (p,) or a rigid body;
+    ``normals`` (p,2) body 1's outward normals, ``gaps`` (p,) mm.
+
+    ``body1`` is the body whose nodes make the pairs: the scene's body1, or its
+    body2 when ``slave`` is 2. ``discretization`` is 'node' or 'mortar'; a mortar
+    set has ``nodes2 = None`` (each pair's partner is a stencil of master nodes)
+    and ``mortar``, the report of ``Problem.add_mortar`` (slave nodes left out:
+    ``uncovered``, ``partial``; ``max_distance``, ``search_distance`` mm)."""
 
     label: str
     body1: int
@@ -51,6 +66,25 @@ class PairSet:
     nodes2: np.ndarray | None
     normals: np.ndarray
     gaps: np.ndarray
+    discretization: str = "node"
+    slave: int = 1
+    mortar: dict | None = None
+
+
+@dataclass(frozen=True)
+class _MortarPlan:
+    """A pair set to add by ``Problem.add_mortar``: slave body and boundary (the
+    scene's side ``slave``), master body and boundary, a constant normal (the
+    slave's outward one) or None, the search distance or None."""
+
+    label: str
+    slave: int
+    slave_body: int
+    slave_boundary: str
+    master_body: int
+    master_boundary: str
+    normal: tuple[float, float] | None
+    search_distance: float | None
 
 
 @dataclass(eq=False)
@@ -106,7 +140,9 @@ class BuiltProblem:
         if self.pairs:
             s += (f", {count(self.n_pairs, 'contact pair', 'contact pairs')} in "
                   f"{count(len(self.pairs), 'set', 'sets')} ["
-                  + "; ".join(f"{p.label}: {len(p.nodes1)}" for p in self.pairs) + "]")
+                  + "; ".join(f"{p.label}: {len(p.nodes1)}"
+                              + (" mortar" if p.discretization == "mortar" else "")
+                              for p in self.pairs) + "]")
         else:
             s += ", no contact pairs"
         fr = sc.contact.friction
@@ -134,8 +170,15 @@ def make_body(spec: BodySpec, materials: dict[str, MaterialSpec],
     body's entry of :attr:`LoadPlan.body_calls <thermocontact.history.LoadPlan>`
     (None: the body's loads in a single step, without named amplitudes)."""
     m = materials[spec.material]
+    form: dict = {}  # only what differs from the core's defaults (plane strain, T_ref = 0)
+    if spec.formulation != "plane_strain":
+        form["formulation"] = spec.formulation
+    if spec.thickness is not None:
+        form["thickness"] = spec.thickness
+    if spec.t_ref != 0.0:
+        form["t_ref"] = spec.t_ref
     body = _core.Body(spec.name, make_mesh(spec.mesh), _core.Material(m.E, m.nu, m.k, m.alpha),
-                      spec.gauss)
+                      spec.gauss, **form)
     if calls is None:
         from types import SimpleNamespace
 
@@ -194,13 +237,16 @@ def boundary_normal(mesh: "_core.Mesh", boundary: str) -> tuple[np.ndarray, bool
 
 def match_nodes(X1: np.ndarray, X2: np.ndarray, t: np.ndarray, tol: float,
                 ids1: np.ndarray | None = None,
-                ids2: np.ndarray | None = None) -> tuple[np.ndarray, str | None]:
+                ids2: np.ndarray | None = None, *,
+                names: tuple[str, str] = ("boundary1", "boundary2")) -> tuple[np.ndarray, str | None]:
     """Partner (index into X2) of every point of X1 at equal tangential position s = x.t.
 
     Returns (partner (p1,), problem) where ``problem`` is None or the text of
     the first violation: an X1 point without a partner within ``tol``, two X1
     points sharing a partner, or an X2 point inside X1's span left unmatched.
-    ``ids1``/``ids2`` (mesh node ids of the points) are what the text lists."""
+    ``ids1``/``ids2`` (mesh node ids of the points) are what the text lists,
+    ``names`` what it calls the two sets of points."""
+    b1, b2 = names
     ids1 = np.arange(len(X1)) if ids1 is None else ids1
     ids2 = np.arange(len(X2)) if ids2 is None else ids2
     s1, s2 = X1 @ t, X2 @ t
@@ -212,16 +258,16 @@ def match_nodes(X1: np.ndarray, X2: np.ndarray, t: np.ndarray, tol: float,
     partner = order[pick]
     bad = np.abs(s2[partner] - s1) > tol
     if np.any(bad):
-        return partner, ("boundary1 nodes without a partner on boundary2 "
+        return partner, (f"{b1} nodes without a partner on {b2} "
                          f"(within {tol:.3g} mm along the tangent): {_list(np.flatnonzero(bad), X1, ids1)}")
     u, cnt = np.unique(partner, return_counts=True)
     if np.any(cnt > 1):
         dup = np.flatnonzero(np.isin(partner, u[cnt > 1]))
-        return partner, f"boundary1 nodes sharing one partner on boundary2: {_list(dup, X1, ids1)}"
+        return partner, f"{b1} nodes sharing one partner on {b2}: {_list(dup, X1, ids1)}"
     inside = (s2 >= s1.min() - tol) & (s2 <= s1.max() + tol)
     inside[partner] = False
     if np.any(inside):
-        return partner, ("boundary2 nodes inside boundary1's span without a partner "
+        return partner, (f"{b2} nodes inside {b1}'s span without a partner "
                          f"(unequal node counts): {_list(np.flatnonzero(inside), X2, ids2)}")
     return partner, None
 
@@ -275,18 +321,22 @@ def build_problem(scene: Scene, *,
     problem = _core.Problem(bodies) if lim is None else _core.Problem(bodies, lim)
     pairs = []
     for i, ps in enumerate(scene.contact.pairs):
-        pair = _pair_set(scene, bodies, ps, f"contact.pairs[{i}]")
+        path = f"contact.pairs[{i}]"
+        pair = _pair_set(scene, bodies, ps, path)
         kw: dict = {}
-        if pair.rigid is not None:
-            kw["rigid_temperature"] = lp.rigid_temperature[pair.rigid]
-            if lp.rigid_motion[pair.rigid] is not None:
-                kw["rigid_motion"] = lp.rigid_motion[pair.rigid]
         if ps.thermal.law != "perfect":
             kw["thermal"] = ps.thermal.core()
         if lp.gap_change[i] is not None:
             kw["gap_change"] = lp.gap_change[i]
-        problem.add_pairs(pair.body1, pair.nodes1, pair.body2, pair.nodes2,
-                          pair.normals, pair.gaps, **kw)
+        if isinstance(pair, _MortarPlan):
+            pair = _add_mortar(problem, pair, kw, scene, bodies, path)
+        else:
+            if pair.rigid is not None:
+                kw["rigid_temperature"] = lp.rigid_temperature[pair.rigid]
+                if lp.rigid_motion[pair.rigid] is not None:
+                    kw["rigid_motion"] = lp.rigid_motion[pair.rigid]
+            problem.add_pairs(pair.body1, pair.nodes1, pair.body2, pair.nodes2,
+                              pair.normals, pair.gaps, **kw)
         pairs.append(pair)
     return BuiltProblem(scene, problem, bodies, pairs, lp)
 
@@ -296,7 +346,9 @@ Built = BuiltProblem
 build = build_problem
 
 
-def _pair_set(scene: Scene, bodies: list, ps: PairSpec, path: str) -> PairSet:
+def _pair_set(scene: Scene, bodies: list, ps: PairSpec, path: str) -> PairSet | _MortarPlan:
+    if ps.rigid is None:
+        return _body_pairs(scene, bodies, ps, path)
     i1 = scene.body_index(ps.body1)
     m1 = bodies[i1].mesh
     nodes1 = np.asarray(m1.boundary_nodes(ps.boundary1), dtype=np.int64)
@@ -308,44 +360,169 @@ def _pair_set(scene: Scene, bodies: list, ps: PairSpec, path: str) -> PairSet:
         raise SceneError(scene.source, f"{path}.boundary1", str(e)) from None
     given = None if ps.normal is None else np.asarray(ps.normal, dtype=float)
 
-    if ps.rigid is None:
-        i2 = scene.body_index(ps.body2)
-        m2 = bodies[i2].mesh
-        cand = np.asarray(m2.boundary_nodes(ps.boundary2), dtype=np.int64)
-        X2all = m2.coords[cand]
-        if given is None and not straight:
-            raise SceneError(scene.source, f"{path}.boundary1",
-                             f"boundary '{ps.boundary1}' of body '{ps.body1}' is not straight: "
-                             "give the pair normal explicitly (normal = [nx, ny])")
-        n = n1 if given is None else given
-        t = np.array([-n[1], n[0]])
-        tol = ps.tolerance if ps.tolerance is not None else 1e-6 * max(_size(m1.coords),
-                                                                        _size(m2.coords))
-        partner, problem = match_nodes(X1, X2all, t, tol, nodes1, cand)
-        if problem is not None:
-            raise SceneError(scene.source, path, problem + " (node ids 0-based)")
-        nodes2 = cand[partner]
-        gaps = (m2.coords[nodes2] - X1) @ n
-        normals = np.broadcast_to(n, (p, 2)).copy()
-        label = f"{ps.body1}.{ps.boundary1} - {ps.body2}.{ps.boundary2}"
-        body2, rigid = i2, None
+    rb = scene.rigid[ps.rigid]
+    if isinstance(rb, RigidPlane):
+        m = np.asarray(rb.normal)
+        gaps = (X1 - np.asarray(rb.point)) @ m
+        normals = np.broadcast_to(0.0 - m, (p, 2)).copy()  # 0.0 - m: no -0.0
     else:
-        rb = scene.rigid[ps.rigid]
-        if isinstance(rb, RigidPlane):
-            m = np.asarray(rb.normal)
-            gaps = (X1 - np.asarray(rb.point)) @ m
-            normals = np.broadcast_to(0.0 - m, (p, 2)).copy()  # 0.0 - m: no -0.0
-        else:
-            normals, gaps = _cylinder(rb, X1, n1, straight, given, scene.source, path)
-        nodes2, body2, rigid = None, None, ps.rigid
-        label = f"{ps.body1}.{ps.boundary1} - {ps.rigid}"
-
-    if ps.gap is not None:
-        gaps = np.full(p, ps.gap)
-    elif ps.gap_table is not None:
-        gaps = _gap_table(m1, ps.boundary1, nodes1, ps.gap_table, scene.source, f"{path}.gap")
-    return PairSet(label, i1, body2, rigid, nodes1, nodes2, normals,
+        normals, gaps = _cylinder(rb, X1, n1, straight, given, scene.source, path)
+    label = f"{ps.body1}.{ps.boundary1} - {ps.rigid}"
+    gaps = _given_gaps(scene, ps, m1, nodes1, gaps, path)
+    return PairSet(label, i1, None, ps.rigid, nodes1, None, normals,
                    np.ascontiguousarray(gaps, dtype=float))
+
+
+def _given_gaps(scene: Scene, ps: PairSpec, m1: "_core.Mesh", nodes1: np.ndarray, gaps: np.ndarray,
+                path: str) -> np.ndarray:
+    """The pair set's ``gap`` (one number) or gap table in place of the geometric gaps."""
+    if ps.gap is not None:
+        return np.full(len(nodes1), ps.gap)
+    if ps.gap_table is not None:
+        return _gap_table(m1, ps.boundary1, nodes1, ps.gap_table, scene.source, f"{path}.gap")
+    return gaps
+
+
+def _body_pairs(scene: Scene, bodies: list, ps: PairSpec, path: str) -> PairSet | _MortarPlan:
+    """A body-body pair set: node-to-node pairs when the discretization allows them
+    and the nodes match (body 1's nodes first, then body 2's unless ``slave``
+    says which), else the plan of a mortar set."""
+    i1, i2 = scene.body_index(ps.body1), scene.body_index(ps.body2)
+    m1, m2 = bodies[i1].mesh, bodies[i2].mesh
+    given = None if ps.normal is None else np.asarray(ps.normal, dtype=float)
+    if ps.discretization != "mortar":
+        sides = [ps.slave] if ps.slave is not None else ([1] if ps.gap_table is not None else [1, 2])
+        problems = []
+        for side in sides:
+            res = _node_pairs(scene, bodies, ps, path, side, given)
+            if isinstance(res, PairSet):
+                return res
+            problems.append(res)
+        if ps.discretization == "node":
+            key, text = problems[0]
+            if len(problems) > 1 and problems[1][0] == path:
+                text += f"; nor do body2's nodes match (slave = 2): {problems[1][1]}"
+            raise SceneError(scene.source, key, text + ' (node ids 0-based); discretization = "mortar" '
+                                                       "pairs non-matching meshes")
+        if ps.gap is not None or ps.gap_table is not None:
+            key, text = problems[0]
+            raise SceneError(scene.source, f"{path}.gap",
+                             f"the nodes do not match ({text}; node ids 0-based), so the pairs are "
+                             "mortar pairs, which take their weighted gaps from the geometry: give an "
+                             "interference (interference = delta) instead of a gap, or make the nodes match")
+    slave = ps.slave or _finer_side(m1, ps.boundary1, m2, ps.boundary2, scene.source, path)
+    sides = {1: (i1, ps.body1, ps.boundary1), 2: (i2, ps.body2, ps.boundary2)}
+    (si, sname, sb), (mi, mname, mb) = sides[slave], sides[3 - slave]
+    normal = None
+    if given is not None:
+        n = given if slave == 1 else 0.0 - given
+        normal = (float(n[0]), float(n[1]))
+    return _MortarPlan(f"{sname}.{sb} - {mname}.{mb}", slave, si, sb, mi, mb, normal,
+                       ps.search_distance)
+
+
+def _node_pairs(scene: Scene, bodies: list, ps: PairSpec, path: str, side: int,
+                given: np.ndarray | None) -> PairSet | tuple[str, str]:
+    """Node-to-node pairs of side ``side``'s boundary nodes (1: body1's, today's
+    pairs) against the other side's, or (key, problem) when they do not match."""
+    sides = {1: (ps.body1, ps.boundary1, "boundary1"), 2: (ps.body2, ps.boundary2, "boundary2")}
+    (na, ba, ka), (nb, bb, kb) = sides[side], sides[3 - side]
+    ia, ib = scene.body_index(na), scene.body_index(nb)
+    ma, mb = bodies[ia].mesh, bodies[ib].mesh
+    nodes1 = np.asarray(ma.boundary_nodes(ba), dtype=np.int64)
+    X1 = ma.coords[nodes1]
+    p = len(nodes1)
+    try:
+        n1, straight = boundary_normal(ma, ba)
+    except ValueError as e:
+        raise SceneError(scene.source, f"{path}.{ka}", str(e)) from None
+    cand = np.asarray(mb.boundary_nodes(bb), dtype=np.int64)
+    X2all = mb.coords[cand]
+    if given is None and not straight:
+        return (f"{path}.{ka}", f"boundary '{ba}' of body '{na}' is not straight: "
+                                "give the pair normal explicitly (normal = [nx, ny])")
+    n = n1 if given is None else (given if side == 1 else 0.0 - given)
+    t = np.array([-n[1], n[0]])
+    tol = ps.tolerance if ps.tolerance is not None else 1e-6 * max(_size(ma.coords), _size(mb.coords))
+    partner, problem = match_nodes(X1, X2all, t, tol, nodes1, cand, names=(ka, kb))
+    if problem is not None:
+        return (path, problem)
+    nodes2 = cand[partner]
+    gaps = (mb.coords[nodes2] - X1) @ n
+    normals = np.broadcast_to(n, (p, 2)).copy()
+    label = f"{na}.{ba} - {nb}.{bb}"
+    if side == 1:
+        gaps = _given_gaps(scene, ps, ma, nodes1, gaps, path)
+    elif ps.gap is not None:
+        gaps = np.full(p, ps.gap)
+    return PairSet(label, ia, ib, None, nodes1, nodes2, normals,
+                   np.ascontiguousarray(gaps, dtype=float), "node", side)
+
+
+def _finer_side(m1: "_core.Mesh", b1: str, m2: "_core.Mesh", b2: str, source: str, path: str) -> int:
+    """The default mortar slave: the side with more boundary nodes where the two
+    boundaries overlap along the contact tangent (the finer side); 1 on a tie."""
+    try:
+        n, _ = boundary_normal(m1, b1)
+    except ValueError as e:
+        raise SceneError(source, f"{path}.boundary1", str(e)) from None
+    t = np.array([-n[1], n[0]])
+    s1 = m1.coords[m1.boundary_nodes(b1)] @ t
+    s2 = m2.coords[m2.boundary_nodes(b2)] @ t
+    tol = 1e-9 * max(_size(m1.coords), _size(m2.coords))
+    c1 = int(np.count_nonzero((s1 >= s2.min() - tol) & (s1 <= s2.max() + tol)))
+    c2 = int(np.count_nonzero((s2 >= s1.min() - tol) & (s2 <= s1.max() + tol)))
+    return 2 if c2 > c1 else 1
+
+
+_MORTAR_NODE = re.compile(r"slave node (\d+)")
+
+
+def _add_mortar(problem: "_core.Problem", plan: _MortarPlan, kw: dict, scene: Scene, bodies: list,
+                path: str) -> PairSet:
+    """``Problem.add_mortar`` for ``plan``; its errors become SceneErrors at the pair
+    set's key, naming the slave and master (body.boundary) and the slave node."""
+    sm = bodies[plan.slave_body].mesh
+    try:
+        rep = dict(problem.add_mortar(plan.slave_body, plan.slave_boundary, plan.master_body,
+                                      plan.master_boundary, normal=plan.normal,
+                                      search_distance=plan.search_distance, **kw))
+    except _core.ContactError as e:
+        msg = str(e)
+        if not msg.startswith("mortar "):
+            raise
+        prefix = f"mortar slave '{plan.slave_boundary}' against master '{plan.master_boundary}': "
+        reason = msg[len(prefix):] if msg.startswith(prefix) else msg
+
+        def where(m: re.Match) -> str:
+            k = int(m.group(1))
+            x, y = sm.coords[k] if k < sm.n_nodes else (float("nan"), float("nan"))
+            return f"slave node {k} ({x:.6g}, {y:.6g})"
+
+        reason = _MORTAR_NODE.sub(where, reason, count=1)
+        if "no slave node has a master" in reason:
+            reason += _overlap_hint(sm, plan.slave_boundary, bodies[plan.master_body].mesh,
+                                    plan.master_boundary)
+        sname, mname = plan.label.split(" - ")
+        raise SceneError(scene.source, path, f"mortar pairs of slave {sname} (slave = {plan.slave}) "
+                                             f"against master {mname}: {reason} (node ids 0-based)") from None
+    nodes = np.asarray(rep.get("slave_nodes", ()), dtype=np.int64)
+    if len(nodes) != rep["pairs"]:
+        raise RuntimeError("the core's add_mortar does not report its slave nodes: rebuild the extension")
+    normals = np.asarray(rep["normals"], dtype=float).reshape(len(nodes), 2)
+    gaps = np.asarray(rep["gaps"], dtype=float).reshape(len(nodes))
+    return PairSet(plan.label, plan.slave_body, plan.master_body, None, nodes, None, normals, gaps,
+                   "mortar", plan.slave, rep)
+
+
+def _overlap_hint(ms: "_core.Mesh", bs: str, mm: "_core.Mesh", bm: str) -> str:
+    """Where the two boundaries lie, for the error of a mortar set without overlap."""
+    def box(m, b):
+        X = m.coords[m.boundary_nodes(b)]
+        lo, hi = X.min(axis=0), X.max(axis=0)
+        return f"x in [{lo[0]:.6g}, {hi[0]:.6g}], y in [{lo[1]:.6g}, {hi[1]:.6g}]"
+    return (f": the boundaries do not overlap along the slave's normals (slave '{bs}': {box(ms, bs)}; "
+            f"master '{bm}': {box(mm, bm)})")
 
 
 def _gap_table(mesh: "_core.Mesh", boundary: str, nodes: np.ndarray, table: GapTable,

@@ -242,8 +242,8 @@ def _check(args) -> int:
     t = prep.setup_timings
     stages = ", ".join(f"{k} {1e3 * v:.3g} ms" for k, v in t.items())
     sets = prep.layout.sets if prep.layout is not None else ()
-    where = "; ".join(f"{s.label}: {len(s.pairs)} pairs along {s.body_name}.{s.boundary}"
-                      for s in sets if s.boundary)
+    where = "; ".join(f"{s.label}: {len(s.pairs)} {'mortar ' if s.discretization == 'mortar' else ''}"
+                      f"pairs along {s.body_name}.{s.boundary}" for s in sets if s.boundary)
     print(textwrap.fill(f"Set up in {1e3 * sum(t.values()):.3g} ms ({stages}); "
                         + (f"contact lines {where}; " if where else "")
                         + "ready to solve.", width=88))

@@ -1,8 +1,9 @@
 """Where the contact pairs lie: each pair's body, node and arc length s along its
 contact boundary, and the line cells that join the pairs (numpy only).
 
-A *contact set* is one ``add_pairs`` call: the pairs of body 1's nodes on one
-boundary. Its pairs are found on the boundary of body 1 whose nodes contain
+A *contact set* is one ``add_pairs`` or ``add_mortar`` call: the pairs of body
+1's nodes on one boundary (for a mortar set, body 1 is the slave and a pair is
+a slave node). Its pairs are found on the boundary of body 1 whose nodes contain
 them (the smallest such boundary), and
 
 * ``s`` (mm) is the arc length of a pair's node along that boundary, measured
@@ -31,7 +32,8 @@ __all__ = ["ContactSet", "ContactLayout", "contact_layout", "arc_lengths"]
 class ContactSet:
     """One set of pairs: ``pairs`` (indices into the solve's pairs) of body
     ``body`` (index, name) on ``boundary`` (None when no boundary holds them all);
-    ``cells`` (e, 2|3) pair indices of the boundary edges along it."""
+    ``cells`` (e, 2|3) pair indices of the boundary edges along it;
+    ``discretization`` 'node' (node-to-node or node-to-rigid) or 'mortar'."""
 
     label: str
     body: int
@@ -39,6 +41,7 @@ class ContactSet:
     boundary: str | None
     pairs: np.ndarray
     cells: np.ndarray
+    discretization: str = "node"
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,14 +72,15 @@ class ContactLayout:
             arrays[f"set{i}.pairs"] = cs.pairs
             arrays[f"set{i}.cells"] = cs.cells
             meta.append({"label": cs.label, "body": cs.body, "body_name": cs.body_name,
-                         "boundary": cs.boundary})
+                         "boundary": cs.boundary, "discretization": cs.discretization})
         return {"sets": meta}, arrays
 
     @classmethod
     def from_json(cls, meta: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> "ContactLayout":
         sets = tuple(ContactSet(m["label"], int(m["body"]), m["body_name"], m["boundary"],
                                 np.asarray(arrays[f"set{i}.pairs"], np.int64),
-                                np.asarray(arrays[f"set{i}.cells"], np.int64))
+                                np.asarray(arrays[f"set{i}.cells"], np.int64),
+                                m.get("discretization", "node"))
                      for i, m in enumerate(meta["sets"]))
         return cls(sets, np.asarray(arrays["body"], np.int64), np.asarray(arrays["node"], np.int64),
                    np.asarray(arrays["s"], float))
@@ -139,13 +143,16 @@ def _edges_of(mesh: Any, boundary: str) -> np.ndarray:
 
 
 def contact_layout(meshes: Sequence[Any], body_names: Sequence[str],
-                   sets: Sequence[tuple[int, Sequence[int], str]]) -> ContactLayout:
-    """The layout of pair sets ``(body index, body-1 nodes, label)`` given in the
-    order the pairs were added; ``meshes[i]`` is body i's mesh (``coords``,
-    ``kind``, ``boundary_nodes`` and optionally ``boundary_edges`` mappings)."""
+                   sets: Sequence[tuple]) -> ContactLayout:
+    """The layout of pair sets ``(body index, body-1 nodes, label)`` or
+    ``(body index, body-1 nodes, label, discretization)`` given in the order the
+    pairs were added; ``meshes[i]`` is body i's mesh (``coords``, ``kind``,
+    ``boundary_nodes`` and optionally ``boundary_edges`` mappings)."""
     body, node, s_all, out = [], [], [], []
     start = 0
-    for b, nodes, label in sets:
+    for entry in sets:
+        b, nodes, label = entry[:3]
+        disc = str(entry[3]) if len(entry) > 3 else "node"
         nodes = np.asarray(nodes, dtype=np.int64).ravel()
         m = meshes[b]
         X = np.asarray(m.coords, dtype=float)
@@ -168,7 +175,7 @@ def contact_layout(meshes: Sequence[Any], body_names: Sequence[str],
             d = np.hypot(*np.diff(X[nodes], axis=0).T) if len(nodes) > 1 else np.zeros(0)
             s = np.concatenate([[0.0], np.cumsum(d)])[:len(nodes)]
             cells = np.zeros((0, 2), dtype=np.int64)
-        out.append(ContactSet(str(label), int(b), str(body_names[b]), bname, idx, cells))
+        out.append(ContactSet(str(label), int(b), str(body_names[b]), bname, idx, cells, disc))
         body.append(np.full(len(nodes), b, dtype=np.int64))
         node.append(nodes)
         s_all.append(s)

@@ -75,7 +75,7 @@ def layout_of(built: BuiltProblem, meshes: dict[str, MeshInfo]) -> ContactLayout
     if sum(len(ps.nodes1) for ps in built.pairs) != built.problem.n_pairs:
         return None
     return contact_layout([meshes[b.name] for b in built.bodies], [b.name for b in built.bodies],
-                          [(ps.body1, ps.nodes1, ps.label) for ps in built.pairs])
+                          [(ps.body1, ps.nodes1, ps.label, ps.discretization) for ps in built.pairs])
 
 
 def run_scene(scene_or_path: Scene | str | Path,

@@ -15,7 +15,7 @@ __all__ = ["Problem"]
 
 
 class Problem(_core.Problem):
-    """Bodies plus node-to-node contact pairs; ``setup`` factorises and condenses
+    """Bodies plus contact pairs (node-to-node, node-to-rigid, mortar); ``setup`` factorises and condenses
     once, ``solve`` runs the load increments for one friction coefficient and
     returns :class:`Results` (meshes from the bodies, the pairs' arc lengths
     along their contact boundaries). ``solve_dict`` returns the core's dict.
@@ -26,7 +26,7 @@ class Problem(_core.Problem):
     def __init__(self, bodies: Sequence[_core.Body], memory_limit_mb: float = 2048.0) -> None:
         # the core's __new__ has taken the arguments; keep what Results needs
         self._bodies = list(bodies)
-        self._sets: list[tuple[int, np.ndarray, str]] = []
+        self._sets: list[tuple] = []
         self.name = "problem"
 
     def add_pairs(self, body1: int, nodes1: Any, body2: int | None, nodes2: Any, normals: Any,
@@ -40,6 +40,18 @@ class Problem(_core.Problem):
         other = "rigid" if body2 is None else b[body2].name
         self._sets.append((int(body1), np.asarray(nodes1).astype(np.int64).ravel(),
                            f"{b[body1].name} - {other}"))
+
+    def add_mortar(self, slave: int, slave_boundary: str, master: int, master_boundary: str,
+                   **kw: Any) -> dict[str, Any]:
+        """Pairs of a non-matching interface by dual mortar, one per covered slave
+        node: the arguments and the report of
+        :meth:`thermocontact._core.Problem.add_mortar`."""
+        rep = super().add_mortar(slave, slave_boundary, master, master_boundary, **kw)
+        b = self._bodies
+        self._sets.append((int(slave), np.asarray(rep["slave_nodes"], dtype=np.int64).ravel(),
+                           f"{b[slave].name}.{slave_boundary} - {b[master].name}.{master_boundary}",
+                           "mortar"))
+        return rep
 
     def solve_dict(self, mu: float, increments: int, options: dict[str, Any] | None = None,
                    **kw: Any) -> dict[str, Any]:
@@ -59,7 +71,7 @@ class Problem(_core.Problem):
     def layout(self, meshes: dict[str, MeshInfo] | None = None) -> ContactLayout | None:
         """Where the pairs lie (body, node, arc length s), or None when pairs were
         added other than through this object's ``add_pairs``."""
-        if sum(len(n) for _, n, _ in self._sets) != self.n_pairs:
+        if sum(len(e[1]) for e in self._sets) != self.n_pairs:
             return None
         meshes = meshes or {b.name: MeshInfo.from_core(b.mesh) for b in self._bodies}
         return contact_layout([meshes[b.name] for b in self._bodies],

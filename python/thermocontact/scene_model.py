@@ -22,6 +22,7 @@ __all__ = [
     "GapConductance", "ThermalLaw", "Friction", "ContactSpec",
     "StepSpec", "AmplitudeSpec", "LoadSpec", "SolverSpec", "OutputSpec", "METHODS", "mu_label",
     "RECTANGLE_BOUNDARIES", "FREE_MODES", "PRESETS", "THERMAL_LAWS", "GAP_COORDINATES",
+    "FORMULATIONS", "DISCRETIZATIONS",
     "MAX_INCREMENTS", "MAX_DIVISIONS", "MAX_BUDGET", "MAX_GAUSS", "MAX_GRADING_RATIO",
 ]
 
@@ -41,6 +42,12 @@ PRESETS = ("ramp", "constant")
 THERMAL_LAWS = ("perfect", "insulated", "conductance")
 #: what a gap table is over: x, y, arc length s along boundary1, or node ids
 GAP_COORDINATES = ("x", "y", "s", "node")
+#: body formulations (``bodies.<b>.formulation``): per unit thickness, a plate of
+#: ``thickness`` (mm), a solid of revolution about the y axis (x = r >= 0)
+FORMULATIONS = ("plane_strain", "plane_stress", "axisymmetric")
+#: how a body-body pair set is discretised (``contact.pairs[i].discretization``):
+#: 'node' (node-to-node), 'mortar' (dual mortar, non-matching meshes) or 'auto'
+DISCRETIZATIONS = ("auto", "node", "mortar")
 
 
 class Timed:
@@ -177,6 +184,11 @@ class Convection(Timed):
 
 @dataclass(frozen=True)
 class BodySpec:
+    """A body: its material and mesh, supports and loads, and its formulation:
+    'plane_strain' (per unit thickness, the default), 'plane_stress' (a plate of
+    ``thickness`` mm) or 'axisymmetric' (x = r >= 0, y = z); ``t_ref`` (degC) is
+    the stress-free temperature."""
+
     name: str
     material: str
     mesh: RectangleMesh | FileMesh
@@ -187,6 +199,9 @@ class BodySpec:
     traction: tuple[Traction, ...] = ()
     heat_flux: tuple[HeatFlux, ...] = ()
     convection: tuple[Convection, ...] = ()
+    formulation: str = "plane_strain"
+    thickness: float | None = None
+    t_ref: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -338,13 +353,19 @@ class ThermalLaw:
 
 @dataclass(frozen=True)
 class PairSpec:
-    """A set of node-to-node pairs: body1.boundary1 against a rigid body or body2.boundary2.
+    """A set of pairs: body1.boundary1 against a rigid body or body2.boundary2.
 
     gap (mm) overrides the geometric gap of every pair (negative: an interference
     resolved in the first increment), gap_table gives it as data along the
     boundary; interference takes an overlap off every gap over the history;
     normal is body 1's outward normal; tolerance (mm) is the node-matching
     tolerance along the contact tangent; thermal the thermal contact law.
+
+    Body-body sets only: discretization is 'node' (node-to-node), 'mortar'
+    (dual mortar: one pair per slave node, for non-matching meshes) or 'auto'
+    (node-to-node when the nodes match, mortar otherwise); slave (1 or 2, None:
+    chosen) is the side whose nodes make the pairs; search_distance (mm) the
+    mortar projection's limit (None: the core's default).
     """
 
     body1: str
@@ -358,6 +379,9 @@ class PairSpec:
     gap_table: GapTable | None = None
     interference: Interference | None = None
     thermal: ThermalLaw = ThermalLaw()
+    discretization: str = "auto"
+    slave: int | None = None
+    search_distance: float | None = None
 
 
 @dataclass(frozen=True)

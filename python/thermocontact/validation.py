@@ -16,12 +16,14 @@ import tomllib
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+import numpy as np
+
 from . import _core
 from .errors import SceneError
 from .keypaths import join_key
 from .meshfile import MeshFileError, read_mesh
 from .scene_model import (
-    FREE_MODES, GAP_COORDINATES, MAX_BUDGET, MAX_DIVISIONS, MAX_GAUSS, MAX_GRADING_RATIO,
+    DISCRETIZATIONS, FORMULATIONS, FREE_MODES, GAP_COORDINATES, MAX_BUDGET, MAX_DIVISIONS, MAX_GAUSS, MAX_GRADING_RATIO,
     MAX_INCREMENTS, METHODS, PRESETS, THERMAL_LAWS,
     AmplitudeSpec, BodySpec, ContactSpec, Convection, Displacement, FileMesh, Friction,
     GapConductance, GapTable, HeatFlux, Interference, LoadSpec, MaterialSpec, Motion, OutputSpec,
@@ -407,7 +409,10 @@ def _nu(v: TableValidator, x: Any, path: str) -> float:
 
 _MESH_RECT = ("type", "x", "y", "nx", "ny", "grading_x", "grading_y", "element")
 _BODY = ("material", "mesh", "free_modes", "gauss",
-         "displacement", "temperature", "traction", "heat_flux", "convection")
+         "displacement", "temperature", "traction", "heat_flux", "convection",
+         "formulation", "thickness", "t_ref")
+#: |x| at or below this fraction of a mesh's size counts as the axis r = 0 (the core's AXIS_TOL)
+AXIS_TOL = 1e-10
 
 
 def _mesh(v: TableValidator, m: Any, path: str, base: Path) -> RectangleMesh | FileMesh:
@@ -465,6 +470,7 @@ def _body(v: TableValidator, name: str, b: Any, path: str, mats: dict, base: Pat
                 raise v.fail(f"{path}.free_modes[{i}]", f"duplicate mode '{s}'")
             modes.append(s)
     gauss = v.int_(b["gauss"], f"{path}.gauss", ge=1, le=MAX_GAUSS) if "gauss" in b else None
+    formulation, thickness, t_ref = _formulation(v, name, b, path, mesh, modes)
 
     def bcs(key: str, allowed: tuple[str, ...], required: tuple[str, ...], make):
         out = []
@@ -505,6 +511,7 @@ def _body(v: TableValidator, name: str, b: Any, path: str, mats: dict, base: Pat
     _no_repeats(v, path, "temperature", temperature, ("value",))
     return BodySpec(
         name, mat, mesh, tuple(modes), gauss,
+        formulation=formulation, thickness=thickness, t_ref=t_ref,
         displacement=displacement,
         temperature=temperature,
         traction=bcs("traction", ("tx", "ty", "pressure", "start") + _TIMING, (), trac),
@@ -515,6 +522,41 @@ def _body(v: TableValidator, name: str, b: Any, path: str, mats: dict, base: Pat
                            bnd, v.num(e["h"], f"{p}.h", gt=0.0), v.num(e["t_inf"], f"{p}.t_inf"),
                            start=v.opt_num(e, "start", p, 0.0), **timing(e, p))),
     )
+
+
+def _formulation(v: TableValidator, name: str, b: dict, path: str, mesh: RectangleMesh | FileMesh,
+                 modes: Sequence[str]) -> tuple[str, float | None, float]:
+    """A body's ``formulation``, ``thickness`` (plane stress only, required there)
+    and ``t_ref``; an axisymmetric body's mesh must lie in x = r >= 0 and may
+    leave only its axial translation ``ty`` free."""
+    form = (v.str_(b["formulation"], f"{path}.formulation", FORMULATIONS)
+            if "formulation" in b else "plane_strain")
+    thickness = None
+    if form == "plane_stress":
+        if "thickness" not in b:
+            raise v.fail(f"{path}.thickness", "missing required key: a plane_stress body needs its "
+                                              "thickness (mm, > 0)")
+        thickness = v.num(b["thickness"], f"{path}.thickness", gt=0.0)
+    elif "thickness" in b:
+        raise v.fail(f"{path}.thickness", f"only for formulation = \"plane_stress\" (body '{name}' is "
+                                          f"{form}: {'per unit thickness' if form == 'plane_strain' else 'a solid of revolution'})")
+    t_ref = v.opt_num(b, "t_ref", path, 0.0)
+    if form == "axisymmetric":
+        if isinstance(mesh, FileMesh):
+            X = mesh.data.coords
+            size = float(np.hypot(*np.ptp(X, axis=0))) if len(X) else 0.0
+            k = int(np.argmin(X[:, 0]))
+            if X[k, 0] < -AXIS_TOL * size:
+                raise v.fail(f"{path}.mesh", f"body '{name}' is axisymmetric (x is the radius r >= 0), but "
+                                             f"node {k} lies at x = {X[k, 0]:.6g} (node ids 0-based)")
+        elif mesh.x[0] < 0.0:
+            raise v.fail(f"{path}.mesh.x", f"body '{name}' is axisymmetric (x is the radius r >= 0), but "
+                                           f"its mesh starts at x = {mesh.x[0]:g}")
+        for i, m in enumerate(modes):
+            if m != "ty":
+                raise v.fail(f"{path}.free_modes[{i}]", f"an axisymmetric body can move rigidly only along "
+                                                        f"its axis (ty), not '{m}'")
+    return form, thickness, t_ref
 
 
 def _no_repeats(v: TableValidator, path: str, key: str, entries: Sequence[Any],
@@ -693,7 +735,9 @@ def _interference(v: TableValidator, x: Any, p: str, names: _Names) -> Interfere
 
 
 _PAIR = ("body1", "boundary1", "rigid", "body2", "boundary2", "gap", "normal", "tolerance",
-         "interference", "thermal")
+         "interference", "thermal", "discretization", "slave", "search_distance")
+#: the keys of a body-body pair set only
+_BODY_BODY = ("discretization", "slave", "search_distance")
 
 
 def _contact(v: TableValidator, c: Any, bodies: dict[str, BodySpec], rigid: dict,
@@ -718,6 +762,12 @@ def _contact(v: TableValidator, c: Any, bodies: dict[str, BodySpec], rigid: dict
             if b2 == b1:
                 raise v.fail(f"{p}.body2", f"must differ from body1 ('{b1}')")
             bd2 = v.ref(e["boundary2"], f"{p}.boundary2", bodies[b2].mesh.boundary_names, "boundary")
+            f1, f2 = ((bodies[b].formulation, bodies[b].thickness) for b in (b1, b2))
+            if f1 != f2:
+                def said(b: str, f: tuple) -> str:
+                    return f"'{b}' is {f[0]}" + (f" (thickness {f[1]:g} mm)" if f[1] is not None else "")
+                raise v.fail(p, f"the bodies' formulations differ: {said(b1, f1)}, {said(b2, f2)}; "
+                                "bodies in contact need the same formulation (and thickness)")
         else:
             raise v.fail(p, "give rigid, or body2 and boundary2")
         normal = v.vec2(e["normal"], f"{p}.normal", unit=True) if "normal" in e else None
@@ -732,12 +782,51 @@ def _contact(v: TableValidator, c: Any, bodies: dict[str, BodySpec], rigid: dict
                                          f"conductance needs one (rigid.{rg}.temperature)")
         inter = (_interference(v, e["interference"], f"{p}.interference", names)
                  if "interference" in e else None)
+        disc, slave, search = _discretization(v, e, p, rg, gap, gap_table)
         pairs.append(PairSpec(b1, bd1, rg, b2, bd2, gap, normal,
-                              v.opt_num(e, "tolerance", p, gt=0.0), gap_table, inter, thermal))
+                              v.opt_num(e, "tolerance", p, gt=0.0), gap_table, inter, thermal,
+                              disc, slave, search))
 
     fr = v.table(c.get("friction", {}), "contact.friction", ("mu",))
     friction = _friction(v, fr["mu"], mu_literals) if "mu" in fr else Friction()
     return ContactSpec(tuple(pairs), friction)
+
+
+def _discretization(v: TableValidator, e: dict, p: str, rigid: str | None, gap: float | None,
+                    gap_table: GapTable | None) -> tuple[str, int | None, float | None]:
+    """A pair set's ``discretization``, ``slave`` and ``search_distance``: body-body
+    sets only (a rigid body's pairs are node-to-rigid)."""
+    if rigid is not None:
+        for k in _BODY_BODY:
+            if k in e:
+                raise v.fail(f"{p}.{k}", f"not allowed against a rigid body ('{rigid}'): its pairs are "
+                                         "node-to-rigid; discretization, slave and search_distance are "
+                                         "for pairs between two bodies")
+        return "node", None, None
+    disc = (v.str_(e["discretization"], f"{p}.discretization", DISCRETIZATIONS)
+            if "discretization" in e else "auto")
+    slave = None
+    if "slave" in e:
+        x = e["slave"]
+        if isinstance(x, bool) or not isinstance(x, int) or x not in (1, 2):
+            got = f"{x!r}" if isinstance(x, int) and not isinstance(x, bool) else describe(x)
+            raise v.fail(f"{p}.slave", f"expected 1 (body1's nodes make the pairs) or 2 (body2's), got {got}")
+        slave = int(x)
+    search = v.opt_num(e, "search_distance", p, gt=0.0)
+    if disc == "node" and search is not None:
+        raise v.fail(f"{p}.search_distance", 'applies to discretization = "mortar" (or "auto" when it '
+                                             'finds non-matching nodes), not to node-to-node pairs')
+    if disc == "mortar":
+        if "tolerance" in e:
+            raise v.fail(f"{p}.tolerance", 'is the node-matching tolerance: not used with '
+                                           'discretization = "mortar"')
+        if gap is not None or gap_table is not None:
+            raise v.fail(f"{p}.gap", 'not with discretization = "mortar": its gaps are the weighted '
+                                     'geometric gaps; an overlap is an interference (interference = delta)')
+    if gap_table is not None and slave == 2:
+        raise v.fail(f"{p}.slave", "a gap table is given along boundary1, so its pairs must be body 1's "
+                                   "nodes (slave = 1)")
+    return disc, slave, search
 
 
 def _friction(v: TableValidator, x: Any, literals: list[str] | None) -> Friction:

@@ -243,7 +243,8 @@ impl Problem {
     /// ``normal``: a constant normal (default: the slave boundary's nodal
     /// normals); ``search_distance``: the largest normal distance to the master
     /// (mm). Returns a report: ``pairs`` (added), ``uncovered`` and ``partial``
-    /// (slave nodes left out), ``max_distance`` (mm).
+    /// (slave nodes left out), ``max_distance`` and ``search_distance`` (mm),
+    /// and per added pair its ``slave_nodes``, ``normals`` and initial ``gaps``.
     #[pyo3(signature = (slave, slave_boundary, master, master_boundary, *, normal=None, search_distance=None, thermal=None, gap_change=None))]
     #[allow(clippy::too_many_arguments)]
     fn add_mortar<'py>(
@@ -280,6 +281,10 @@ impl Problem {
         d.set_item("partial", st.partial.clone())?;
         d.set_item("max_distance", st.max_distance)?;
         d.set_item("search_distance", st.search_distance)?;
+        // each added pair's slave node, normal and initial (weighted) gap, in the order added
+        d.set_item("slave_nodes", pairs.iter().map(|p| p.a.node).collect::<Vec<usize>>())?;
+        d.set_item("normals", pairs.iter().map(|p| p.normal.to_vec()).collect::<Vec<Vec<f64>>>())?;
+        d.set_item("gaps", pairs.iter().map(|p| p.gap0).collect::<Vec<f64>>())?;
         py.detach(|| {
             let mut s = self.lock();
             s.pairs.extend(pairs);
