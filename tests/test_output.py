@@ -160,7 +160,9 @@ def test_case_folder_contract(tmp_path):
 
     s = json.loads((folder / "summary.json").read_text())
     assert set(s) == OLD_SUMMARY | {"step", "time", "thermal_change", "resultant_tangential_force",
-                                    "total_heat_flow", "status_counts", "peak_pressure_lumped"}
+                                    "total_heat_flow", "status_counts", "peak_pressure_lumped",
+                                    "formulations", "force_unit", "contact_sets"}
+    assert s["formulations"] == {"slab": "plane_strain"} and s["force_unit"] == "N/mm"
     assert s["scene"] == "fab" and s["mu"] == 0.1 and s["increments"] == 3
     assert s["total_normal_force"] == pytest.approx(r.total_normal_force.tolist())
     assert s["stick_extent"] == 1.0 and s["first_contact_increment"] == 2

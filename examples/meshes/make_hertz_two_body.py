@@ -34,6 +34,8 @@ RATIO = 0.83       # the cylinder's fine size: H_FINE * RATIO (non-matching)
 H_COARSE = 8.0     # far from the contact
 
 HERE = Path(__file__).resolve().parent
+#: the gmsh that wrote the committed files (another version may place nodes differently)
+GMSH_VERSION = "4.15.2"
 
 
 def _refine(curve: int, h_fine: float) -> None:

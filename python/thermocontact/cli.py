@@ -226,7 +226,7 @@ def _case_line(r) -> str:
     if r.n_pairs:
         s.append("no contact" if k0 is None else f"first contact at increment {k0},")
         if k0 is not None:
-            s.append(f"total normal force {r.total_normal_force[-1]:.6g} N/mm, "
+            s.append(f"total normal force {r.total_normal_force[-1]:.6g} {r.force_unit}, "
                      f"peak pressure {r.peak_pressure:.6g} MPa at x = {r.peak_pressure_x:.6g} mm,")
             se = r.stick_extent()
             s.append("no stick zone at x = 0," if se is None else f"stick zone to x = {se:.6g} mm,")

@@ -56,7 +56,8 @@ class Prepared:
     def results(self, data: dict, label: str) -> Results:
         sc = self.scene
         return Results(data, sc.name, self.meshes, mu_label=label, setup_timings=self.setup_timings,
-                       profiles=sc.output.profiles, layout=self.layout)
+                       profiles=sc.output.profiles, layout=self.layout,
+                       formulations={b.name: b.formulation for b in sc.bodies})
 
 
 def prepare_scene(scene: Scene) -> Prepared:

@@ -198,10 +198,11 @@ def load_history(rs: Sequence[Results], path: Path) -> Path:
     """Total normal force, resultant tangential force and (thermal problems)
     total heat flow against the load time, one line per friction case."""
     thermal = any(int(r.extra.get("thermal_rows", 0) or 0) > 0 or np.any(r.Q != 0) for r in rs)
-    rows = [("total_normal_force", "\u03a3 P (N/mm)"),
-            ("resultant_tangential_force", "\u03a3 S_T (N/mm)")]
+    fu, qu = rs[0].force_unit, rs[0].heat_unit  # N/mm, W/mm per unit thickness; N, W totals
+    rows = [("total_normal_force", f"\u03a3 P ({fu})"),
+            ("resultant_tangential_force", f"\u03a3 S_T ({fu})")]
     if thermal:
-        rows.append(("total_heat_flow", "\u03a3 Q (W/mm)"))
+        rows.append(("total_heat_flow", f"\u03a3 Q ({qu})"))
     fig = new_figure(figsize=(6.4, 1.0 + 2.1 * len(rows)), layout="constrained")
     axes = fig.subplots(len(rows), 1, sharex=True, squeeze=False)[:, 0]
     for ax, (key, label) in zip(axes, rows):

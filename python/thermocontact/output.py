@@ -119,6 +119,12 @@ def summary(res: Results) -> dict:
                           for code, name in enumerate(STATUS)},
         "peak_pressure_lumped": finite_or_none(float(res.pressure_lumped[-1].max()))
         if res.n_pairs else None,
+        # the bodies' formulations, the unit of the forces, and how each contact set is paired
+        "formulations": res.formulations,
+        "force_unit": res.force_unit,
+        "contact_sets": [{"label": cs.label, "body": cs.body_name, "boundary": cs.boundary,
+                          "discretization": cs.discretization, "pairs": int(len(cs.pairs))}
+                         for cs in (res.layout.sets if res.layout is not None else ())],
     }
 
 
@@ -171,16 +177,21 @@ def write_fields(res: Results, folder: Path) -> list[Path]:
         body_id = np.full(len(m.elements), part, dtype=np.int64)
         for k in range(K):
             name = f"fields_{k + 1:0{width}d}_{safe_name(b.name)}.vtu"
-            write_vtu(folder / name, m.coords, cells, point_data={
+            pd = {
                 "displacement": np.hstack([b.u[k], zeros]),
                 "temperature": b.T[k],
                 "stress": b.stress[k],
                 "heat_flux": np.hstack([b.flux[k], zeros]),
                 "stress_tensor": tensor[k],
                 "von_mises": mises[k],
-            }, cell_data={"body_id": body_id}, field_data=_when(res, k),
-                components={"displacement": _XYZ, "heat_flux": _XYZ, "stress": _STRESS_COMPONENTS,
-                            "stress_tensor": TENSOR_COMPONENTS})
+                "stress_out_of_plane": b.stress_out_of_plane[k],
+            }
+            if b.formulation == "axisymmetric":
+                pd["hoop_stress"] = b.hoop_stress[k]
+            write_vtu(folder / name, m.coords, cells, point_data=pd,
+                      cell_data={"body_id": body_id}, field_data=_when(res, k),
+                      components={"displacement": _XYZ, "heat_flux": _XYZ, "stress": _STRESS_COMPONENTS,
+                                  "stress_tensor": TENSOR_COMPONENTS})
             entries.append((res.time[k], part, b.name, name))
             files.append(folder / name)
     if res.n_pairs:

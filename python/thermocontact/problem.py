@@ -66,7 +66,8 @@ class Problem(_core.Problem):
         data = self.solve_dict(mu, increments, options, **kw)
         setup = {k: v for k, v in self.setup().items() if isinstance(v, float)}
         meshes = {b.name: MeshInfo.from_core(b.mesh) for b in self._bodies}
-        return Results(data, self.name, meshes, setup_timings=setup, layout=self.layout(meshes))
+        return Results(data, self.name, meshes, setup_timings=setup, layout=self.layout(meshes),
+                       formulations={b.name: b.formulation for b in self._bodies})
 
     def layout(self, meshes: dict[str, MeshInfo] | None = None) -> ContactLayout | None:
         """Where the pairs lie (body, node, arc length s), or None when pairs were

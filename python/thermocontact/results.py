@@ -27,10 +27,18 @@ residual               (K,)        complementarity residual of the solution
 thermal_violations     (K,) int    pairs with Q < 0 (heat from body 2 into body 1: legitimate)
 thermal_change         (K,)        last relative change of the conductances (outer iteration)
 bodies                 list        {name, u (K,n,2) mm, T (K,n) degC,
-                                   stress (K,n,4) MPa [sxx, syy, sxy, szz],
+                                   stress (K,n,4) MPa [sxx, syy, sxy, s_out],
                                    flux (K,n,2) W/mm^2, reaction (K,2) N/mm}
+                                   (s_out: the out-of-plane stress, szz in plane
+                                   strain, 0 in plane stress, the hoop stress
+                                   s_tt when axisymmetric)
 timings                dict        seconds per stage
 =====================  ==========  ============================================
+
+Forces and heat flows are per unit thickness (N/mm, W/mm) in plane strain and
+totals (N, W) in plane stress (over the thickness) and axisymmetric bodies
+(over the circumference 2 pi r); :attr:`Results.force_unit` says which. The
+bodies' formulations come with the results (:attr:`Results.formulations`).
 
 t is the pair tangent: the normal n of body 1 turned by 90 degrees, oriented
 with t_x > 0 (t_y > 0 on a contact along y). Derived per pair
@@ -103,6 +111,18 @@ class BodyResult:
     stress: np.ndarray
     flux: np.ndarray
     reaction: np.ndarray
+    formulation: str = "plane_strain"
+
+    @property
+    def stress_out_of_plane(self) -> np.ndarray:
+        """(K,n) MPa, the stress normal to the model plane: szz in plane strain,
+        0 in plane stress, the hoop stress s_tt of an axisymmetric body."""
+        return self.stress[..., 3]
+
+    @property
+    def hoop_stress(self) -> np.ndarray | None:
+        """(K,n) MPa, s_tt of an axisymmetric body (None for the planar formulations)."""
+        return self.stress[..., 3] if self.formulation == "axisymmetric" else None
 
     @property
     def stress_tensor(self) -> np.ndarray:
@@ -113,7 +133,8 @@ class BodyResult:
 
     @property
     def von_mises(self) -> np.ndarray:
-        """(K,n) MPa, von Mises stress of the plane-strain state (with szz)."""
+        """(K,n) MPa, von Mises stress with the out-of-plane component (szz in plane
+        strain, 0 in plane stress, s_tt axisymmetric: a principal stress in all three)."""
         sx, sy, sxy, sz = (self.stress[..., i] for i in range(4))
         return np.sqrt(0.5 * ((sx - sy) ** 2 + (sy - sz) ** 2 + (sz - sx) ** 2) + 3.0 * sxy ** 2)
 
@@ -133,7 +154,8 @@ class Results:
     def __init__(self, data: Mapping[str, Any], scene: str, meshes: Mapping[str, MeshInfo], *,
                  mu_label: str | None = None, setup_timings: Mapping[str, float] | None = None,
                  profiles: Sequence[tuple[str, str]] = (),
-                 layout: ContactLayout | None = None) -> None:
+                 layout: ContactLayout | None = None,
+                 formulations: Mapping[str, str] | None = None) -> None:
         miss = [k for k in sorted(_REQUIRED) if k not in data]
         if miss:
             raise ValueError(f"solve result lacks keys: {', '.join(miss)}")
@@ -169,6 +191,7 @@ class Results:
         self.area = _arr(data, "area", float) if "area" in data else np.full(p, np.nan)
         _shape("area", self.area, (p,))
         self.bodies: list[BodyResult] = []
+        forms = dict(formulations or {})
         for i, b in enumerate(data["bodies"]):
             name = str(b["name"])
             f = {k: np.asarray(b[k], dtype=float) for k in (*BODY_KEYS, "reaction")}
@@ -176,7 +199,7 @@ class Results:
             for k, tail in BODY_KEYS.items():
                 _shape(f"bodies[{i}].{k}", f[k], (K, n, *tail))
             _shape(f"bodies[{i}].reaction", f["reaction"], (K, 2))
-            self.bodies.append(BodyResult(name, **f))
+            self.bodies.append(BodyResult(name, **f, formulation=str(forms.get(name, "plane_strain"))))
         self.timings = {str(k): float(v) for k, v in dict(data["timings"]).items()}
         self.setup_timings = {str(k): float(v) for k, v in dict(setup_timings or {}).items()}
         self.meshes = dict(meshes)
@@ -208,6 +231,26 @@ class Results:
     @property
     def n_pairs(self) -> int:
         return len(self.pair_x)
+
+    @property
+    def formulations(self) -> dict[str, str]:
+        """Each body's formulation by name: plane_strain, plane_stress or axisymmetric."""
+        return {b.name: b.formulation for b in self.bodies}
+
+    @property
+    def force_unit(self) -> str:
+        """'N/mm' (per unit thickness: plane strain) or 'N' (totals: plane stress,
+        axisymmetric) for the forces of the pairs' bodies; Q's unit is the same
+        with W for N."""
+        idx = set(self.layout.body.tolist()) if self.layout is not None and self.n_pairs else None
+        forms = {b.formulation for i, b in enumerate(self.bodies) if idx is None or i in idx}
+        units = {"N/mm" if f == "plane_strain" else "N" for f in forms} or {"N/mm"}
+        return units.pop() if len(units) == 1 else "N/mm or N"
+
+    @property
+    def heat_unit(self) -> str:
+        """Q's unit: 'W/mm' or 'W' (as :attr:`force_unit`)."""
+        return self.force_unit.replace("N", "W")
 
     def body(self, name: str) -> BodyResult:
         for b in self.bodies:
@@ -363,6 +406,7 @@ class Results:
                 "timings": self.timings, "setup_timings": self.setup_timings,
                 "bodies": [b.name for b in self.bodies], "meshes": meshes,
                 "profiles": [list(p) for p in self.profiles], "layout": layout,
+                "formulations": self.formulations,
                 "extra": extra_json, "extra_arrays": extra_arrays}
         npz, js = base.with_name(base.name + ".npz"), base.with_name(base.name + ".json")
         with open(npz, "wb") as f:
@@ -399,7 +443,8 @@ class Results:
                                                               if k.startswith("layout.")})
         return cls(data, meta["scene"], meshes, mu_label=meta["mu_label"],
                    setup_timings=meta["setup_timings"],
-                   profiles=[tuple(p) for p in meta["profiles"]], layout=layout)
+                   profiles=[tuple(p) for p in meta["profiles"]], layout=layout,
+                   formulations=meta.get("formulations"))
 
     def __repr__(self) -> str:
         return (f"Results(scene={self.scene!r}, mu={self.mu!r}, increments={self.increments}, "

@@ -162,7 +162,7 @@ def increment_lines(r: Results) -> list[str]:
              f"time {r.time[k]:.4g}): {int(r.pivots[k])} pivots, {int(r.restarts[k])} restarts, "
              f"{'warm' if r.warm[k] else 'cold'}, residual {r.residual[k]:.2g}; "
              f"{int((st == 0).sum())} open, {int((st == 1).sum())} stick, "
-             f"{int((st == 2).sum())} slip; sum P {r.total_normal_force[k]:.6g} N/mm")
+             f"{int((st == 2).sum())} slip; sum P {r.total_normal_force[k]:.6g} {r.force_unit}")
         if method != "lemke" and it is not None:
             s += f"; {int(np.asarray(it)[k])} iterations"
         tc = r.thermal_change[k]
