@@ -328,3 +328,19 @@ def test_toml_file_errors_carry_the_file_name(tmp_path):
         load_scene(f)
     assert str(e.value) == (f"{f}: bodies.b.formulation: 'axisymetric' is not one of: plane_strain, "
                             "plane_stress, axisymmetric")
+
+
+def test_calculix_export_of_the_new_keys(tmp_path):
+    from thermocontact.export_calculix import CalculixExportError, write_calculix
+
+    # a mortar set is a surface-to-surface pair in CalculiX as any body-body set
+    paths = write_calculix(EXAMPLES / "patch_nonmatching.toml", tmp_path / "patch")
+    deck = paths[0].read_text()
+    assert "*CONTACT PAIR" in deck.upper()
+    with pytest.raises(CalculixExportError) as e:
+        write_calculix(EXAMPLES / "shrink_fit.toml", tmp_path / "fit")
+    assert e.value.key == "bodies.hub.formulation" and "plane-strain elements" in str(e.value)
+    d = blocks(nx1=10, nx2=10, body={"upper": {"t_ref": 20.0}})
+    with pytest.raises(CalculixExportError) as e:
+        write_calculix(scene(d), tmp_path / "tref")
+    assert e.value.key == "bodies.upper.t_ref"

@@ -197,6 +197,15 @@ def _check_history(sc: Scene) -> None:
         return CalculixExportError(sc.source, key, f"{what}: the CalculiX export writes one static "
                                                    "step with RAMP and CONSTANT amplitudes only")
 
+    for b in sc.bodies:
+        if b.formulation != "plane_strain":
+            raise CalculixExportError(sc.source, f"bodies.{b.name}.formulation",
+                                      f"'{b.formulation}': the CalculiX export writes plane-strain "
+                                      "elements (CPE8/CPE4) only")
+        if b.t_ref != 0.0:
+            raise CalculixExportError(sc.source, f"bodies.{b.name}.t_ref",
+                                      f"t_ref = {b.t_ref:g}: the CalculiX export writes the initial "
+                                      "temperature 0 as the stress-free one")
     if len(sc.load.steps) > 1:
         raise fail("steps", f"{len(sc.load.steps)} steps")
     if sc.load.steps and sc.load.steps[0].time != 1.0:
@@ -354,9 +363,12 @@ class _Model:
     # ---------------------------------------------------------------- pairs
     def _pair(self, i: int, ps: PairSet, spec) -> dict:
         key = f"contact.pairs[{i}]"
-        b1 = self.bodies[ps.body1]
-        E = self.sc.materials[self.sc.bodies[ps.body1].material].E
-        k = self.sc.materials[self.sc.bodies[ps.body1].material].k
+        # the scene's body1 and body2 (a set's pairs may sit on body 2's nodes: slave = 2,
+        # or be mortar pairs; CalculiX pairs the two surfaces either way)
+        i1 = self.sc.body_index(spec.body1)
+        b1 = self.bodies[i1]
+        E = self.sc.materials[self.sc.bodies[i1].material].E
+        k = self.sc.materials[self.sc.bodies[i1].material].k
         X = b1.coords
         edges = np.asarray(b1.mesh.boundary_edges(spec.boundary1), np.int64)
         h = float(np.min(np.hypot(*(X[edges[:, -1]] - X[edges[:, 0]]).T)))
@@ -366,8 +378,9 @@ class _Model:
                 "gap": spec.gap, "label": ps.label}
         thermal = True
         if ps.rigid is None:
-            b2 = self.bodies[ps.body2]
-            m2 = self.sc.materials[self.sc.bodies[ps.body2].material]
+            i2 = self.sc.body_index(spec.body2)
+            b2 = self.bodies[i2]
+            m2 = self.sc.materials[self.sc.bodies[i2].material]
             E, k = max(E, m2.E), max(k, m2.k)
             master = self.surface(b2, spec.boundary2)
             self._claim(master, f"bodies.{b2.name}.mesh (boundary '{spec.boundary2}')")
