@@ -128,6 +128,7 @@ def test_shrink_fit_lame_pressure_and_loosening():
     assert [b.formulation for b in sc.bodies] == ["axisymmetric", "axisymmetric"]
     assert [b.t_ref for b in sc.bodies] == [20.0, 20.0]
     (r,) = run_scene(sc, progress=False, figures=False, fields=False)
+    assert checks.violations(r, build_problem(sc)) == []
     a, b, c, delta = 10.0, 20.0, 40.0, 0.02
     p_lame = E * delta * (c * c - b * b) * (b * b - a * a) / (2 * b ** 3 * (c * c - a * a))
     assert p_lame == pytest.approx(61.8, abs=0.01)

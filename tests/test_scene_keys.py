@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from thermocontact import SceneError, load_scene, run_scene
+from thermocontact import SceneError, checks, load_scene, run_scene
 from thermocontact import _core as c
 from thermocontact.build import build_problem
 from thermocontact.cli import main
@@ -85,6 +85,16 @@ def test_node_pairs_from_body2_when_body1_is_the_longer_side():
     d["contact"]["pairs"][0]["discretization"] = "node"
     (q,) = build_problem(scene(d)).pairs
     assert (q.discretization, q.slave) == ("node", 2)
+    # it solves as the mortar set on these matching meshes does, pair for pair
+    rn = run_scene(scene(d), progress=False)[0]
+    dm = copy.deepcopy(d)
+    dm["contact"]["pairs"][0].update(discretization="mortar", slave=2)
+    rm = run_scene(scene(dm), progress=False)[0]
+    assert rn.layout.sets[0].body_name == "lower" == rm.layout.sets[0].body_name
+    np.testing.assert_allclose(rn.P, rm.P, rtol=1e-9, atol=1e-9)
+    assert rn.total_normal_force[-1] == pytest.approx(100.0 * 20.0, rel=1e-9)  # all of the top's load
+    np.testing.assert_allclose(rn.s, rn.pair_x, atol=1e-12)
+    assert checks.violations(rn, build_problem(scene(d))) == []
     d["contact"]["pairs"][0]["slave"] = 1
     e = error(d, build=True)
     assert e.key == "contact.pairs[0]" and "boundary1 nodes without a partner" in str(e)
@@ -153,6 +163,7 @@ def test_formulation_keys_reach_the_core():
     assert [(x.formulation, x.thickness, x.t_ref) for x in b.bodies] == [
         ("plane_stress", 2.5, 20.0), ("plane_stress", 2.5, 0.0)]
     (r,) = run_scene(scene(d), progress=False)
+    assert checks.violations(r, build_problem(scene(d))) == []
     assert r.force_unit == "N"
     # plane stress: forces are totals over the thickness, the pressure stays 100 MPa
     assert r.total_normal_force[-1] == pytest.approx(100.0 * 10.0 * 2.5, rel=1e-9)

@@ -12,8 +12,8 @@
   with a temperature, under the default thermal law 'perfect') when the problem
   is thermal;
 * every body in equilibrium: support reactions + external loads + contact
-  forces = 0 in x and y, and the artificial supports of free rigid-body modes
-  unloaded.
+  forces = 0 in x and y (axisymmetric bodies: in y, the axial direction), and
+  the artificial supports of free rigid-body modes unloaded.
 
 Tolerances are relative to the data: forces to the largest of the contact
 forces, the reactions, the loads and each body's internal force scales E |u|
@@ -76,7 +76,9 @@ def external_force(scene: Scene, body: str, lam: float,
     """Resultant (x, y) in N/mm of the tractions and pressures on a rectangle body at
     load factor ``lam`` of a single step, or at the channel amplitudes ``amps`` (a
     row of the history's amplitudes, :mod:`thermocontact.history`); ``terms``: the
-    scene's ``plan(scene).terms`` if already at hand."""
+    scene's ``plan(scene).terms`` if already at hand. Plane stress: N, over the
+    thickness; axisymmetric: N over the circumference, the axial (y) component
+    only being a resultant."""
     spec = scene.body(body)
     m = spec.mesh
     if amps is None:
@@ -91,6 +93,14 @@ def external_force(scene: Scene, body: str, lam: float,
     for i, t in enumerate(spec.traction):
         key = f"bodies.{body}.traction[{i}]"
         L = (m.x[1] - m.x[0]) if t.boundary in ("top", "bottom") else (m.y[1] - m.y[0])
+        if spec.formulation == "plane_stress":
+            L *= spec.thickness                    # a total over the thickness
+        elif spec.formulation == "axisymmetric":
+            # over the circumference: a face z = const is a disc ring, a face r = const a
+            # cylinder (its radial resultant has no meaning: only the axial one is checked)
+            r = m.x[0] if t.boundary == "left" else m.x[1]
+            L = (np.pi * (m.x[1] ** 2 - m.x[0] ** 2) if t.boundary in ("top", "bottom")
+                 else 2.0 * np.pi * r * L)
         if t.pressure is not None:
             f -= at(f"{key}.pressure") * np.asarray(_SIDES[t.boundary]) * L
         else:
@@ -271,6 +281,8 @@ def _equilibrium(r: Results, k: int, inc: str, pairs: _Pairs, scene: Scene, ftol
         contact = fc[pairs.side1 == bi].sum(axis=0) - fc[pairs.side2 == bi].sum(axis=0)
         fext = external_force(scene, spec.name, 0.0, amps, pairs.terms)
         tot = b.reaction[k] + fext + contact
+        if spec.formulation == "axisymmetric":
+            tot = np.array([0.0, tot[1]])  # radial forces balance the hoop stresses, not each other
         if np.abs(tot).max() > ftol:
             bad.append(f"{inc}: body '{b.name}' out of equilibrium: reaction "
                        f"{b.reaction[k].tolist()} + loads {fext.tolist()} + contact "
