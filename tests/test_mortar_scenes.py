@@ -69,6 +69,13 @@ def test_patch_example_writes_its_outputs(tmp_path):
     # a pair is a slave node: s runs along the slave boundary (the lower block's top)
     np.testing.assert_allclose(r.s, r.pair_x, atol=1e-12)
     assert (case / "contact_1.vtu").is_file() and (case / "fields.pvd").is_file()
+    meshio = pytest.importorskip("meshio")
+    m = meshio.read(case / "contact_1.vtu")
+    assert len(m.points) == 23
+    (block,) = m.cells                                       # the slave's 11 quadratic edges
+    assert block.type == "line3" and len(block.data) == 11
+    np.testing.assert_allclose(m.point_data["pressure_lumped"], 100.0, rtol=1e-8)
+    np.testing.assert_allclose(m.point_data["s"], r.s)
 
 
 # --------------------------------------------------------------------------

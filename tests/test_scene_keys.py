@@ -355,3 +355,21 @@ def test_calculix_export_of_the_new_keys(tmp_path):
     with pytest.raises(CalculixExportError) as e:
         write_calculix(scene(d), tmp_path / "tref")
     assert e.value.key == "bodies.upper.t_ref"
+
+
+@pytest.mark.parametrize("slave", [1, 2])
+def test_mortar_with_a_conductance_law(slave):
+    """examples/two_slabs.toml (a constant contact conductance between a steel and an
+    aluminium slab) with the aluminium meshed 7 across instead of 10: one-dimensional
+    heat flow, so the mortar pairs carry the same total heat flow, 2.9895 W/mm for a
+    100 degC drop through three resistances in series, and the same jump."""
+    sc = load_scene(EXAMPLES / "two_slabs.toml")
+    (ref,) = run_scene(sc, progress=False)
+    nm = sc.with_values({"bodies.aluminium.mesh.nx": 7, "contact.pairs[0].slave": slave})
+    (r,) = run_scene(nm, progress=False)
+    assert r.layout.sets[0].discretization == "mortar" and ref.layout.sets[0].discretization == "node"
+    # Q is from the slave into the master: positive when the steel is the slave
+    sign = 1.0 if slave == 1 else -1.0
+    assert sign * r.total_heat_flow[-1] == pytest.approx(ref.total_heat_flow[-1], rel=1e-9)
+    assert ref.total_heat_flow[-1] == pytest.approx(2.9895, abs=1e-4)
+    np.testing.assert_allclose(sign * r.temperature_jump[-1], ref.temperature_jump[-1][0], rtol=1e-8)

@@ -102,7 +102,13 @@ def case_row(case: Path, root: Path) -> list[str]:
 def case_table(folder: str | Path) -> str:
     folder = Path(folder)
     cases = case_folders(folder)
-    return table(CASE_HEADER, [case_row(c, folder) for c in cases])
+    # forces are N/mm per unit thickness (plane strain), N as totals (plane stress,
+    # axisymmetric): summary.json's force_unit (absent in older runs: plane strain)
+    units = {json.loads((c / "summary.json").read_text()).get("force_unit", "N/mm") for c in cases}
+    fu = units.pop() if len(units) == 1 else "N/mm or N"
+    header = tuple(h.replace("(N/mm)", f"({fu})").replace("(W/mm)", f"({fu.replace('N', 'W')})")
+                   for h in CASE_HEADER)
+    return table(header, [case_row(c, folder) for c in cases])
 
 
 def sweep_table(folder: str | Path) -> str:
