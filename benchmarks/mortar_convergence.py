@@ -127,7 +127,7 @@ def main(argv=None) -> int:
         "",
         f"Cost side by side (ms, fastest of {a.repeat} runs): the pair operator (node: node matching and "
         "`add_pairs`; mortar: `add_mortar`'s segment integration), the set-up's condensation onto the "
-        "contact nodes (a mortar pair couples its slave node to 2-6 master nodes), the LCP's size "
+        "contact nodes (a mortar pair couples its slave node to every master node of the edges opposite its support), the LCP's size "
         "(rows) and its time over the 10 increments.",
         "",
         "| r | pair operator node / mortar / non-matching | condensation node / mortar / non-matching | "
