@@ -294,7 +294,7 @@ def _case_line(r) -> str:
     if r.n_pairs:
         s.append("no contact" if k0 is None else f"first contact at increment {k0},")
         if k0 is not None:
-            s.append(f"total normal force {r.total_normal_force[-1]:.6g} N/mm, "
+            s.append(f"total normal force {r.total_normal_force[-1]:.6g} {r.force_unit}, "
                      f"peak pressure {r.peak_pressure:.6g} MPa at x = {r.peak_pressure_x:.6g} mm,")
             se = r.stick_extent()
             s.append("no stick zone at x = 0," if se is None else f"stick zone to x = {se:.6g} mm,")
@@ -310,8 +310,8 @@ def _check(args) -> int:
     t = prep.setup_timings
     stages = ", ".join(f"{k} {1e3 * v:.3g} ms" for k, v in t.items())
     sets = prep.layout.sets if prep.layout is not None else ()
-    where = "; ".join(f"{s.label}: {len(s.pairs)} pairs along {s.body_name}.{s.boundary}"
-                      for s in sets if s.boundary)
+    where = "; ".join(f"{s.label}: {len(s.pairs)} {'mortar ' if s.discretization == 'mortar' else ''}"
+                      f"pairs along {s.body_name}.{s.boundary}" for s in sets if s.boundary)
     print(textwrap.fill(f"Set up in {1e3 * sum(t.values()):.3g} ms ({stages}); "
                         + (f"contact lines {where}; " if where else "")
                         + "ready to solve.", width=88))

@@ -59,7 +59,8 @@ class Prepared:
         data = {**data, "initial_overclosure": self.built.initial_overclosure()}
         return Results(data, sc.name, self.meshes, mu_label=label, setup_timings=self.setup_timings,
                        profiles=sc.output.profiles, layout=self.layout,
-                       scene_fingerprint=sc.fingerprint)
+                       scene_fingerprint=sc.fingerprint,
+                       formulations={b.name: b.formulation for b in sc.bodies})
 
 
 def prepare_scene(scene: Scene) -> Prepared:
@@ -100,7 +101,7 @@ def layout_of(built: BuiltProblem, meshes: dict[str, MeshInfo]) -> ContactLayout
     if sum(len(ps.nodes1) for ps in built.pairs) != built.problem.n_pairs:
         return None
     return contact_layout([meshes[b.name] for b in built.bodies], [b.name for b in built.bodies],
-                          [(ps.body1, ps.nodes1, ps.label) for ps in built.pairs])
+                          [(ps.body1, ps.nodes1, ps.label, ps.discretization) for ps in built.pairs])
 
 
 def run_scene(scene_or_path: Scene | str | Path,

@@ -152,6 +152,12 @@ def summary(res: Results) -> dict:
         "sub_increments": _int_list(res.extra.get("sub_increments")),
         # which scene: `thermocontact plot` combines only case folders of one scene
         "scene_fingerprint": res.scene_fingerprint,
+        # the bodies' formulations, the unit of the forces, and how each contact set is paired
+        "formulations": res.formulations,
+        "force_unit": res.force_unit,
+        "contact_sets": [{"label": cs.label, "body": cs.body_name, "boundary": cs.boundary,
+                          "discretization": cs.discretization, "pairs": int(len(cs.pairs))}
+                         for cs in (res.layout.sets if res.layout is not None else ())],
     }
 
 
@@ -210,16 +216,21 @@ def write_fields(res: Results, folder: Path, every: int | str = 1) -> list[Path]
         body_id = np.full(len(m.elements), part, dtype=np.int64)
         for k in incs:
             name = f"fields_{k + 1:0{width}d}_{safe_name(b.name)}.vtu"
-            write_vtu(folder / name, m.coords, cells, point_data={
+            pd = {
                 "displacement": np.hstack([b.u[k], zeros]),
                 "temperature": b.T[k],
                 "stress": b.stress[k],
                 "heat_flux": np.hstack([b.flux[k], zeros]),
                 "stress_tensor": tensor[k],
                 "von_mises": mises[k],
-            }, cell_data={"body_id": body_id}, field_data=_when(res, k),
-                components={"displacement": _XYZ, "heat_flux": _XYZ, "stress": _STRESS_COMPONENTS,
-                            "stress_tensor": TENSOR_COMPONENTS})
+                "stress_out_of_plane": b.stress_out_of_plane[k],
+            }
+            if b.formulation == "axisymmetric":
+                pd["hoop_stress"] = b.hoop_stress[k]
+            write_vtu(folder / name, m.coords, cells, point_data=pd,
+                      cell_data={"body_id": body_id}, field_data=_when(res, k),
+                      components={"displacement": _XYZ, "heat_flux": _XYZ, "stress": _STRESS_COMPONENTS,
+                                  "stress_tensor": TENSOR_COMPONENTS})
             entries.append((res.time[k], part, b.name, name))
             files.append(folder / name)
     if res.n_pairs:

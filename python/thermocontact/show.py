@@ -127,7 +127,13 @@ def read_summary(case: Path) -> dict[str, Any]:
 def case_table(folder: str | Path) -> str:
     folder = Path(folder)
     cases = case_folders(folder)
-    return table(CASE_HEADER, [case_row(c, folder) for c in cases])
+    # forces are N/mm per unit thickness (plane strain), N as totals (plane stress,
+    # axisymmetric): summary.json's force_unit (absent in older runs: plane strain)
+    units = {read_summary(c).get("force_unit", "N/mm") for c in cases}
+    fu = units.pop() if len(units) == 1 else "N/mm or N"
+    header = tuple(h.replace("(N/mm)", f"({fu})").replace("(W/mm)", f"({fu.replace('N', 'W')})")
+                   for h in CASE_HEADER)
+    return table(header, [case_row(c, folder) for c in cases])
 
 
 def sweep_table(folder: str | Path) -> str:
@@ -195,7 +201,7 @@ def increment_lines(r: Results) -> list[str]:
              f"time {r.time[k]:.4g}): {int(r.pivots[k])} pivots, {int(r.restarts[k])} restarts, "
              f"{'warm' if r.warm[k] else 'cold'}, residual {r.residual[k]:.2g}; "
              f"{int((st == 0).sum())} open, {int((st == 1).sum())} stick, "
-             f"{int((st == 2).sum())} slip; sum P {r.total_normal_force[k]:.6g} N/mm")
+             f"{int((st == 2).sum())} slip; sum P {r.total_normal_force[k]:.6g} {r.force_unit}")
         if method != "lemke" and it is not None:
             s += f"; {int(np.asarray(it)[k])} iterations"
         tc = r.thermal_change[k]
