@@ -273,9 +273,9 @@ def test_scene_figures_and_plot_dir(tmp_path):
         write_case(r, tmp_path, fields=False, figures=False)
     files = scene_figures(rs, tmp_path)
     assert {f.name for f in files} == {"pressure.png", "shear.png", "stick_slip.png",
-                                       "history.png", "profile_slab_top.png"}
+                                       "history.png", "profile_slab_top.png", "heat_flux.png"}
     redrawn = plot_dir(tmp_path)
-    assert len(redrawn) == 5 + 2 * 4
+    assert len(redrawn) == 6 + 2 * 5   # the fabricated cases carry heat: heat-flux figures too
     assert all(f.exists() and f.stat().st_size > 1000 for f in redrawn)
     with pytest.raises(FileNotFoundError):
         plot_dir(tmp_path / "mu_0.1")
@@ -389,3 +389,28 @@ def test_history_figures(tmp_path):
     write_case(rs[0], tmp_path, fields=False, figures=True)
     for f in ("pressure_history.png", "status_history.png"):
         assert (tmp_path / "mu_0.1" / f).stat().st_size > 1000
+
+
+def test_heat_flux_figures_only_for_thermal_cases(tmp_path):
+    """The interface heat flux q = Q/A along s: heat_flux.png (scene) and
+    heat_flux_history.png (case) for a thermal scene, neither for a mechanical one."""
+    from thermocontact import catalogue, run_scene
+    from thermocontact.scene import Scene
+
+    thermal = tmp_path / "slabs"
+    (r,) = run_scene(catalogue.scene_file("two_slabs"), out=thermal, progress=False, fields=False)
+    assert r.extra["thermal_rows"] > 0
+    np.testing.assert_allclose(r.interface_heat_flux, r.Q / r.area)
+    assert (thermal / "heat_flux.png").stat().st_size > 1000
+    assert (thermal / "mu_0" / "heat_flux_history.png").stat().st_size > 1000
+    mech = tmp_path / "block"
+    (m,) = run_scene(Scene.from_dict(catalogue.pressed_block(), "block"), out=mech, progress=False,
+                     fields=False)
+    assert m.extra["thermal_rows"] == 0 and not m.Q.any()
+    assert (mech / "pressure.png").is_file()
+    assert not list(mech.rglob("heat_flux*.png"))
+    # plot redraws the same set
+    from thermocontact.plots import plot_dir
+
+    assert {f.name for f in plot_dir(thermal)} >= {"heat_flux.png", "heat_flux_history.png"}
+    assert not [f for f in plot_dir(mech) if f.name.startswith("heat_flux")]

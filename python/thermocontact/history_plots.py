@@ -6,7 +6,10 @@ Per case, in its ``mu_<label>`` folder:
   along the contact for every increment (every m-th of a history longer than
   :data:`MAX_LINES`), one colour per increment (by load time);
 * ``status_history.png`` — open / stick / slip of every pair over the
-  increments: a map of increment against the position along the contact.
+  increments: a map of increment against the position along the contact;
+* ``heat_flux_history.png`` (thermal problems only, :func:`is_thermal`) — the
+  interface heat flux q = Q/A (``Results.interface_heat_flux``) along the contact for
+  every increment, coloured like ``pressure_history.png``.
 
 Per scene, beside the other multi-mu figures: ``history.png`` — the total
 normal force, the resultant tangential force and the total heat flow against
@@ -33,7 +36,7 @@ from .figures import new_figure, save_png
 from .results import Results
 
 __all__ = ["Along", "along", "along_label", "closed_window", "zoom", "case_history_figures", "pressure_history",
-           "status_history", "load_history", "STATUS_COLORS"]
+           "heat_flux_history", "status_history", "load_history", "is_thermal", "STATUS_COLORS"]
 
 #: face colours of open, stick, slip in every status figure
 STATUS_COLORS = ("0.93", "tab:blue", "tab:red")
@@ -100,13 +103,23 @@ def _mu(r: Results) -> str:
     return f"\u03bc = {r.mu_label}"
 
 
+def is_thermal(rs: Sequence[Results]) -> bool:
+    """Whether the contact of these results carries heat: the problem has thermal
+    contact rows (the solve dict's ``thermal_rows``), or some pair a heat flow."""
+    return any(int(r.extra.get("thermal_rows", 0) or 0) > 0 or bool(np.any(r.Q != 0)) for r in rs)
+
+
 def case_history_figures(r: Results, out: str | Path) -> list[Path]:
-    """The per-case history figures of ``r`` into ``out`` (none without pairs)."""
+    """The per-case history figures of ``r`` into ``out`` (none without pairs;
+    ``heat_flux_history.png`` only for a thermal problem)."""
     out = Path(out)
     if not r.n_pairs:
         return []
-    return [pressure_history(r, out / "pressure_history.png"),
-            status_history(r, out / "status_history.png")]
+    files = [pressure_history(r, out / "pressure_history.png"),
+             status_history(r, out / "status_history.png")]
+    if is_thermal([r]):
+        files.append(heat_flux_history(r, out / "heat_flux_history.png"))
+    return files
 
 
 def _time_norm(r: Results) -> Normalize:
@@ -117,12 +130,27 @@ def _time_norm(r: Results) -> Normalize:
 
 def pressure_history(r: Results, path: Path) -> Path:
     """P/A along the contact at every increment, coloured by load time."""
+    return _profile_history(r, r.pressure_lumped, r.status != 0, "contact pressure P/A (MPa)",
+                            "contact pressure", path)
+
+
+def heat_flux_history(r: Results, path: Path) -> Path:
+    """The interface heat flux q = Q/A along the contact at every increment, coloured by
+    load time (zoomed on the pairs that close or conduct)."""
+    return _profile_history(r, r.interface_heat_flux, (r.status != 0) | (r.Q != 0),
+                            "heat flux q = Q/A (W/mm\u00b2), body 1 \u2192 2",
+                            "interface heat flux", path, zero_line=True)
+
+
+def _profile_history(r: Results, p: np.ndarray, active: np.ndarray, ylabel: str, what: str,
+                     path: Path, zero_line: bool = False) -> Path:
+    """A (K,p) quantity along the contact at every increment, coloured by load time,
+    zoomed on the pairs ``active`` (K,p) at some increment."""
     sets = along(r)
     fig = new_figure(figsize=(6.8, 1.2 + 3.2 * len(sets)), layout="constrained")
     axes = fig.subplots(len(sets), 1, squeeze=False)[:, 0]
     norm = _time_norm(r)
     cmap = colormaps["viridis"]
-    p = r.pressure_lumped
     K = r.increments
     every = max(1, -(-K // MAX_LINES))  # at most MAX_LINES lines, the last increment always
     shown = sorted(set(range(every - 1, K, every)) | {K - 1})
@@ -130,8 +158,10 @@ def pressure_history(r: Results, path: Path) -> Path:
         for k in shown:
             ax.plot(a.pos, p[k, a.order], "-", marker="o", ms=2.2, lw=1.1,
                     color=cmap(norm(r.time[k])))
-        ax.set_xlabel(zoom(ax, a.pos, (r.status[:, a.order] != 0).any(axis=0), a.axis))
-        ax.set_ylabel("contact pressure P/A (MPa)")
+        ax.set_xlabel(zoom(ax, a.pos, active[:, a.order].any(axis=0), a.axis))
+        ax.set_ylabel(ylabel)
+        if zero_line:
+            ax.axhline(0.0, color="0.5", lw=0.8)
         ax.grid(alpha=0.3)
         if len(sets) > 1:
             ax.set_title(a.label, fontsize=9)
@@ -139,7 +169,7 @@ def pressure_history(r: Results, path: Path) -> Path:
     fig.colorbar(sm, ax=list(axes), label="load time")
     which = (f"each of {K} increments" if every == 1
              else f"{len(shown)} of {K} increments (one in {every})")
-    fig.suptitle(f"{r.scene}, {_mu(r)}: contact pressure at {which}", fontsize=10)
+    fig.suptitle(f"{r.scene}, {_mu(r)}: {what} at {which}", fontsize=10)
     return save_png(fig, path)
 
 
@@ -197,7 +227,7 @@ def _increment_ticks(ax, r: Results) -> None:
 def load_history(rs: Sequence[Results], path: Path) -> Path:
     """Total normal force, resultant tangential force and (thermal problems)
     total heat flow against the load time, one line per friction case."""
-    thermal = any(int(r.extra.get("thermal_rows", 0) or 0) > 0 or np.any(r.Q != 0) for r in rs)
+    thermal = is_thermal(rs)
     rows = [("total_normal_force", "\u03a3 P (N/mm)"),
             ("resultant_tangential_force", "\u03a3 S_T (N/mm)")]
     if thermal:

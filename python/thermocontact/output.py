@@ -9,7 +9,8 @@ key with its unit and sign convention: docs/output.md):
   collection's times are the load times
 * ``results.npz`` + ``results.json``  everything, for ``thermocontact plot``/``show``
 * ``temperature.png``, ``deformed.png``, ``pressure_history.png``,
-  ``status_history.png``  when figures are on
+  ``status_history.png`` and, for thermal problems, ``heat_flux_history.png``
+  when figures are on
 
 ``<label>`` is the friction coefficient as written in the scene (``mu = 0`` ->
 ``mu_0``, ``0.10`` -> ``mu_0.10``); values without literal text (dicts,

@@ -2,12 +2,13 @@
 
 Scene level (one curve / row per friction case), written to the scene folder:
 ``pressure.png`` p(s), ``stick_slip.png`` status per pair, ``shear.png`` tau(s),
-all at the final increment, ``history.png`` the contact forces and heat flow
+``heat_flux.png`` q(s) = Q/A (thermal problems only), all at the final
+increment, ``history.png`` the contact forces and heat flow
 against the load time, and ``profile_<body>_<boundary>.png`` u_y(x) of each
 listed profile. Per case, in its ``mu_<label>`` folder: ``temperature.png``
 (filled map of every body), ``deformed.png`` (mesh, magnification in the
-title), ``pressure_history.png`` and ``status_history.png``
-(:mod:`thermocontact.history_plots`).
+title), ``pressure_history.png``, ``status_history.png`` and, for thermal
+problems, ``heat_flux_history.png`` (:mod:`thermocontact.history_plots`).
 
 Along the contact the figures use the arc length s of the pairs along their
 contact boundary, and show the lumped tractions P/A and S_T/A
@@ -36,14 +37,16 @@ from matplotlib.tri import Triangulation
 from .figures import new_figure, save_png
 from .files import atomic_file, profile_filename  # noqa: F401  (atomic_file: re-exported)
 from .history_plots import (STATUS_COLORS, along, along_label, case_history_figures,  # noqa: F401
-                            load_history, pressure_history, status_history, zoom)
+                            heat_flux_history, is_thermal, load_history, pressure_history,
+                            status_history, zoom)
 from .results import MeshInfo, Results
 from .sweep_plots import (  # noqa: F401  (re-exported: thermocontact.plots.X keeps working)
     SWEEP_QUANTITIES, axis_label, outcome_map, sweep_figures, sweep_lines,
 )
 
 __all__ = ["scene_figures", "case_figures", "plot_dir", "sweep_figures", "outcome_map", "triangles",
-           "outline", "magnification", "load_history", "pressure_history", "status_history"]
+           "outline", "magnification", "load_history", "pressure_history", "status_history",
+           "heat_flux_history"]
 
 _STATUS_STYLE = {0: ("open", "white", "0.4"), 1: ("stick", "tab:blue", "tab:blue"),
                  2: ("slip", "tab:red", "tab:red")}
@@ -73,6 +76,11 @@ def scene_figures(results: Sequence[Results], out: str | Path) -> list[Path]:
                                 "contact pressure", out / "pressure.png"))
         files.append(_line_plot(rs, "shear_lumped", "frictional shear stress \u03c4 = S_T/A (MPa)",
                                 "frictional shear stress", out / "shear.png"))
+        if is_thermal(rs):
+            files.append(_line_plot(rs, "interface_heat_flux", "interface heat flux q = Q/A (W/mm\u00b2), "
+                                    "body 1 \u2192 2", "interface heat flux", out / "heat_flux.png",
+                                    active=lambda r: (r.status[-1] != 0) | (r.Q[-1] != 0),
+                                    zero_line=True))
         files.append(stick_slip(rs, out / "stick_slip.png"))
         files.append(load_history(rs, out / "history.png"))
     for body, bnd in rs[0].profiles if rs else ():
@@ -80,7 +88,10 @@ def scene_figures(results: Sequence[Results], out: str | Path) -> list[Path]:
     return files
 
 
-def _line_plot(rs: Sequence[Results], key: str, ylabel: str, what: str, path: Path) -> Path:
+def _line_plot(rs: Sequence[Results], key: str, ylabel: str, what: str, path: Path,
+               active=lambda r: r.status[-1] != 0, zero_line: bool = False) -> Path:
+    """``key`` (a (K,p) attribute) along the contact at the final increment, one line per
+    friction case, zoomed on the pairs ``active(r)`` (p,) when they are a small part of it."""
     fig = new_figure(figsize=(6.4, 4.2), layout="constrained")
     ax = fig.add_subplot()
     styles = ("-", "--", ":", "-.")
@@ -93,7 +104,9 @@ def _line_plot(rs: Sequence[Results], key: str, ylabel: str, what: str, path: Pa
     xlabel = along_label(along(rs[0]))
     if all(len(along(r)) == 1 for r in rs):  # one contact set: zoom on where it is closed
         a = along(rs[0])[0]
-        xlabel = zoom(ax, a.pos, np.any([r.status[-1][a.order] != 0 for r in rs], axis=0), xlabel)
+        xlabel = zoom(ax, a.pos, np.any([active(r)[a.order] for r in rs], axis=0), xlabel)
+    if zero_line:
+        ax.axhline(0.0, color="0.5", lw=0.8)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(_title(rs, what))

@@ -36,7 +36,8 @@ t is the pair tangent: the normal n of body 1 turned by 90 degrees, oriented
 with t_x > 0 (t_y > 0 on a contact along y). Derived per pair
 (:class:`Results` properties): ``pressure_lumped`` = max(P, 0)/area (0 where
 open), ``shear_lumped`` = S_T/area (0 where open), ``slip_total`` (the
-increments' slips summed while closed), ``temperature_jump`` = T1 - T2, and
+increments' slips summed while closed), ``temperature_jump`` = T1 - T2,
+``interface_heat_flux`` = Q/area (W/mm^2, either sign), and
 ``s``, the arc length along the contact boundary (:mod:`thermocontact.contact_line`).
 Any other key is kept in :attr:`Results.extra` and survives save/load.
 """
@@ -274,6 +275,13 @@ class Results:
         up to k at which the pair was closed (an open pair's tangential motion is
         not slip)."""
         return np.cumsum(np.where(self.status != 0, self.slip, 0.0), axis=0)
+
+    @property
+    def interface_heat_flux(self) -> np.ndarray:
+        """(K,p) W/mm^2, Q / area: the interface heat flux from body 1 into body 2 (either
+        sign; not zeroed where open, since a gap conductance conducts across a gap)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return self.Q / self.area
 
     @property
     def temperature_jump(self) -> np.ndarray:
