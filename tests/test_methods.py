@@ -115,6 +115,24 @@ def test_lemke_guarantee_ends_as_mu_grows(example1):
     assert np.isclose(pen["P"][-1].sum(), one["P"][-1].sum(), rtol=1e-4)
 
 
+def test_fallback_solves_the_users_increment(example2):
+    """Example 2 at mu = 1 in 100 increments (docs/stability.md section 8): Lemke alone stops
+    on a CyclingError; the default chain solves that increment with another method at full
+    size (no cutback), and the final state is the one the staggered method alone reaches on
+    the same increments."""
+    with pytest.raises(c.CyclingError) as e:
+        example2.solve(1.0, 100, {"fallback": False})
+    k = e.value.increment
+    d = example2.solve(1.0, 100)
+    assert d["method_used"][: k - 1] == ["lemke"] * (k - 1) and d["method_used"][k - 1] != "lemke"
+    assert (d["sub_increments"] == 1).all()
+    st = example2.solve(1.0, 100, {"method": "staggered", "fallback": False})
+    scale = np.abs(d["P"][-1]).max()
+    for key in ("P", "S_T", "Q"):
+        np.testing.assert_allclose(d[key][-1], st[key][-1], rtol=0, atol=1e-9 * np.abs(st[key][-1]).max())
+    assert (d["status"][-1] == st["status"][-1]).all() and scale > 0
+
+
 def test_barber_block_each_method_fails_with_its_error():
     pb = barber_block(2)
     with pytest.raises(c.CyclingError, match="Barber"):

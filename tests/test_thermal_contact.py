@@ -11,7 +11,8 @@ import pytest
 
 from conftest import SCENES
 from history_run import solve
-from thermocontact import SceneError, build_problem, checks, load_scene, run_scene
+from thermocontact import (ConductanceDivergence, CyclingError, Results, SceneError, build_problem, checks,
+                           load_scene, run_scene)
 from thermocontact.scene import Scene
 
 L1, K1, L2, K2, H = 10.0, 0.052, 10.0, 0.237, 0.01
@@ -59,6 +60,54 @@ def test_barber_conductance_every_mu_solves():
         qscale = np.abs(r.Q[-1]).max()
         np.testing.assert_allclose(r.Q[-1], expect, rtol=0, atol=1e-8 * qscale)
         assert r.Q[-1].sum() > 0.0                 # heat leaves the block into the floor
+
+
+def test_barber_conductance_state_is_verified_where_perfect_contact_has_none():
+    """docs/stability.md section 7: for each mu in {0, 0.5, 1, 1.5} the power law gives a
+    state that meets every contact invariant (thermocontact.checks; an open pair may keep
+    a heat flow of the outer iteration's tolerance, thermal_tol = 1e-10, instead of an
+    exact 0), solved by the chosen method itself at the user's increment; the same block
+    with perfect contact has none, and the enumeration proves it."""
+    sc = load_scene(SCENES / "barber_conductance.toml")
+    built = build_problem(sc)
+    perfect = build_problem(sc.with_values({"contact.pairs[0].thermal": {"law": "perfect"}})).problem
+    opts = sc.solver.options()
+    for mu in sc.contact.friction.mu:
+        d = built.problem.solve(mu, 1, opts)
+        assert d["method_used"] == ["lemke"] and d["sub_increments"].tolist() == [1]
+        assert 1 < d["iterations"][0] < opts["max_thermal_iterations"]
+        assert d["thermal_change"][0] <= opts["thermal_tol"]
+        r = Results(d, sc.name, {})
+        bad = [v for v in checks.violations(r, built) if "open pairs" not in v or "carry load or heat" not in v]
+        assert bad == [], bad
+        open_ = r.status[-1] == 0
+        assert np.all(r.P[-1][open_] == 0.0) and np.all(r.S_T[-1][open_] == 0.0)
+        assert np.abs(r.Q[-1][open_]).max(initial=0.0) <= 10 * opts["thermal_tol"] * np.abs(r.Q[-1]).max()
+        with pytest.raises(CyclingError, match=r"proven: none of the .*\(Barber's paradox\)"):
+            perfect.solve(mu, 1)
+
+
+def test_cut_back_increments_reach_the_finer_paths_state():
+    """docs/stability.md section 8: the conductance block with h0 = 0.05 at mu = 1.5 in 10
+    increments. The outer iteration alone (fallback = false) gives up at increment 9; the
+    default chain solves the last increments in pieces (sub_increments > 1), reports them at
+    the user's increments, and the state satisfies the law at every pair."""
+    sc = load_scene(SCENES / "barber_conductance.toml")
+    sc = sc.with_values({"contact.pairs[0].thermal.h0": 0.05})
+    pb = build_problem(sc).problem
+    opts = sc.solver.options()
+    with pytest.raises(ConductanceDivergence) as e:
+        pb.solve(1.5, 10, {**opts, "fallback": False})
+    k = e.value.increment
+    d = pb.solve(1.5, 10, opts)
+    assert len(d["method_used"]) == 10 and d["load_factor"].tolist() == [i / 10 for i in range(1, 11)]
+    sub = d["sub_increments"]
+    assert sub[: k - 1].tolist() == [1] * (k - 1) and sub.max() > 1
+    A = d["area"]
+    closed = d["status"][-1] > 0
+    h = 0.05 * (np.maximum(d["P"][-1], 0.0) / A) / 5.0
+    expect = np.where(closed, h, 0.0) * A * (d["T1"][-1] - d["T2"][-1])
+    np.testing.assert_allclose(d["Q"][-1], expect, rtol=0, atol=1e-8 * np.abs(d["Q"][-1]).max())
 
 
 def _slabs(**thermal):
