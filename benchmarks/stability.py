@@ -18,6 +18,17 @@ guarantee ends), the path dependence of friction in the number of increments
 its factor (1/factor down to round-off, then the active set decided by
 round-off), and the enumeration of the Barber block's contact states (which
 closed sets are consistent with their own temperature field).
+
+Each method of the grid and of the side studies runs ALONE (``fallback: False``):
+the maps show where that method fails. The default configuration (no options:
+``lemke`` with the fallback chain, cutbacks and the enumeration) is a fourth
+row of the grid ("default"), with the method that solved each increment
+(``method_used``), the sub-increments, and the verdict of a refusal (proven or
+unproven). Two more studies: the Barber block with a pressure-dependent
+conductance (examples/barber_conductance.toml: the profiles per mu, a sweep of
+h0, a constant conductance for comparison), and what the fallback and the
+cutbacks change (Example 2 at mu = 1 with 100 ... 800 increments; a cut-back
+increment of the conductance block).
 """
 
 from __future__ import annotations
@@ -35,7 +46,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _study as S  # noqa: E402
-from _common import RESULTS, ROOT, machine, update_doc  # noqa: E402
+from _common import RESULTS, ROOT, generated_names, machine, update_doc  # noqa: E402
 
 import tempfile  # noqa: E402
 
@@ -46,6 +57,12 @@ DOC = ROOT / "docs" / "stability.md"
 from thermocontact import _core  # noqa: E402
 from thermocontact.build import build_problem  # noqa: E402
 
+#: each method alone: the fallback chain (docs/methods.md) would hide its failures
+ALONE = {"fallback": False}
+#: the rows of the grid: each method alone, then the default configuration
+GRID_METHODS = (*S.METHODS, "default")
+#: the conductance scene of section 7 (the Barber block, h = h0 (p/p0)^m)
+CONDUCTANCE_SCENE = ROOT / "examples" / "barber_conductance.toml"
 MUS = (0.0, 0.1, 0.3, 0.5, 1.0, 2.0)
 INCS = (1, 2, 5, 10, 50)
 FACTORS = tuple(10.0 ** k for k in range(0, 17))
@@ -53,14 +70,18 @@ LEVELS = (1, 2)
 SCENES = ("example1", "example2", "barber")
 DEFAULT_FACTOR = 1e4
 OUTCOMES = ("converged", "LcpRayTermination", "PivotLimit", "CyclingError", "StatusOscillation",
-            "NewtonDivergence", "PenetrationError", "NoEquilibrium", "VerificationError", "other")
+            "NewtonDivergence", "PenetrationError", "NoEquilibrium", "VerificationError",
+            "ConductanceDivergence", "other")
+#: the columns of the outcome table (the conductance iteration is not in the grid)
+TABLE_OUTCOMES = tuple(o for o in OUTCOMES if o not in ("ConductanceDivergence", "other"))
 COLOR = {"converged": "#4daf4a", "LcpRayTermination": "#e41a1c", "PivotLimit": "#ff7f00",
          "CyclingError": "#984ea3", "StatusOscillation": "#a65628", "NewtonDivergence": "#377eb8",
          "PenetrationError": "#f781bf", "NoEquilibrium": "#999999", "VerificationError": "#ffff33",
-         "other": "#000000"}
+         "ConductanceDivergence": "#66c2a5", "other": "#000000"}
 SHORT = {"converged": "ok", "LcpRayTermination": "ray", "PivotLimit": "piv", "CyclingError": "cyc",
          "StatusOscillation": "osc", "NewtonDivergence": "newt", "PenetrationError": "pen",
-         "NoEquilibrium": "noeq", "VerificationError": "ver", "other": "?"}
+         "NoEquilibrium": "noeq", "VerificationError": "ver", "ConductanceDivergence": "cond",
+         "other": "?"}
 
 
 # ------------------------------------------------------------------ problems
@@ -77,7 +98,36 @@ def peak_displacement(pb, name: str) -> float:
     return float(max(np.linalg.norm(b["u"][-1], axis=1).max() for b in d["bodies"]))
 
 
+def verdict(message: str) -> str | None:
+    """'proven' or 'unproven': the enumeration's verdict on an increment nothing
+    solved, as the default's error message states it (None: not enumerated)."""
+    m = re.search(r"\b(unproven|proven):", message)
+    return m.group(1) if m else None
+
+
+#: the core's names of the methods of the fallback chain (``method_used``)
+CHAIN = ("lemke", "lemke from a cold start", "active set", "staggered", "enumeration")
+
+
+def chain_summary(d: dict) -> dict:
+    """Which method solved each increment and in how many pieces (the default's chain):
+    the increments another method than the chosen one solved, the cut-back ones."""
+    chosen = str(d.get("method", "lemke")).replace("_", " ")
+    used = [str(m) for m in d.get("method_used", [])]
+    sub = [int(v) for v in d.get("sub_increments", [1] * len(used))]
+    counts = {m: used.count(m) for m in dict.fromkeys(used)}
+    return {"method_used": counts,
+            "fallback_increments": [k + 1 for k, m in enumerate(used) if m != chosen],
+            "cut_increments": [[k + 1, n] for k, n in enumerate(sub) if n > 1],
+            "sub_max": max(sub, default=1)}
+
+
 def outcome(pb, mu: float, inc: int, opts: dict) -> dict:
+    return run(pb, mu, inc, opts)[0]
+
+
+def run(pb, mu: float, inc: int, opts: dict) -> tuple[dict, dict | None]:
+    """One solve: its grid row and the solve dict (None when it failed)."""
     t0 = time.perf_counter()
     try:
         d = pb.solve(mu, inc, opts)
@@ -85,19 +135,20 @@ def outcome(pb, mu: float, inc: int, opts: dict) -> dict:
         m = re.search(r"increment (\d+)", str(e))
         cls = type(e).__name__
         return {"outcome": cls if cls in OUTCOMES else "other", "class": cls, "message": str(e),
-                "at_increment": int(m.group(1)) if m else None,
-                "seconds": time.perf_counter() - t0}
+                "at_increment": int(m.group(1)) if m else None, "verdict": verdict(str(e)),
+                "seconds": time.perf_counter() - t0}, None
     st = np.asarray(d["status"])
     closed = np.flatnonzero((st != 0).any(axis=1))
-    return {"outcome": "converged", "seconds": time.perf_counter() - t0,
+    return {"outcome": "converged", "seconds": time.perf_counter() - t0, **chain_summary(d),
             "residual": float(np.max(d["residual"])), "penetration": float(np.max(d["penetration"])),
             "elastic_slip": float(np.max(d["elastic_slip"])),
             "iterations": int(np.max(d["iterations"])), "pivots": int(np.sum(d["pivots"])),
             "restarts": int(np.sum(d["restarts"])), "force": float(np.sum(d["P"][-1])),
             "tangential": float(np.sum(d["S_T"][-1])),
+            "heat": float(np.sum(d["Q"][-1])),
             "first_contact": int(closed[0]) + 1 if len(closed) else None,
             "status": "".join(str(int(s)) for s in st[-1]),
-            "thermal_violations": int(np.sum(d["thermal_violations"]))}
+            "thermal_violations": int(np.sum(d["thermal_violations"]))}, d
 
 
 def grid(scenes, levels, mus, incs, factors, log=print) -> tuple[list[dict], dict]:
@@ -111,14 +162,18 @@ def grid(scenes, levels, mus, incs, factors, log=print) -> tuple[list[dict], dic
             for mu, inc in itertools.product(mus, incs):
                 for m in ("lemke", "staggered"):
                     rows.append({"scene": name, "r": r, "method": m, "mu": mu, "increments": inc,
-                                 "factor": None, **outcome(pb, mu, inc, {"method": m})})
+                                 "factor": None, **outcome(pb, mu, inc, {"method": m, **ALONE})})
                     n += 1
                 for f in factors:
                     rows.append({"scene": name, "r": r, "method": "penalty", "mu": mu,
                                  "increments": inc, "factor": f,
                                  **outcome(pb, mu, inc, {"method": "penalty", "penalty_factor": f,
-                                                         "penetration_tol": tol})})
+                                                         "penetration_tol": tol, **ALONE})})
                     n += 1
+                # the default configuration: no options (lemke, the fallback chain, cutbacks)
+                rows.append({"scene": name, "r": r, "method": "default", "mu": mu, "increments": inc,
+                             "factor": None, **outcome(pb, mu, inc, {})})
+                n += 1
             log(f"  {name} r={r}: {n} runs (penetration_tol {tol:.2e} mm)")
     return rows, tols
 
@@ -131,7 +186,7 @@ def mu_scan(levels, log=print) -> list[dict]:
         for mu in np.round(np.arange(1.0, 2.51, 0.1), 2):
             row = {"r": r, "mu": float(mu)}
             for m in S.METHODS:
-                o = outcome(pb, float(mu), 1, {"method": m})
+                o = outcome(pb, float(mu), 1, {"method": m, **ALONE})
                 row[m] = o["outcome"] if o["outcome"] != "converged" else "ok " + o["status"]
             out.append(row)
     log(f"  mu scan: {len(out)} rows")
@@ -145,7 +200,7 @@ def path_dependence(incs=(1, 2, 3, 4, 5, 8, 10, 20, 40, 50, 100, 200), mus=(0.1,
         for mu in mus:
             for n in incs:
                 for m in ("lemke", "staggered"):
-                    o = outcome(pb, mu, n, {"method": m})
+                    o = outcome(pb, mu, n, {"method": m, **ALONE})
                     out.append({"scene": name, "mu": mu, "increments": n, "method": m, **o,
                                 "first_contact_lambda": (o.get("first_contact") or 0) / n
                                 if o["outcome"] == "converged" else None})
@@ -162,7 +217,7 @@ def degeneracy(gaps=(0.0, 1e-12, -1e-12, 1e-9), mus=(0.0, 0.3, 1.0), log=print) 
         b.problem.setup()
         for mu in mus:
             try:
-                d = b.problem.solve(mu, 10)
+                d = b.problem.solve(mu, 10, {"method": "lemke", **ALONE})
             except _core.SolverError as e:
                 out.append({"gap": g, "mu": mu, "outcome": type(e).__name__})
                 continue
@@ -181,7 +236,7 @@ def stiffness_ratio(levels=(1, 2)) -> list[dict]:
     out = []
     for r in levels:
         pb = problem("example1", r)
-        d = pb.solve(2.0, 1, {"method": "penalty", "penalty_factor": 1.0})
+        d = pb.solve(2.0, 1, {"method": "penalty", "penalty_factor": 1.0, **ALONE})
         P, g, St, sl = (np.asarray(d[k][-1]) for k in ("P", "gap", "S_T", "slip"))
         c = P > 0
         m = np.abs(sl) > 0
@@ -198,7 +253,7 @@ def penalty_factor_study(factors=FACTORS, log=print) -> list[dict]:
         ref = pb.solve(mu, 10)
         F = float(np.sum(ref["P"][-1]))
         for f in factors:
-            o = outcome(pb, mu, 10, {"method": "penalty", "penalty_factor": f})
+            o = outcome(pb, mu, 10, {"method": "penalty", "penalty_factor": f, **ALONE})
             row = {"scene": name, "mu": mu, "factor": f, **o}
             if o["outcome"] == "converged":
                 row["force_error"] = abs(o["force"] - F) / F
@@ -226,13 +281,130 @@ def barber_enumeration(nxs=(1, 2, 4), mus=(0.0, 0.3, 1.0, 1.5, 2.0), log=print) 
                     if tuple(np.flatnonzero(d["status"][-1] > 0)) == C:
                         found.append(C)
             pb = S.barber_block(nx)
-            says = {m: outcome(pb, mu, 1, {"method": m}) for m in S.METHODS}
+            says = {m: outcome(pb, mu, 1, {"method": m, **ALONE}) for m in S.METHODS}
             out.append({"nx": nx, "pairs": p, "mu": mu, "subsets": 2 ** p - 1,
                         "consistent": [list(map(int, c)) for c in found],
                         **{m: (o["outcome"] if o["outcome"] != "converged" else "ok " + o["status"])
                            for m, o in says.items()}})
     log(f"  Barber enumeration: {len(out)} rows")
     return out
+
+
+def _with_law(sc, law: dict):
+    """``sc`` with its (only) contact pair set's thermal law replaced by ``law``, set up."""
+    b = build_problem(sc.with_values({"contact.pairs[0].thermal": dict(law)}))
+    b.problem.setup()
+    return b
+
+
+def conductance_study(mus=(0.0, 0.5, 1.0, 1.5), sweep_mus=(0.0, 0.5, 1.0, 1.5, 2.0),
+                      h0s=tuple(10.0 ** (k / 2) for k in range(-8, 5)),
+                      constant_hs=(1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1), log=print) -> dict:
+    """Section 7: the Barber block of examples/barber_conductance.toml (h = h0 (p/p0)^m),
+    solved as a user would (the scene's solver options, the default fallback chain):
+    the profiles along the bottom per mu, each state checked against the contact
+    invariants (thermocontact.checks); the same block with perfect contact and with
+    a constant conductance; a sweep of h0 (the perfect-contact limit where it exists)."""
+    from thermocontact import checks, load_scene
+    from thermocontact.results import Results
+
+    sc = load_scene(CONDUCTANCE_SCENE)
+    law = dict(sc.raw["contact"]["pairs"][0]["thermal"])
+    opts = sc.solver.options()
+    n = sc.load.increments
+    built = _with_law(sc, law)
+    profiles = []
+    for mu in mus:
+        o, d = run(built.problem, mu, n, opts)
+        o["mu"] = mu
+        if d is not None:
+            A = np.asarray(d["area"])
+            order = np.argsort(d["pair_x"])
+            st = np.asarray(d["status"][-1])[order]
+            o.update({
+                "x": np.asarray(d["pair_x"])[order].tolist(),
+                "p": (np.asarray(d["P"][-1]) / A)[order].tolist(),
+                "q": (np.asarray(d["Q"][-1]) / A)[order].tolist(),
+                "h": np.asarray(d["conductance"][-1])[order].tolist(),
+                "jump": (np.asarray(d["T1"][-1]) - np.asarray(d["T2"][-1]))[order].tolist(),
+                "closed": (st != 0).tolist(), "status_x": "".join(str(int(v)) for v in st),
+                "thermal_change": float(d["thermal_change"][-1]),
+                "open_heat": float(np.abs(np.asarray(d["Q"][-1])[np.asarray(d["status"][-1]) == 0]).max(initial=0.0)),
+                "heat_max": float(np.abs(d["Q"][-1]).max()),
+                "violations": checks.violations(Results(d, sc.name, {}), built)})
+        profiles.append(o)
+    # the same block with perfect contact (the default law) and with a constant conductance
+    perfect = _with_law(sc, {"law": "perfect"})
+    constant = {h: _with_law(sc, {"law": "conductance", "h": h}) for h in constant_hs}
+    compare = []
+    for mu in sweep_mus:
+        compare.append({"mu": mu, "law": "perfect", "h": None, **outcome(perfect.problem, mu, n, {})})
+        for h, b in constant.items():
+            compare.append({"mu": mu, "law": "constant", "h": h, **outcome(b.problem, mu, n, {})})
+    # h0 from 1e-4 to 1e2: the power law of the scene with another coefficient
+    sweep = []
+    for h0 in h0s:
+        b = _with_law(sc, {**law, "h0": h0})
+        for mu in sweep_mus:
+            o, d = run(b.problem, mu, n, opts)
+            o.update(h0=h0, mu=mu)
+            if d is not None:
+                closed = np.asarray(d["status"][-1]) != 0
+                jump = np.asarray(d["T1"][-1]) - np.asarray(d["T2"][-1])
+                o["jump_closed"] = float(np.abs(jump[closed]).max()) if closed.any() else None
+            sweep.append(o)
+    # more increments: where (at which load factor) the outer iteration gives up
+    more = []
+    for h0 in (h for h in h0s if 0.2 <= h <= 1.5):
+        b = _with_law(sc, {**law, "h0": h0})
+        for k in (10, 50):
+            more.append({"h0": h0, "mu": 0.0, "increments": k, **outcome(b.problem, 0.0, k, opts)})
+    log(f"  conductance study: {len(profiles)} profiles, {len(compare)} comparisons, "
+        f"{len(sweep)} sweep runs")
+    return {"law": law, "options": {k: opts[k] for k in ("thermal_tol", "max_thermal_iterations")
+                                    if k in opts},
+            "profiles": profiles, "compare": compare, "sweep": sweep, "more_increments": more}
+
+
+def fallback_study(incs=(100, 200, 400, 800), cut_incs=(10, 20, 40, 80, 160), cut_h0=0.05,
+                   cut_mu=1.5, log=print) -> dict:
+    """Section 8. Example 2 (r = 1) at mu = 1: the default configuration, Lemke alone and
+    the staggered method alone over 100 ... 800 increments (the final F / S, which
+    method solved which increment). Then cut-back increments: the conductance block
+    of section 7 with h0 = ``cut_h0`` at mu = ``cut_mu``, whose last increments of 10 the
+    chain solves only in pieces, against the same block in more increments."""
+    from thermocontact import load_scene
+
+    pb = problem("example2", 1)
+    ex2 = []
+    for n in incs:
+        for label, opts in (("default", {}), ("lemke", {"method": "lemke", **ALONE}),
+                            ("staggered", {"method": "staggered", **ALONE})):
+            ex2.append({"increments": n, "config": label, **outcome(pb, 1.0, n, opts)})
+    from thermocontact import checks
+    from thermocontact.results import Results
+
+    sc = load_scene(CONDUCTANCE_SCENE)
+    b = _with_law(sc, {**sc.raw["contact"]["pairs"][0]["thermal"], "h0": cut_h0})
+    opts = sc.solver.options()
+    cut = []
+    for n in cut_incs:
+        for label, o in (("default", opts), ("lemke", {**opts, **ALONE})):
+            row, d = run(b.problem, cut_mu, n, o)
+            row.update(increments=n, config=label)
+            if d is not None:
+                row["status_x"] = "".join(str(int(v)) for v in
+                                          np.asarray(d["status"][-1])[np.argsort(d["pair_x"])])
+                # every invariant but the outer iteration's residue of heat at open pairs
+                v = checks.violations(Results(d, sc.name, {}), b)
+                row["violations"] = [x for x in v if "carry load or heat" not in x]
+                op = np.asarray(d["status"]) == 0
+                Q, P, St = (np.abs(np.asarray(d[k])) for k in ("Q", "P", "S_T"))
+                row["open_load"] = float(max(P[op].max(initial=0.0), St[op].max(initial=0.0)))
+                row["open_heat_rel"] = float(Q[op].max(initial=0.0) / Q.max())
+            cut.append(row)
+    log(f"  fallback study: {len(ex2) + len(cut)} runs")
+    return {"example2": ex2, "mu": 1.0, "cut": cut, "cut_h0": cut_h0, "cut_mu": cut_mu}
 
 
 # ------------------------------------------------------------------ charts
@@ -263,6 +435,54 @@ def _cell_map(ax, rows, xkey, xs, ykey, ys, xfmt, yfmt, title, detail=True):
     ax.set_title(title, fontsize=8)
 
 
+#: the colour of a default run solved with a fallback method at some increment (the
+#: method that solved most of those increments)
+FALLBACK_COLOR = {"lemke": COLOR["converged"], "lemke from a cold start": "#b3de69",
+                  "active set": "#1b9e77", "staggered": "#e6ab02", "enumeration": "#fdb462"}
+
+
+def _default_cell(c: dict) -> tuple[str, str]:
+    """Colour and text of one cell of the default map."""
+    if c["outcome"] == "converged":
+        extra = {m: n for m, n in c["method_used"].items() if m != "lemke"}
+        m = max(extra, key=extra.get) if extra else "lemke"
+        txt = "ok" if m == "lemke" else {"lemke from a cold start": "cold", "active set": "AS",
+                                         "staggered": "stag", "enumeration": "enum"}.get(m, m)
+        if extra:
+            txt += f" {sum(extra.values())}/{c['increments']}"
+        if c["cut_increments"]:
+            txt += f"\n\u00f7{c['sub_max']}"
+        return FALLBACK_COLOR.get(m, COLOR["converged"]), txt
+    return COLOR[c["outcome"]], f"{SHORT[c['outcome']]}\n{c.get('verdict') or 'no verdict'}"
+
+
+def _default_map(ax, rows, mus, incs, title):
+    from matplotlib.colors import to_rgb
+    from matplotlib.patches import Rectangle
+
+    img = np.ones((len(incs), len(mus), 3))
+    for i, n in enumerate(incs):
+        for j, mu in enumerate(mus):
+            c = next((x for x in rows if x["mu"] == mu and x["increments"] == n), None)
+            if c is None:
+                continue
+            col, txt = _default_cell(c)
+            img[i, j] = to_rgb(col)
+            if c.get("verdict") == "unproven":  # hatched: refused without a proof
+                ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//",
+                                       edgecolor=(1.0, 1.0, 1.0, 0.45), lw=0, zorder=2))
+            ax.text(j, i, txt, ha="center", va="center", fontsize=6, zorder=3,
+                    bbox=dict(facecolor=col, edgecolor="none", pad=0.6),
+                    color="white" if col in (COLOR["CyclingError"], COLOR["LcpRayTermination"],
+                                             FALLBACK_COLOR["active set"]) else "black")
+    ax.imshow(img, origin="lower", aspect="auto")
+    ax.set_xticks(range(len(mus)), [f"{m:g}" for m in mus], fontsize=7)
+    ax.set_yticks(range(len(incs)), [str(n) for n in incs], fontsize=7)
+    ax.set_title(title, fontsize=8)
+    ax.set_xlabel("friction coefficient mu", fontsize=7)
+    ax.set_ylabel("increments", fontsize=7)
+
+
 def charts(data: dict, img: Path) -> dict[str, Path]:
     import matplotlib
 
@@ -291,12 +511,40 @@ def charts(data: dict, img: Path) -> dict[str, Path]:
                 axes[i][j].set_xlabel("friction coefficient mu", fontsize=7)
                 axes[i][j].set_ylabel("increments", fontsize=7)
         fig.legend(handles=legend, loc="lower center", ncol=min(5, len(legend)), fontsize=7)
-        fig.suptitle(f"{m}: outcome over mu x increments (cell text: ok + iterations when > 1, "
-                     "or failure @ increment)", fontsize=9)
+        fig.suptitle(f"{m} alone (fallback = false): outcome over mu x increments (cell text: ok + "
+                     "iterations when > 1, or failure @ increment)", fontsize=9)
         fig.tight_layout(rect=(0, 0.06, 1, 0.96))
         files[m] = img / f"stability_{m}.png"
         fig.savefig(files[m], dpi=120)
         plt.close(fig)
+    # the default configuration: what solved each cell, or the verdict of a refusal
+    dflt = [x for x in rows if x["method"] == "default"]
+    if dflt:
+        fig, axes = plt.subplots(len(scenes), len(levels), figsize=(4.6 * len(levels), 3.2 * len(scenes)),
+                                 squeeze=False)
+        for i, sc in enumerate(scenes):
+            for j, r in enumerate(levels):
+                _default_map(axes[i][j], [x for x in dflt if x["scene"] == sc and x["r"] == r],
+                             data["mus"], data["incs"], f"{sc}, r = {r}")
+        used = sorted({m for x in dflt if x["outcome"] == "converged" for m in x["method_used"]},
+                      key=CHAIN.index)
+        bad = [o for o in OUTCOMES if o != "converged" and any(x["outcome"] == o for x in dflt)]
+        handles = ([Patch(color=FALLBACK_COLOR[m], label=("solved by lemke" if m == "lemke" else
+                                                          f"some increments by {m}")) for m in used]
+                   + [Patch(color=COLOR[o], label=f"refused: {o}") for o in bad])
+        if any(x.get("verdict") == "unproven" for x in dflt):
+            handles.append(Patch(facecolor="0.6", hatch="///", edgecolor="white",
+                                 label="hatched: refused, unproven"))
+        fig.legend(handles=handles, loc="lower center", ncol=min(3, len(handles)), fontsize=7)
+        fig.suptitle("default configuration (lemke + fallback chain): outcome over mu x increments\n"
+                     "cell text: the fallback method (AS = active set, cold = lemke from a cold start, "
+                     "stag = staggered) and the increments it solved,\n\u00f7n = the most pieces of a "
+                     "cut-back increment; or the refusal and the enumeration's verdict", fontsize=8)
+        fig.tight_layout(rect=(0, 0.06, 1, 0.95))
+        files["default"] = img / "stability_default.png"
+        fig.savefig(files["default"], dpi=120)
+        plt.close(fig)
+
     # penalty: mu x increments at the default factor, and factor x mu at 10 increments
     fig, axes = plt.subplots(len(scenes), 2 * len(levels), figsize=(4.4 * 2 * len(levels), 4.6 * len(scenes)),
                              squeeze=False)
@@ -317,7 +565,7 @@ def charts(data: dict, img: Path) -> dict[str, Path]:
             a.set_xlabel("mu", fontsize=7)
             a.set_ylabel("penalty factor", fontsize=7)
     fig.legend(handles=legend, loc="lower center", ncol=min(5, len(legend)), fontsize=7)
-    fig.suptitle("penalty: outcome over mu x increments (default factor) and mu x factor "
+    fig.suptitle("penalty alone (fallback = false): outcome over mu x increments (default factor) and mu x factor "
                  f"({inc_fixed} increments); penetration_tol = 1 % of the peak displacement", fontsize=9)
     fig.tight_layout(rect=(0, 0.05, 1, 0.97))
     files["penalty"] = img / "stability_penalty.png"
@@ -348,6 +596,9 @@ def charts(data: dict, img: Path) -> dict[str, Path]:
     fig.savefig(files["path"], dpi=120)
     plt.close(fig)
 
+    if "conductance" in data:
+        files["conductance"] = conductance_chart(data["conductance"], img / "stability_conductance.png")
+
     # penalty error against factor
     fig, ax = plt.subplots(figsize=(7, 4.3))
     for (sc, mu), col in zip(sorted({(x["scene"], x["mu"]) for x in data["penalty_factor"]}),
@@ -374,18 +625,169 @@ def charts(data: dict, img: Path) -> dict[str, Path]:
     return files
 
 
+def conductance_chart(c: dict, path: Path) -> Path:
+    """Section 7: along the block's bottom per mu the pressure, the heat flux, the
+    conductance and the temperature jump; over h0 the heat flow and the outer iterations."""
+    import matplotlib.pyplot as plt
+
+    law = c["law"]
+    fig, axes = plt.subplots(2, 3, figsize=(13.5, 7.6))
+    prof = [o for o in c["profiles"] if o["outcome"] == "converged"]
+    panels = (("p", "contact pressure p = P/A (MPa)", True),
+              ("q", "interface heat flux q = Q/A (W/mm$^2$)", True),
+              ("h", "conductance h used (W/(mm$^2$ \u00b0C))", True),
+              ("jump", "temperature jump T1 \u2212 T2 (\u00b0C)", False))
+    where = ((0, 0), (0, 1), (0, 2), (1, 0))
+    for (key, label, logy), (i, j) in zip(panels, where):
+        ax = axes[i][j]
+        for k, o in enumerate(prof):
+            x, v, closed = (np.asarray(o[n], float) for n in ("x", key, "closed"))
+            closed = closed.astype(bool)
+            col = f"C{k}"
+            if logy:  # the line breaks where a pair is open (p = q = h = 0 there)
+                ax.semilogy(x, np.where(closed, v, np.nan), "o-", ms=4, color=col, label=f"mu = {o['mu']:g}")
+            else:
+                ax.plot(x, v, "o-", ms=4, color=col, label=f"mu = {o['mu']:g}")
+                ax.plot(x[~closed], v[~closed], "s", ms=8, mfc="none", color=col)
+        if logy:
+            lo = ax.get_ylim()[0] / 3.0
+            for k, o in enumerate(prof):
+                x, closed = np.asarray(o["x"], float), np.asarray(o["closed"], bool)
+                ax.plot(x[~closed], np.full((~closed).sum(), lo * 1.35 ** (k + 1)), "x", ms=6, mew=1.5,
+                        color=f"C{k}")
+            ax.set_ylim(bottom=lo)
+            ax.text(0.02, 0.03, "\u00d7: open pairs (0 there)", transform=ax.transAxes, fontsize=7)
+        ax.set_xlabel("x (mm) along the bottom of the block")
+        ax.set_ylabel(label, fontsize=9)
+        ax.grid(True, which="both", lw=0.3, alpha=0.5)
+    axes[0][0].legend(fontsize=8, loc="upper left")
+    axes[1][0].legend(fontsize=8, loc="lower left")
+    axes[1][0].text(0.02, 0.30, "hollow squares: open pairs (insulated)", transform=axes[1][0].transAxes,
+                    fontsize=7)
+    # the sweep of h0
+    sw = c["sweep"]
+    mus = sorted({x["mu"] for x in sw})
+    perfect = {x["mu"]: x for x in c["compare"] if x["law"] == "perfect"}
+    ax, ax2 = axes[1][1], axes[1][2]
+    for k, mu in enumerate(mus):
+        sub = sorted((x for x in sw if x["mu"] == mu), key=lambda x: x["h0"])
+        ok = [x for x in sub if x["outcome"] == "converged"]
+        bad = [x for x in sub if x["outcome"] != "converged"]
+        col = f"C{k}"
+        ax.semilogx([x["h0"] for x in ok], [x["heat"] for x in ok], "o-", ms=4, color=col, label=f"mu = {mu:g}")
+        ax2.loglog([x["h0"] for x in ok], [x["iterations"] for x in ok], "o-", ms=4, color=col,
+                   label=f"mu = {mu:g}")
+        if bad:
+            lim = c["options"].get("max_thermal_iterations", 200)
+            ax2.plot([x["h0"] for x in bad], [lim * 1.12 ** k] * len(bad), "x", ms=6, mew=1.5, color=col)
+        pf = perfect.get(mu)
+        if pf is not None and pf["outcome"] == "converged":
+            ax.axhline(pf["heat"], color=col, ls="--", lw=1)
+            ax.text(1.5e2, pf["heat"] * 1.04, f"perfect contact, mu = {mu:g}", color=col, fontsize=7,
+                    ha="right", va="bottom")
+    ax.set_xlabel("h0 (W/(mm$^2$ \u00b0C)) at p0 = %g MPa" % law["p0"])
+    ax.set_ylabel("heat flow into the floor \u03a3 Q (W/mm)", fontsize=9)
+    ax.grid(True, which="both", lw=0.3, alpha=0.5)
+    ax.legend(fontsize=7, loc="upper left")
+    ax.text(0.98, 0.03, "a curve ends where the outer iteration\nno longer converges", ha="right",
+            transform=ax.transAxes, fontsize=7)
+    ax2.set_xlabel("h0 (W/(mm$^2$ \u00b0C))")
+    ax2.set_ylabel("outer iterations per increment", fontsize=9)
+    ax2.text(0.98, 0.52, "\u00d7: not converged in %d iterations\n(ConductanceDivergence)"
+             % c["options"].get("max_thermal_iterations", 200), ha="right", transform=ax2.transAxes, fontsize=7)
+    ax2.legend(fontsize=7, loc="lower right", bbox_to_anchor=(1.0, 0.07))
+    ax2.grid(True, which="both", lw=0.3, alpha=0.5)
+    fig.suptitle(f"Barber block (examples/barber_conductance.toml), h = h0 (p/p0)^m, m = {law['m']:g}: "
+                 f"top row and bottom left at h0 = {law['h0']:g}; bottom middle and right: h0 swept",
+                 fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 # ------------------------------------------------------------------ report
 def counts_table(rows) -> list[str]:
-    L = ["| method | scene | runs | " + " | ".join(SHORT[o] for o in OUTCOMES if o != "other") + " |",
-         "|---|---|---|" + "---|" * (len(OUTCOMES) - 1)]
-    for m in S.METHODS:
+    L = ["| method | scene | runs | " + " | ".join(SHORT[o] for o in TABLE_OUTCOMES) + " |",
+         "|---|---|---|" + "---|" * len(TABLE_OUTCOMES)]
+    for m in GRID_METHODS:
         for sc in SCENES:
             sub = [r for r in rows if r["method"] == m and r["scene"] == sc]
             if not sub:
                 continue
-            L.append(f"| {m} | {sc} | {len(sub)} | " + " | ".join(
-                str(sum(r["outcome"] == o for r in sub) or "") for o in OUTCOMES if o != "other") + " |")
+            name = f"{m} alone" if m != "default" else "**default** (lemke + fallback)"
+            L.append(f"| {name} | {sc} | {len(sub)} | " + " | ".join(
+                str(sum(r["outcome"] == o for r in sub) or "") for o in TABLE_OUTCOMES) + " |")
     return L
+
+
+def _used(c: dict) -> str:
+    """What solved a default run: the fallback methods and the increments they solved."""
+    extra = {m: n for m, n in c["method_used"].items() if m != "lemke"}
+    parts = [f"{m} at {n} of {c['increments']} increments" for m, n in extra.items()]
+    if c["cut_increments"]:
+        parts.append(f"{len(c['cut_increments'])} increments cut back (at most {c['sub_max']} pieces)")
+    return ", ".join(parts) or "lemke"
+
+
+def default_table(rows) -> list[str]:
+    """The default configuration per scene and level: what solved, what it refused and why."""
+    L = ["| scene | r | runs | solved | every increment by lemke | with a fallback method (which) | with cutbacks | "
+         "refused: proven no state | refused: unproven |", "|---|---|---|---|---|---|---|---|---|"]
+    for sc in SCENES:
+        for r in sorted({x["r"] for x in rows}):
+            sub = [x for x in rows if x["method"] == "default" and x["scene"] == sc and x["r"] == r]
+            if not sub:
+                continue
+            ok = [x for x in sub if x["outcome"] == "converged"]
+            fb = [x for x in ok if x["fallback_increments"]]
+            used: dict[str, int] = {}
+            for x in fb:
+                for m in x["method_used"]:
+                    if m != "lemke":
+                        used[m] = used.get(m, 0) + 1
+            cut = [x for x in ok if x["cut_increments"]]
+            bad = [x for x in sub if x["outcome"] != "converged"]
+
+            def refused(v):
+                b = [x for x in bad if x.get("verdict") == v]
+                if not b:
+                    return ""
+                cls = sorted({x["outcome"] for x in b})
+                mus = sorted({x["mu"] for x in b})
+                return f"{len(b)} ({', '.join(cls)}; mu = {', '.join(f'{m:g}' for m in mus)})"
+
+            other = [x for x in bad if x.get("verdict") is None]
+            plain = [x for x in ok if not x["fallback_increments"] and not x["cut_increments"]]
+            L.append(f"| {sc} | {r} | {len(sub)} | {len(ok)} | {len(plain)} | "
+                     f"{len(fb) or ''}" + (f" ({', '.join(f'{m}: {n}' for m, n in used.items())})" if used else "")
+                     + f" | {len(cut) or ''} | {refused('proven')} | {refused('unproven')}"
+                     + (f"; no verdict: {len(other)}" if other else "") + " |")
+    return L
+
+
+def rescued(rows) -> dict:
+    """Cells of the grid a method alone refused and the default solved (verified), on the
+    paper's examples and on the Barber block: ``{"<method>_<group>": (solved, refused)}``;
+    method "none": the cells no method alone solved (penalty at its default factor)."""
+    key = lambda x: (x["scene"], x["r"], x["mu"], x["increments"])  # noqa: E731
+    default = {key(x): x for x in rows if x["method"] == "default"}
+    groups = {"examples": ("example1", "example2"), "barber": ("barber",)}
+    refused: dict[str, set] = {}
+    for x in rows:
+        if x["method"] == "default" or (x["method"] == "penalty" and x["factor"] != DEFAULT_FACTOR):
+            continue
+        if x["outcome"] != "converged":
+            refused.setdefault(x["method"], set()).add(key(x))
+    solved_alone = {key(x) for x in rows if x["method"] != "default" and x["outcome"] == "converged"
+                    and (x["method"] != "penalty" or x["factor"] == DEFAULT_FACTOR)}
+    refused["none"] = {k for k in default if k not in solved_alone}
+    out = {}
+    for m, cells in refused.items():
+        for g, scenes in groups.items():
+            c = [k for k in cells if k[0] in scenes]
+            out[f"{m}_{g}"] = (sum(default[k]["outcome"] == "converged" for k in c), len(c))
+    return out
 
 
 def cell_table(rows, method, scene, r, factor=None) -> list[str]:
@@ -412,7 +814,11 @@ def cell_table(rows, method, scene, r, factor=None) -> list[str]:
 
 #: number formats of the generated parts that are single numbers
 FORMATS = {"elapsed_min": ".1f", "example1_S1": ".3f", "example1_S50": ".3f", "example2_S1": ".3f",
-           "example2_S50": ".3f", "example2_S200": ".3f", "example2_dF": ".1%"}
+           "example2_S50": ".3f", "example2_S200": ".3f", "example2_dF": ".1%",
+           "e2_F100": ".2f", "e2_S100": ".2f", "e2_F200": ".2f", "e2_S200": ".2f", "e2_F400": ".2f",
+           "e2_S400": ".2f", "e2_F800": ".2f", "e2_S800": ".2f", "e2_default_vs_staggered": ".0e",
+           "e2_dS_100_200": ".1f", "e2_dS_200_800": ".2f", "e2_dF_200_800": ".2f",
+           "perfect_heat_mu2": ".5f", "top_heat_mu2": ".5f", "top_rel_mu2": ".0e"}
 #: numbers derived() computes along that the prose does not quote
 UNQUOTED = ("lemke_ok", "lemke_n", "staggered_ok", "staggered_n", "penalty_ok", "penalty_n",
             "example1_S200", "example1_F1", "example1_F50", "example2_F1", "example2_F50",
@@ -439,7 +845,16 @@ def generated(data: dict, cmd: str) -> dict[str, str]:
         "staggered_e2_table": "\n".join(cell_table(rows, "staggered", "example2", 1)),
         "penalty_e1_table": "\n".join(cell_table(rows, "penalty", "example1", 1, DEFAULT_FACTOR)),
         "penalty_e2_table": "\n".join(cell_table(rows, "penalty", "example2", 1, DEFAULT_FACTOR)),
+        "default_table": "\n".join(default_table(rows)),
+        "conductance_table": "\n".join(conductance_table(data["conductance"])),
+        "constant_table": "\n".join(constant_table(data["conductance"])),
+        "h0_table": "\n".join(h0_table(data["conductance"])),
+        "fallback_e2_table": "\n".join(fallback_e2_table(data["fallback"])),
+        "cutback_table": "\n".join(cutback_table(data["fallback"])),
     })
+    # the numbers sections 7 and 8 quote (those the prose has a part for)
+    quoted = set(generated_names(DOC.read_text()))
+    ctx.update({k: v for k, v in fallback_numbers(data).items() if k in quoted})
     return {k: _text(v, FORMATS.get(k, "")) for k, v in ctx.items()}
 
 
@@ -527,6 +942,189 @@ def barber_table(rows) -> list[str]:
     return L
 
 
+def _refusal(x: dict) -> str:
+    """A refused run as the tables print it: the class and the verdict."""
+    return f"**{x['outcome']}**" + (f", {x['verdict']}" if x.get("verdict") else "")
+
+
+def conductance_table(c: dict) -> list[str]:
+    """Per mu: perfect contact, a constant conductance and the power law of the scene."""
+    law = c["law"]
+    h_const = law["h0"]
+    comp = {(x["mu"], x["law"], x["h"]): x for x in c["compare"]}
+    L = [f"| mu | perfect contact | constant h = {h_const:g} | h = {law['h0']:g} (p/{law['p0']:g})^{law['m']:g}: "
+         "status (x = 0 → 10) | Σ Q (W/mm) | peak p = P/A (MPa) | outer iterations | last relative change of h "
+         "| thermocontact.checks |", "|---|---|---|---|---|---|---|---|---|"]
+    for o in c["profiles"]:
+        mu = o["mu"]
+        pf, ct = comp.get((mu, "perfect", None)), comp.get((mu, "constant", h_const))
+
+        def show(x):
+            return "–" if x is None else ("a state" if x["outcome"] == "converged" else _refusal(x))
+
+        if o["outcome"] != "converged":
+            L.append(f"| {mu:g} | {show(pf)} | {show(ct)} | {_refusal(o)} | | | | | |")
+            continue
+        chk = "no violation" if not o["violations"] else (
+            f"an open pair carries Q = {o['open_heat']:.1e} W/mm ({o['open_heat'] / o['heat_max']:.0e} of the "
+            "largest Q; see below)" if o["open_heat"] > 0 else "; ".join(o["violations"]))
+        L.append(f"| {mu:g} | {show(pf)} | {show(ct)} | ok {o['status_x']} | {o['heat']:.4f} | "
+                 f"{max(o['p']):.2f} | {o['iterations']} | {o['thermal_change']:.1e} | {chk} |")
+    return L
+
+
+def constant_table(c: dict) -> list[str]:
+    mus = sorted({x["mu"] for x in c["compare"]})
+    L = ["| thermal law | " + " | ".join(f"mu = {m:g}" for m in mus) + " |", "|---|" + "---|" * len(mus)]
+
+    def cell(x):
+        return f"ok, Σ Q = {x['heat']:.3g} W/mm" if x["outcome"] == "converged" else _refusal(x)
+
+    rows = [("perfect", None)] + sorted({("constant", x["h"]) for x in c["compare"] if x["law"] == "constant"},
+                                        key=lambda k: k[1])
+    for law, h in rows:
+        xs = {x["mu"]: x for x in c["compare"] if x["law"] == law and x["h"] == h}
+        name = "perfect (closed: T1 = T2)" if law == "perfect" else f"constant h = {h:g} W/(mm² °C)"
+        L.append(f"| {name} | " + " | ".join(cell(xs[m]) for m in mus) + " |")
+    return L
+
+
+def h0_table(c: dict) -> list[str]:
+    sw = c["sweep"]
+    mus = sorted({x["mu"] for x in sw})
+    L = ["| h0 (W/(mm² °C)) | " + " | ".join(f"mu = {m:g}: Σ Q (W/mm) / iterations / max jump at a closed pair (°C)"
+                                             for m in mus) + " |", "|---|" + "---|" * len(mus)]
+    for h0 in sorted({x["h0"] for x in sw}):
+        cells = []
+        for mu in mus:
+            x = next(y for y in sw if y["h0"] == h0 and y["mu"] == mu)
+            if x["outcome"] == "converged":
+                extra = "" if not x["fallback_increments"] and not x["cut_increments"] else f" ({_used(x)})"
+                cells.append(f"{x['heat']:.4f} / {x['iterations']} / {x['jump_closed']:.3g}{extra}")
+            else:
+                cells.append(_refusal(x))
+        L.append(f"| {h0:.0e} | " + " | ".join(cells) + " |")
+    perfect = {x["mu"]: x for x in c["compare"] if x["law"] == "perfect"}
+    L.append("| perfect contact | " + " | ".join(
+        (f"{perfect[m]['heat']:.4f} / – / 0" if perfect[m]["outcome"] == "converged" else
+         "no state: " + _refusal(perfect[m])) if m in perfect else "–" for m in mus) + " |")
+    return L
+
+
+def fallback_e2_table(f: dict) -> list[str]:
+    L = ["| increments | default: F / S (N/mm) | default: increments another method solved | "
+         "default: most sub-increments | lemke alone | staggered alone: F / S (N/mm) |",
+         "|---|---|---|---|---|---|"]
+    for n in sorted({x["increments"] for x in f["example2"]}):
+        by = {x["config"]: x for x in f["example2"] if x["increments"] == n}
+        d, lm, st = by["default"], by["lemke"], by["staggered"]
+
+        def fs(x):
+            return f"{x['force']:.2f} / {x['tangential']:.2f}" if x["outcome"] == "converged" else _refusal(x)
+
+        if d["outcome"] == "converged":
+            fb = d["fallback_increments"]
+            which = (", ".join(f"{m} ({n_}×)" for m, n_ in d["method_used"].items() if m != "lemke")
+                     + f": {', '.join(map(str, fb))}") if fb else "none"
+            L.append(f"| {n} | {fs(d)} | {which} | {d['sub_max']} | "
+                     + (fs(lm) if lm["outcome"] == "converged" else f"{_refusal(lm)} @{lm['at_increment']}")
+                     + f" | {fs(st)} |")
+        else:
+            L.append(f"| {n} | {_refusal(d)} @{d['at_increment']} | | | {fs(lm)} | {fs(st)} |")
+    return L
+
+
+def cutback_table(f: dict) -> list[str]:
+    L = ["| increments | default: Σ Q (W/mm) / S (N/mm) / status (x = 0 → 10) | cut-back increments (pieces) "
+         "| increments solved by lemke from a cold start | lemke alone (no fallback) |", "|---|---|---|---|---|"]
+    for n in sorted({x["increments"] for x in f["cut"]}):
+        by = {x["config"]: x for x in f["cut"] if x["increments"] == n}
+        d, lm = by["default"], by["lemke"]
+        alone = (f"{lm['heat']:.6f} / {lm['tangential']:.4f}" if lm["outcome"] == "converged"
+                 else f"{_refusal(lm)} @{lm['at_increment']}")
+        if d["outcome"] != "converged":
+            L.append(f"| {n} | {_refusal(d)} @{d['at_increment']} | | | {alone} |")
+            continue
+        cuts = ", ".join(f"{k} ({p})" for k, p in d["cut_increments"]) or "none"
+        cold = [k for k in d["fallback_increments"]]
+        L.append(f"| {n} | {d['heat']:.6f} / {d['tangential']:.4f} / {d['status_x']} | {cuts} | "
+                 f"{', '.join(map(str, cold)) or 'none'} | {alone} |")
+    return L
+
+
+def fallback_numbers(data: dict) -> dict:
+    """The numbers sections 7 and 8 quote."""
+    c, f, rows = data["conductance"], data["fallback"], data["grid"]
+    out = {}
+    dflt = [x for x in rows if x["method"] == "default"]
+    out["default_runs"] = len(dflt)
+    out["default_ok"] = sum(x["outcome"] == "converged" for x in dflt)
+    out["default_fallback"] = sum(1 for x in dflt if x["outcome"] == "converged" and x["fallback_increments"])
+    out["default_cut"] = sum(1 for x in dflt if x["outcome"] == "converged" and x["cut_increments"])
+    out["default_proven"] = sum(x.get("verdict") == "proven" for x in dflt)
+    out["default_unproven"] = sum(x.get("verdict") == "unproven" for x in dflt)
+    res = rescued(rows)
+    for m, (a, b) in res.items():
+        out[f"rescued_{m}"] = f"{a} of {b}"
+        out[f"refused_{m}"] = b
+    # Example 2, mu = 1
+    e2 = {(x["increments"], x["config"]): x for x in f["example2"]}
+
+    def val(n, cfg, key):
+        x = e2.get((n, cfg))
+        return x[key] if x and x["outcome"] == "converged" else float("nan")
+
+    ns = sorted({x["increments"] for x in f["example2"]})
+    for n in ns:
+        out[f"e2_F{n}"], out[f"e2_S{n}"] = val(n, "default", "force"), val(n, "default", "tangential")
+        x = e2.get((n, "lemke"))
+        out[f"e2_lemke_at{n}"] = x.get("at_increment") if x and x["outcome"] != "converged" else "none"
+        out[f"e2_fb{n}"] = ", ".join(map(str, e2[(n, "default")].get("fallback_increments") or [])) or "none"
+    same = [abs(val(n, "default", "tangential") - val(n, "staggered", "tangential")) for n in ns]
+    out["e2_default_vs_staggered"] = max(same)
+    out["e2_dS_100_200"] = abs(out["e2_S100"] - out["e2_S200"]) if 100 in ns and 200 in ns else float("nan")
+    out["e2_dS_200_800"] = abs(out["e2_S200"] - out["e2_S800"]) if 800 in ns and 200 in ns else float("nan")
+    out["e2_dF_200_800"] = abs(out["e2_F200"] - out["e2_F800"]) if 800 in ns and 200 in ns else float("nan")
+    # the conductance block
+    sw = c["sweep"]
+    for mu in sorted({x["mu"] for x in sw}):
+        ok = [x["h0"] for x in sw if x["mu"] == mu and x["outcome"] == "converged"]
+        bad = [x["h0"] for x in sw if x["mu"] == mu and x["outcome"] != "converged"]
+        out[f"h0_ok_mu{mu:g}"] = f"{max(ok):.0e}" if ok else "none"
+        out[f"h0_bad_mu{mu:g}"] = f"{min(bad):.0e}" if bad else "none"
+    pf2 = next((x for x in c["compare"] if x["law"] == "perfect" and x["mu"] == 2.0), None)
+    top = max((x for x in sw if x["mu"] == 2.0 and x["outcome"] == "converged"), key=lambda x: x["h0"], default=None)
+    if pf2 and pf2["outcome"] == "converged" and top:
+        out["perfect_heat_mu2"] = pf2["heat"]
+        out["top_h0_mu2"] = f"{top['h0']:.0e}"
+        out["top_heat_mu2"] = top["heat"]
+        out["top_rel_mu2"] = abs(top["heat"] - pf2["heat"]) / pf2["heat"]
+    prof = [o for o in c["profiles"] if o["outcome"] == "converged"]
+    out["cond_solved"] = f"{len(prof)} of {len(c['profiles'])}"
+    out["cond_clean"] = ", ".join(f"{o['mu']:g}" for o in prof if not o["violations"]) or "none"
+    flagged = [o for o in prof if o["violations"]]
+    out["cond_flagged"] = ", ".join(
+        f"mu = {o['mu']:g} (Q = {o['open_heat']:.1e} W/mm at an open pair, {o['open_heat'] / o['heat_max']:.0e} "
+        "of the largest Q)" for o in flagged) or "none"
+    out["more_increments"] = "; ".join(
+        f"h0 = {x['h0']:.1g}, {x['increments']} increments: "
+        + (f"fails at increment {x['at_increment']} (λ = {x['at_increment'] / x['increments']:.2f}, "
+           f"h0 λ = {x['h0'] * x['at_increment'] / x['increments']:.2f})"
+           if x["outcome"] != "converged" else "converges")
+        for x in c.get("more_increments", [])) or "n/a"
+    ok = [x for x in f["cut"] if x["outcome"] == "converged"]
+    clean = all(not x["violations"] and x["open_load"] == 0.0 for x in ok)
+    out["cut_checks"] = ((f"nothing in {len(ok)} runs but the outer iteration's residue of heat at open "
+                          f"pairs (at most {max(x['open_heat_rel'] for x in ok):.0e} of the largest Q)")
+                         if clean and ok else "see benchmarks/results/stability.json: "
+                         + "; ".join(v for x in ok for v in x["violations"])[:300])
+    cut = {(x["increments"], x["config"]): x for x in f["cut"]}
+    d10 = cut.get((min(x["increments"] for x in f["cut"]), "default"))
+    out["cut_first"] = ", ".join(f"{k} in {p} pieces" for k, p in d10["cut_increments"]) if d10 and \
+        d10["outcome"] == "converged" and d10["cut_increments"] else "none"
+    return out
+
+
 def derived(data: dict) -> dict:
     """Numbers the explanation quotes, computed from this run."""
     rows = data["grid"]
@@ -571,6 +1169,14 @@ def derived(data: dict) -> dict:
              if all(x["outcome"] == "converged" for x in pf if x["factor"] == f)]
     c["factor_max_ok"] = f"1e{int(round(np.log10(max(allok))))}" if allok else "-"
     c["factor_min_bad"] = f"1e{int(round(np.log10(min(badf))))}" if badf else "none"
+    # the penalty's states the verification on the model refuses
+    ver = [r for r in rows if r["method"] == "penalty" and r["outcome"] == "VerificationError"]
+    c["penalty_ver"] = len(ver)
+    c["penalty_ver_factors"] = ", ".join(f"1e{int(round(np.log10(f)))}"
+                                         for f in sorted({r["factor"] for r in ver})) or "none"
+    excess = [float(a) / float(b) - 1.0 for r in ver for a, b in
+              re.findall(r"\|S\| = ([-0-9.e+]+) exceeds mu P = ([-0-9.e+]+)", r.get("message", ""))]
+    c["penalty_ver_excess"] = f"{max(excess):.0%}" if excess else "n/a"
     # penetration errors in the grid
     c["pen_errors"] = n_of(outcome="PenetrationError")
     c["bound"] = ", ".join(f"{x['bound']:.2f} (r = {x['r']})" for x in data["stiffness"])
@@ -582,10 +1188,19 @@ def derived(data: dict) -> dict:
     return c
 
 
+def _trim(v):
+    """``v`` with every "message" cut to 200 characters, the verdict kept (dicts and lists)."""
+    if isinstance(v, dict):
+        return {k: (x[:200] if k == "message" and isinstance(x, str) else _trim(x)) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_trim(x) for x in v]
+    return v
+
+
 def write_json(path: Path, data: dict) -> None:
     """Compact: one grid row per line, messages cut to 200 characters."""
-    rows = [{**r, "message": r["message"][:200]} if r.get("message") else r for r in data["grid"]]
-    rest = {k: v for k, v in data.items() if k != "grid"}
+    rows = _trim(data["grid"])
+    rest = _trim({k: v for k, v in data.items() if k != "grid"})
     body = json.dumps(rest, indent=1, default=float)
     grid = ",\n".join(json.dumps(r, default=float) for r in rows)
     path.write_text(body[:-2] + ',\n "grid": [\n' + grid + "\n ]\n}\n")
@@ -613,7 +1228,10 @@ def main() -> None:
             "degeneracy": degeneracy(),
             "stiffness": stiffness_ratio(levels),
             "barber": barber_enumeration(nxs=(1, 2) if a.quick else (1, 2, 4),
-                                         mus=(0.0, 2.0) if a.quick else (0.0, 0.3, 1.0, 1.5, 2.0))}
+                                         mus=(0.0, 2.0) if a.quick else (0.0, 0.3, 1.0, 1.5, 2.0)),
+            "conductance": conductance_study(**({"h0s": (1e-4, 1e-2, 1.0, 1e2), "constant_hs": (1e-4, 1e-2)}
+                                                if a.quick else {})),
+            "fallback": fallback_study(**({"incs": (100, 200), "cut_incs": (10, 20)} if a.quick else {}))}
     data["elapsed_s"] = time.perf_counter() - t0
     data["machine"] = machine()
     files = charts(data, img)
