@@ -366,8 +366,8 @@ def conductance_study(mus=(0.0, 0.5, 1.0, 1.5), sweep_mus=(0.0, 0.5, 1.0, 1.5, 2
             "profiles": profiles, "compare": compare, "sweep": sweep, "more_increments": more}
 
 
-def fallback_study(incs=(100, 200, 400, 800), cut_incs=(10, 20, 40, 80, 160), cut_h0=0.05,
-                   cut_mu=1.5, log=print) -> dict:
+def fallback_study(incs=(100, 200, 400, 800), cut_incs=(10, 20, 40, 80, 160), cut_h0=1.0,
+                   cut_mu=1.0, log=print) -> dict:
     """Section 8. Example 2 (r = 1) at mu = 1: the default configuration, Lemke alone and
     the staggered method alone over 100 ... 800 increments (the final F / S, which
     method solved which increment). Then cut-back increments: the conductance block

@@ -88,24 +88,24 @@ def test_barber_conductance_state_is_verified_where_perfect_contact_has_none():
 
 
 def test_cut_back_increments_reach_the_finer_paths_state():
-    """docs/stability.md section 8: the conductance block with h0 = 0.05 at mu = 1.5 in 10
-    increments. The outer iteration alone (fallback = false) gives up at increment 9; the
-    default chain solves the last increments in pieces (sub_increments > 1), reports them at
-    the user's increments, and the state satisfies the law at every pair."""
+    """docs/stability.md section 8: the conductance block with h0 = 1 at mu = 1 in 10
+    increments. The outer iteration alone (fallback = false) gives up at the first increment;
+    the default chain solves it in pieces (sub_increments > 1), reports them at the user's
+    increments, and the state satisfies the law at every pair."""
     sc = load_scene(SCENES / "barber_conductance.toml")
-    sc = sc.with_values({"contact.pairs[0].thermal.h0": 0.05})
+    sc = sc.with_values({"contact.pairs[0].thermal.h0": 1.0})
     pb = build_problem(sc).problem
     opts = sc.solver.options()
     with pytest.raises(ConductanceDivergence) as e:
-        pb.solve(1.5, 10, {**opts, "fallback": False})
+        pb.solve(1.0, 10, {**opts, "fallback": False})
     k = e.value.increment
-    d = pb.solve(1.5, 10, opts)
+    d = pb.solve(1.0, 10, opts)
     assert len(d["method_used"]) == 10 and d["load_factor"].tolist() == [i / 10 for i in range(1, 11)]
     sub = d["sub_increments"]
     assert sub[: k - 1].tolist() == [1] * (k - 1) and sub.max() > 1
     A = d["area"]
     closed = d["status"][-1] > 0
-    h = 0.05 * (np.maximum(d["P"][-1], 0.0) / A) / 5.0
+    h = 1.0 * (np.maximum(d["P"][-1], 0.0) / A) / 5.0
     expect = np.where(closed, h, 0.0) * A * (d["T1"][-1] - d["T2"][-1])
     np.testing.assert_allclose(d["Q"][-1], expect, rtol=0, atol=1e-8 * np.abs(d["Q"][-1]).max())
 

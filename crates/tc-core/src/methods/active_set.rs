@@ -27,7 +27,7 @@ use std::collections::HashSet;
 use nalgebra::{DMatrix, DVector};
 
 use super::{ContactMethod, Formulation, Step};
-use crate::contact::{ContactState, SolveStats, Status};
+use crate::contact::{ContactState, SolveStats, Status, ThermalLaw};
 use crate::error::{Error, Result};
 use crate::lcp::StartKind;
 
@@ -90,13 +90,15 @@ impl<'f> ActiveSet<'f> {
 
     /// The linear system of `sets` in its unknowns (P_C, S_K, Q of closed
     /// thermal pairs, φ): the matrix, the right-hand side and the index lists.
-    fn system(&self, sets: &Sets, step: &Step<'_>) -> (DMatrix<f64>, DVector<f64>, [Vec<usize>; 3]) {
-        let (ops, mu) = (self.form.ops, self.form.mu);
-        let p = self.form.pairs.len();
+    fn system(&self, sets: &Sets, step: &Step<'_>, lin: Option<&Linear>) -> (DMatrix<f64>, DVector<f64>, [Vec<usize>; 3]) {
+        let (ops, mu, pairs) = (self.form.ops, self.form.mu, self.form.pairs);
+        let p = pairs.len();
         let nm = ops.a.ncols();
         let c_idx: Vec<usize> = (0..p).filter(|&i| sets.closed[i]).collect();
         let k_idx: Vec<usize> = c_idx.iter().copied().filter(|&i| self.friction[i] && sets.stick[i]).collect();
-        let t_idx: Vec<usize> = c_idx.iter().copied().filter(|&i| self.thermal[i]).collect();
+        // a gap conductance conducts across an open gap too
+        let conducts = |i: usize| sets.closed[i] || matches!(&pairs[i].thermal, ThermalLaw::Conductance { open: Some(_), .. });
+        let t_idx: Vec<usize> = (0..p).filter(|&i| self.thermal[i] && conducts(i)).collect();
         let (nc, nk, nt) = (c_idx.len(), k_idx.len(), t_idx.len());
         let n = nc + nk + nt + nm;
         let slip = |i: usize| self.friction[i] && !sets.stick[i];
@@ -132,10 +134,27 @@ impl<'f> ActiveSet<'f> {
             b[nc + row] = step.dt_prev[k] - step.lt.c[2 * k + 1];
         }
         for (row, &t) in t_idx.iter().enumerate() {
-            for (col, &t2) in t_idx.iter().enumerate() {
-                a[(nc + nk + row, nc + nk + col)] = ops.t[(t, t2)] - if t == t2 { ops.resistance[t] } else { 0.0 };
+            let row = nc + nk + row;
+            match lin.filter(|_| !pairs[t].thermal.is_linear()) {
+                // Q = H(P) Θ linearised at (P⁰, Θ⁰): H⁰ Θ + H'⁰ Θ⁰ (P − P⁰) − Q = 0, Θ = T Q + c_θ
+                Some(l) => {
+                    for (col, &t2) in t_idx.iter().enumerate() {
+                        a[(row, nc + nk + col)] = l.h[t] * ops.t[(t, t2)] - if t == t2 { 1.0 } else { 0.0 };
+                    }
+                    b[row] = -l.h[t] * step.lt.c_theta[t];
+                    if sets.closed[t] {
+                        let u = c_idx.binary_search(&t).expect("a closed pair");
+                        a[(row, u)] += l.dh[t] * l.theta[t];
+                        b[row] += l.dh[t] * l.theta[t] * l.p[t];
+                    }
+                }
+                None => {
+                    for (col, &t2) in t_idx.iter().enumerate() {
+                        a[(row, nc + nk + col)] = ops.t[(t, t2)] - if t == t2 { ops.resistance[t] } else { 0.0 };
+                    }
+                    b[row] = -step.lt.c_theta[t];
+                }
             }
-            b[nc + nk + row] = -step.lt.c_theta[t];
         }
         for m in 0..nm {
             let row = nc + nk + nt + m;
@@ -157,7 +176,12 @@ impl<'f> ActiveSet<'f> {
     /// Solves the linear system of `sets`: (P, S, Q, φ) per pair/mode; `None`
     /// when it is singular.
     pub(super) fn solve_sets(&self, sets: &Sets, step: &Step<'_>) -> Option<Forces> {
-        let (a, b, idx) = self.system(sets, step);
+        self.solve_linearised(sets, step, None)
+    }
+
+    /// [`Self::solve_sets`] with the conductance laws linearised by `lin`.
+    fn solve_linearised(&self, sets: &Sets, step: &Step<'_>, lin: Option<&Linear>) -> Option<Forces> {
+        let (a, b, idx) = self.system(sets, step, lin);
         // nothing closed and no free mode: every unknown is zero
         let y = if b.is_empty() { DVector::zeros(0) } else { a.lu().solve(&b)? };
         Some(self.unpack(sets, &y, &idx))
@@ -167,7 +191,7 @@ impl<'f> ActiveSet<'f> {
     /// the system is consistent at all (its least-squares residual at the
     /// round-off of its terms).
     pub(super) fn solve_singular(&self, sets: &Sets, step: &Step<'_>) -> (Forces, bool) {
-        let (a, b, idx) = self.system(sets, step);
+        let (a, b, idx) = self.system(sets, step, None);
         let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
         let svd = a.clone().svd(true, true);
         let y = svd.solve(&b, 1e-12 * scale).unwrap_or_else(|_| DVector::zeros(b.len()));
@@ -287,6 +311,60 @@ impl<'f> ActiveSet<'f> {
     }
 }
 
+/// The conductance laws linearised at (P⁰, Θ⁰), per pair: H = h(p)·A (or
+/// h_g(g)·A open), dH/dP, Θ⁰ and P⁰.
+pub(super) struct Linear {
+    h: Vec<f64>,
+    dh: Vec<f64>,
+    theta: Vec<f64>,
+    p: Vec<f64>,
+}
+
+impl ActiveSet<'_> {
+    /// Θ = T Q + c_θ of the thermal pairs (0 elsewhere).
+    fn theta(&self, q: &[f64], step: &Step<'_>) -> Vec<f64> {
+        let (ops, p) = (self.form.ops, self.form.pairs.len());
+        (0..p).map(|i| if self.thermal[i] { (0..p).map(|j| ops.t[(i, j)] * q[j]).sum::<f64>() + step.lt.c_theta[i] } else { 0.0 }).collect()
+    }
+
+    /// The laws linearised at the forces `pv`, heat flows `q` and gaps `gap`.
+    fn linearise(&self, closed: &[bool], pv: &[f64], q: &[f64], gap: &[f64], step: &Step<'_>) -> Linear {
+        let (pairs, areas) = (self.form.pairs, self.form.areas);
+        let p = pairs.len();
+        let theta = self.theta(q, step);
+        let pmax = (0..p).map(|i| pv[i].max(0.0) / areas[i]).fold(0.0f64, f64::max);
+        let mut h = vec![0.0; p];
+        let mut dh = vec![0.0; p];
+        for i in (0..p).filter(|&i| self.thermal[i] && !pairs[i].thermal.is_linear()) {
+            let law = &pairs[i].thermal;
+            let pr = pv[i].max(0.0) / areas[i];
+            h[i] = law.conductance(closed[i], pr, gap[i].max(0.0), areas[i]);
+            if closed[i] {
+                // dH/dP = h'(p): a central difference (one-sided at p = 0)
+                let e = (1e-6 * pr).max(1e-9 * pmax).max(1e-300);
+                let lo = (pr - e).max(0.0);
+                let hi = pr + e;
+                dh[i] = (law.conductance(true, hi, 0.0, areas[i]) - law.conductance(true, lo, 0.0, areas[i])) / ((hi - lo) * areas[i]);
+            }
+        }
+        Linear { h, dh, theta, p: pv.to_vec() }
+    }
+
+    /// The largest |Q − H(P) Θ| of the nonlinear laws, relative to the heat flows.
+    fn law_residual(&self, closed: &[bool], f: &Forces, gap: &[f64], step: &Step<'_>) -> f64 {
+        let (pairs, areas) = (self.form.pairs, self.form.areas);
+        let theta = self.theta(&f.q, step);
+        let qs = f.q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut worst = 0.0f64;
+        for i in (0..pairs.len()).filter(|&i| self.thermal[i] && !pairs[i].thermal.is_linear()) {
+            let h = pairs[i].thermal.conductance(closed[i], f.pv[i].max(0.0) / areas[i], gap[i].max(0.0), areas[i]);
+            let hs = (h * theta[i]).abs();
+            worst = worst.max((f.q[i] - h * theta[i]).abs() / qs.max(hs).max(1e-300));
+        }
+        worst
+    }
+}
+
 /// The unknowns of one set's system, per pair (P, S, Q) and per mode (φ).
 pub(super) struct Forces {
     pub pv: Vec<f64>,
@@ -316,11 +394,20 @@ pub(super) struct Check {
 
 impl ContactMethod for ActiveSet<'_> {
     fn solve(&mut self, step: &Step<'_>) -> Result<ContactState> {
+        let p = self.form.pairs.len();
+        let nonlinear = self.form.nonlinear_thermal();
         let mut sets = self.start(step);
         let mut seen = HashSet::new();
         let mut one_at_a_time = false;
-        for it in 1..=self.max_iter {
-            let Some(f) = self.solve_sets(&sets, step) else {
+        // a pressure- or gap-dependent law: Newton on Q = H(P) Θ within the sets,
+        // from the previous state
+        let mut lin = nonlinear.then(|| match step.prev {
+            Some(s) => self.linearise(&sets.closed, &s.normal_force, &s.heat_flow, &s.gap, step),
+            None => self.linearise(&sets.closed, &vec![0.0; p], &vec![0.0; p], &step.lt.gap0, step),
+        });
+        let max_iter = if nonlinear { 4 * self.max_iter } else { self.max_iter };
+        for it in 1..=max_iter {
+            let Some(f) = self.solve_linearised(&sets, step, lin.as_ref()) else {
                 return Err(Error::ActiveSet {
                     increment: step.increment,
                     iterations: it,
@@ -328,8 +415,19 @@ impl ContactMethod for ActiveSet<'_> {
                 });
             };
             let check = self.check(&sets, &f, step, 1e-12);
+            let law_ok = !nonlinear || self.law_residual(&sets.closed, &f, &check.gap, step) <= 1e-11;
             let mut changes = check.changes.clone();
-            // all at once (semi-smooth Newton); one at a time, the largest, once the sets have cycled
+            if changes.is_empty() && law_ok {
+                return Ok(self.state(&sets, f, &check, it));
+            }
+            if nonlinear {
+                lin = Some(self.linearise(&sets.closed, &f.pv, &f.q, &check.gap, step));
+                if changes.is_empty() {
+                    continue; // Newton within the same sets
+                }
+            }
+            // all at once (semi-smooth Newton); one at a time, the largest, once the
+            // sets have cycled (with Newton steps in between: after a quarter of the budget)
             if one_at_a_time && changes.len() > 1 {
                 let best = changes.iter().copied().fold(changes[0], |b, c| if c.0 > b.0 { c } else { b });
                 changes = vec![best];
@@ -352,10 +450,8 @@ impl ContactMethod for ActiveSet<'_> {
                     }
                 }
             }
-            if new == sets {
-                return Ok(self.state(&sets, f, &check, it));
-            }
-            if !seen.insert(new.key()) {
+            // with Newton steps in between a set may come back at a new linearisation
+            if !seen.insert(new.key()) && !nonlinear {
                 if one_at_a_time {
                     return Err(Error::ActiveSet { increment: step.increment, iterations: it, detail: "the active sets cycle".into() });
                 }
@@ -364,6 +460,6 @@ impl ContactMethod for ActiveSet<'_> {
             }
             sets = new;
         }
-        Err(Error::ActiveSet { increment: step.increment, iterations: self.max_iter, detail: "iteration limit".into() })
+        Err(Error::ActiveSet { increment: step.increment, iterations: max_iter, detail: "iteration limit".into() })
     }
 }

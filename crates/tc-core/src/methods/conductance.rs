@@ -16,11 +16,13 @@
 //! ```
 //!
 //! and its heat flows load the mechanical LCP ([`MechanicalLcp`]), whose
-//! pressures, gaps and statuses give the next H. The iteration is relaxed,
-//! H ← H + ω (H_new − H), with ω halved whenever the change grows (the
-//! thermo-elastic feedback of Barber's paradox makes plain substitution
-//! oscillate); it has converged when the statuses repeat and H changes by
-//! less than `tol`·max H. With a conductance that vanishes continuously as the
+//! pressures, gaps and statuses give the next H = G(H). The fixed point is
+//! accelerated by Anderson mixing (the thermo-elastic feedback of Barber's
+//! paradox makes plain substitution oscillate, and damped substitution
+//! crawl); it has converged when the statuses repeat and H changes by less
+//! than `tol`·max H, and the state returned is that of the converged H
+//! itself. Each increment starts from the conductances of the previous
+//! state. With a conductance that vanishes continuously as the
 //! pressure goes to zero a steady state exists where the perfect law has none.
 
 use super::mechanical::MechanicalLcp;
@@ -49,13 +51,11 @@ pub struct ConductanceIteration<'f> {
     mech: MechanicalLcp<'f>,
     options: ConductanceOptions,
     warm_start: bool,
-    /// Conductance of each thermal row, carried between increments.
-    h: Option<Vec<f64>>,
 }
 
 impl<'f> ConductanceIteration<'f> {
     pub fn new(form: &'f Formulation<'f>, lcp: &LcpOptions, options: &ConductanceOptions, warm_start: bool) -> Self {
-        ConductanceIteration { form, mech: MechanicalLcp::new(form, lcp), options: options.clone(), warm_start, h: None }
+        ConductanceIteration { form, mech: MechanicalLcp::new(form, lcp), options: options.clone(), warm_start }
     }
 
     /// The (a, b) of thermal row j for a pair that is `closed` with conductance `h`.
@@ -114,6 +114,90 @@ impl<'f> ConductanceIteration<'f> {
     }
 }
 
+impl ConductanceIteration<'_> {
+    /// The state of frozen conductances `h` (statuses `closed` for the linear
+    /// laws): the thermal solve, then the mechanical LCP; the new statuses and
+    /// the pivots so far.
+    fn evaluate(&mut self, step: &Step<'_>, closed: &[bool], h: &[f64], pivots: usize) -> Result<(ContactState, Vec<bool>, usize)> {
+        let nt = self.form.layout.therm.len();
+        let q = self.thermal_solve(step.increment, step.r, closed, h)?;
+        let sol = self.mech.solve(step.increment, step.r, &q)?;
+        let pivots = pivots + sol.pivots;
+        let conducting: Vec<bool> = (0..nt).map(|j| q[j] != 0.0).collect();
+        let full = self.mech.full_solution(step.r, &sol, &q, &conducting, pivots, false);
+        let st = self.form.state(&full, step.lt, step.dt_prev);
+        let new_closed = st.status.iter().map(|x| *x != Status::Open).collect();
+        Ok((st, new_closed, pivots))
+    }
+}
+
+/// Depth of the Anderson acceleration (the last DEPTH differences).
+const DEPTH: usize = 5;
+
+/// Anderson acceleration of a fixed point x = G(x) (Walker & Ni, SIAM J.
+/// Numer. Anal. 49, 2011): with the residuals f = G(x) − x of the last steps,
+/// x⁺ = G(x) − Σ γ_j (ΔG_j), γ minimising |f − Σ γ_j Δf_j|. It turns the
+/// oscillation of the thermo-elastic feedback, which plain or damped
+/// substitution follows slowly or not at all, into a few steps; when its
+/// residual grows it restarts from a damped step.
+struct Anderson {
+    depth: usize,
+    xs: Vec<Vec<f64>>,
+    gs: Vec<Vec<f64>>,
+    last_norm: f64,
+    damping: f64,
+}
+
+impl Anderson {
+    fn new(depth: usize) -> Self {
+        Anderson { depth, xs: Vec::new(), gs: Vec::new(), last_norm: f64::INFINITY, damping: 1.0 }
+    }
+
+    fn next(&mut self, x: &[f64], g: &[f64]) -> Vec<f64> {
+        let f: Vec<f64> = g.iter().zip(x).map(|(a, b)| a - b).collect();
+        let norm = f.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        if norm > 2.0 * self.last_norm {
+            // the accelerated step went astray: forget, and damp
+            self.xs.clear();
+            self.gs.clear();
+            self.damping = (self.damping * 0.5).max(1.0 / 64.0);
+        }
+        self.last_norm = norm;
+        self.xs.push(x.to_vec());
+        self.gs.push(g.to_vec());
+        if self.xs.len() > self.depth + 1 {
+            self.xs.remove(0);
+            self.gs.remove(0);
+        }
+        let k = self.xs.len();
+        let damped = |x: &[f64], g: &[f64], w: f64| -> Vec<f64> { x.iter().zip(g).map(|(a, b)| a + w * (b - a)).collect() };
+        if k < 2 {
+            return damped(x, g, self.damping);
+        }
+        let n = x.len();
+        let fk = |j: usize| -> Vec<f64> { (0..n).map(|i| self.gs[j][i] - self.xs[j][i]).collect() };
+        let fl = fk(k - 1);
+        // columns Δf_j = f_(j+1) − f_j
+        let df = nalgebra::DMatrix::from_fn(n, k - 1, |i, j| fk(j + 1)[i] - fk(j)[i]);
+        let rhs = nalgebra::DVector::from_fn(n, |i, _| fl[i]);
+        let Ok(gamma) = df.clone().svd(true, true).solve(&rhs, 1e-12 * df.amax().max(1e-300)) else {
+            return damped(x, g, self.damping);
+        };
+        let w = self.damping;
+        (0..n)
+            .map(|i| {
+                let mut xn = x[i] + w * fl[i];
+                for j in 0..k - 1 {
+                    let dx = self.xs[j + 1][i] - self.xs[j][i];
+                    let dfi = df[(i, j)];
+                    xn -= gamma[j] * (dx + w * dfi);
+                }
+                xn
+            })
+            .collect()
+    }
+}
+
 impl ContactMethod for ConductanceIteration<'_> {
     fn solve(&mut self, step: &Step<'_>) -> Result<ContactState> {
         let lay = &self.form.layout;
@@ -125,39 +209,38 @@ impl ContactMethod for ConductanceIteration<'_> {
             Some(s) => s.status.iter().map(|x| *x != Status::Open).collect(),
             None => (0..p).map(|i| step.lt.gap0[i] - step.lt.c[2 * i] <= 0.0).collect(),
         };
-        let mut h = match (&self.h, step.prev) {
-            (Some(h), Some(_)) => h.clone(),
-            _ => vec![0.0; nt],
+        // the conductances the previous state calls for (its converged ones), cold or warm
+        let mut h = match step.prev {
+            Some(prev) => self.conductances(prev),
+            None => vec![0.0; nt],
         };
-        let mut omega = 1.0f64;
+        let mut acc = Anderson::new(DEPTH);
         let mut last_change = f64::INFINITY;
         let mut pivots = 0;
         for it in 1..=self.options.max_iterations {
-            let q = self.thermal_solve(step.increment, step.r, &closed, &h)?;
-            let sol = self.mech.solve(step.increment, step.r, &q)?;
-            pivots += sol.pivots;
-            let conducting: Vec<bool> = (0..nt).map(|j| q[j] != 0.0).collect();
-            let full = self.mech.full_solution(step.r, &sol, &q, &conducting, pivots, false);
-            let mut st = self.form.state(&full, step.lt, step.dt_prev);
-            let new_closed: Vec<bool> = st.status.iter().map(|x| *x != Status::Open).collect();
+            let (mut st, new_closed, p_it) = self.evaluate(step, &closed, &h, pivots)?;
+            pivots = p_it;
             let h_new = self.conductances(&st);
             let hmax = h_new.iter().chain(&h).fold(0.0f64, |a, v| a.max(v.abs()));
             let change = h_new.iter().zip(&h).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
             let rel = if hmax > 0.0 { change / hmax } else { 0.0 };
             if new_closed == closed && rel <= self.options.tol {
+                // the state of the converged conductances themselves (an open pair
+                // of a law that vanishes at p = 0 then carries exactly no heat)
+                let (polished, again, p_it) = self.evaluate(step, &closed, &h_new, pivots)?;
+                if again == closed {
+                    st = polished;
+                    pivots = p_it;
+                }
+                st.stats.pivots = pivots;
                 st.stats.iterations = it;
                 st.stats.thermal_change = rel;
-                self.h = Some(h_new);
                 return Ok(st);
             }
-            // relax; halve the step when the change grows (an oscillating feedback)
-            if change > last_change {
-                omega = (omega * 0.5).max(1.0 / 64.0);
-            } else {
-                omega = (omega * 1.25).min(1.0);
-            }
             last_change = change;
-            h.iter_mut().zip(&h_new).for_each(|(x, y)| *x += omega * (y - *x));
+            // Anderson-accelerated fixed point H = G(H); conductances stay ≥ 0
+            h = acc.next(&h, &h_new);
+            h.iter_mut().for_each(|x| *x = x.max(0.0));
             closed = new_closed;
         }
         Err(Error::ConductanceIteration {

@@ -68,7 +68,6 @@ impl<'f> Chain<'f> {
             Method::Staggered => vec![("staggered", Box::new(Staggered::new(form, &opt.lcp, opt.warm_start, opt.max_iterations)))],
             Method::Penalty if nonlinear => return Err(unsupported("penalty")),
             Method::Penalty => vec![("penalty", Box::new(Penalty::new(form, &opt.penalty, opt.max_iterations)))],
-            Method::ActiveSet if nonlinear => return Err(unsupported("active-set")),
             Method::ActiveSet => vec![("active set", Box::new(ActiveSet::new(form, opt.max_iterations)))],
             Method::Enumeration if nonlinear => return Err(unsupported("enumeration")),
             Method::Enumeration => vec![("enumeration", Box::new(Enumeration::new(form)))],
@@ -80,10 +79,10 @@ impl<'f> Chain<'f> {
             if opt.method != Method::Lemke || opt.warm_start {
                 methods.push(("lemke from a cold start", lemke(false)));
             }
+            if opt.method != Method::ActiveSet {
+                methods.push(("active set", Box::new(ActiveSet::new(form, opt.max_iterations))));
+            }
             if !nonlinear {
-                if opt.method != Method::ActiveSet {
-                    methods.push(("active set", Box::new(ActiveSet::new(form, opt.max_iterations))));
-                }
                 if opt.method != Method::Staggered {
                     methods.push(("staggered", Box::new(Staggered::new(form, &opt.lcp, false, opt.max_iterations))));
                 }
