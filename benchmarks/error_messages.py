@@ -244,14 +244,15 @@ EXAMPLES = [
     ("FactorizationError", "a mesh of two disconnected parts, one of them unsupported",
      disconnected),
     ("LcpRayTermination", "a body held against a rigid body it already penetrates", ray),
-    ("PivotLimit", "`max_pivots = 2`", lambda: heated().solve(0.3, 10, {"max_pivots": 2})),
+    ("PivotLimit", "`max_pivots = 2` with `fallback = false` (the chain's other methods would solve it)",
+     lambda: heated().solve(0.3, 10, {"max_pivots": 2, "fallback": False})),
     ("CyclingError", "a thermal soak scene (no contact status consistent with its thermal field)",
      cycling),
     ("NoEquilibrium", "a free body whose tangential load exceeds the friction capacity",
      lambda: slider(0.2)),
-    ("VerificationError", "`verify_tol = 1e-300`",
-     lambda: heated().solve(0.3, 10, {"verify_tol": 1e-300})),
-    ("ThermocontactError", "a caught Rust panic (2**62 increments)", internal),
+    ("VerificationError", "`verify_tol = 1e-300` with `fallback = false` (Lemke's residual is rounded)",
+     lambda: heated().solve(0.3, 10, {"verify_tol": 1e-300, "fallback": False})),
+    ("MemoryLimitError", "2**62 increments (the per-increment results could never be stored)", internal),
 ]
 
 

@@ -31,6 +31,7 @@ import json
 import math
 import os
 import platform
+import re
 import shutil
 import subprocess
 import sys
@@ -64,15 +65,36 @@ def _material(rng) -> dict:
             "k": round(_logu(rng, 0.01, 0.4), 4), "alpha": float(f"{rng.uniform(1e-6, 3e-5):.3g}")}
 
 
+def _thermal_law(rng) -> dict:
+    """A conductance law of the scene format (docs/scene_format.md)."""
+    kind = str(rng.choice(["constant", "power", "table"]))
+    if kind == "constant":
+        law: dict[str, Any] = {"h": float(f"{_logu(rng, 1e-5, 1e-1):.3g}")}
+    elif kind == "power":
+        law = {"h0": float(f"{_logu(rng, 1e-4, 1e-1):.3g}"), "p0": float(f"{_logu(rng, 1.0, 100.0):.3g}"),
+               "m": round(float(rng.uniform(0.5, 1.5)), 2)}
+    else:
+        p1 = float(f"{_logu(rng, 1.0, 100.0):.3g}")
+        law = {"table": [[0.0, 0.0], [p1, float(f"{_logu(rng, 1e-4, 1e-1):.3g}")],
+                         [10 * p1, float(f"{_logu(rng, 1e-3, 1.0):.3g}")]]}
+    if rng.random() < 0.3:
+        law["gap"] = {"k_gas": 2.6e-5, "g0": float(f"{_logu(rng, 1e-4, 1e-2):.3g}")}
+    return law
+
+
 def make_scene(seed: int) -> tuple[dict, dict]:
     """A random scene dict and what the checks need to know about it.
 
     Body ``upper`` ([x0, x0 + W] x [gap, gap + H], W, H in 1-50 mm, nx, ny in 1-12,
-    Q8 or Q4) rests above y = 0 on a rigid plane, a rigid cylinder, or a second
-    body ``lower`` (same element size, possibly wider). It is pushed down by a
-    prescribed displacement of its top, or by a pressure with ``ty`` (or all
-    three rigid motions) declared free. Thermal scenes heat its top (body 1 is
-    the hot side); a few add convection or a tangential traction."""
+    Q8 or Q4; 6% of the scenes refined to 60-250 elements along x, up to 500 pairs)
+    rests above y = 0 on a rigid plane, a rigid cylinder, or a second body
+    ``lower`` (same element size, possibly wider). It is pushed down by a
+    prescribed displacement of its top, or by a pressure with ``ty`` (or all three
+    rigid motions) declared free. mu in [0, 1], 15% of the time in [1, 5]. Thermal
+    scenes heat the top of ``upper``; a second body has its own bottom temperature
+    (0-200 degC, so heat may flow either way); a few add convection or a
+    tangential traction; 35% of thermal pair sets carry a conductance law
+    (constant, power law, table, optionally a gap conductance)."""
     rng = np.random.default_rng(seed)
     kind = str(rng.choice(["Q8", "Q4"]))
     W, H = _logu(rng, 1.0, 50.0), _logu(rng, 1.0, 50.0)
@@ -88,6 +110,21 @@ def make_scene(seed: int) -> tuple[dict, dict]:
     x0 = round(float(rng.uniform(-5.0, 5.0)), 3)
     override_gap = bool(rng.random() < 0.15)
     y0 = 0.0 if override_gap else gap
+    # the families added to the first soak draw from their own stream, so the
+    # first soak's scenes stay what they were where none of them applies
+    extra = np.random.default_rng([seed, 1])
+    refined = bool(extra.random() < 0.06)
+    if refined:  # 2 nx + 1 (Q8) or nx + 1 (Q4) pairs, at most 500
+        nx = int(extra.integers(60, 250)) * (1 if kind == "Q8" else 2)
+        ny = int(extra.integers(2, 5))
+        mode = "disp" if mode == "free" else mode
+        counter = "cylinder" if counter == "cylinder" else str(extra.choice(["plane", "body"]))
+    if extra.random() < 0.15:
+        mus = sorted({round(float(extra.uniform(1.0, 5.0)), 3) for _ in range(n_mu)})
+    law = None
+    if thermal and extra.random() < 0.35:
+        law = _thermal_law(extra)
+    t_low = round(float(extra.uniform(0.0, 200.0)), 2) if extra.random() < 0.5 else 0.0
 
     materials = {"m1": _material(rng)}
     upper: dict[str, Any] = {
@@ -148,7 +185,7 @@ def make_scene(seed: int) -> tuple[dict, dict]:
             "displacement": [{"boundary": "bottom", "x": 0.0, "y": 0.0}],
         }
         if thermal:
-            lower["temperature"] = [{"boundary": "bottom", "value": 0.0, "ramp": False}]
+            lower["temperature"] = [{"boundary": "bottom", "value": t_low, "ramp": False}]
         d["bodies"]["lower"] = lower
         pair.update(body2="lower", boundary2="top")
     else:
@@ -165,10 +202,13 @@ def make_scene(seed: int) -> tuple[dict, dict]:
         pair["rigid"] = "floor"
     if override_gap:
         pair["gap"] = gap
+    if law is not None and (counter == "body" or d.get("rigid", {}).get("floor", {}).get("temperature") is not None):
+        pair["thermal"] = law
     d["contact"] = {"pairs": [pair], "friction": {"mu": mus if len(mus) > 1 else mus[0]}}
     d["load"] = {"increments": increments}
     meta = {"seed": seed, "kind": kind, "W": W, "H": H, "nx": nx, "ny": ny, "gap": gap,
             "mode": mode, "thermal": thermal, "heat": heat, "counter": counter, "mu": mus,
+            "refined": refined, "law": pair.get("thermal"),
             "increments": increments, "ext": ext,
             "size": max(W, H, d["bodies"].get("lower", {}).get("mesh", {}).get("y", [0, 0])[1]
                         - d["bodies"].get("lower", {}).get("mesh", {}).get("y", [0, 0])[0])}
@@ -185,13 +225,10 @@ def run_case(seed: int, write_every: int = 29) -> dict:
     from thermocontact.build import build_problem
     from thermocontact.checks import violations
 
-    # friction_direction=False: the published classification (docs/robustness.md)
-    # leaves that check out; with it, seed 313's rejected solution (friction force
-    # along the slip at one pair) is no false alarm
-
     d, meta = make_scene(seed)
     info: dict[str, Any] = {"seed": seed, "scene": _brief(meta), "thermal": meta["thermal"],
-                            "mode": meta["mode"], "counter": meta["counter"]}
+                            "mode": meta["mode"], "counter": meta["counter"],
+                            "families": families(meta)}
     t0 = time.perf_counter()
     tmp = None
     try:
@@ -215,8 +252,17 @@ def run_case(seed: int, write_every: int = 29) -> dict:
             else:
                 info["outcome"] = "typed error"
                 info["scene_error"] = isinstance(e, SceneError)
-                if isinstance(e, tc.VerificationError):
-                    info.update(second_opinion(scene, built, meta["size"]))
+                if isinstance(e, tc.SolverError):
+                    info["verdict"] = refusal_verdict(e)
+                    if isinstance(e, tc.VerificationError):
+                        info.update(second_opinion(scene, built, meta["size"]))
+                    if info["verdict"] == "unproven":
+                        info.update(other_methods(scene, built, meta["size"]))
+                        if info.get("solved_by"):
+                            info["outcome"] = "defect"
+                            info["defect"] = f"refused, but {info['solved_by']} alone solves it (verified)"
+                elif isinstance(e, tc.InputError) and "temperature is not determined" in str(e):
+                    info["verdict"] = "unproven"   # a scene heated through its contacts only
             return info
         info["seconds"] = time.perf_counter() - t0
         info["pairs"] = int(built.n_pairs)
@@ -225,7 +271,7 @@ def run_case(seed: int, write_every: int = 29) -> dict:
         info["lcp_size"] = int(results[0].extra.get("lcp_size", 0)) if results else 0
         info["closed"] = int(sum(int((r.status[-1] > 0).sum()) for r in results))
         info["thermal_violations"] = int(sum(int(r.thermal_violations.sum()) for r in results))
-        bad = violations(results, built, scene=scene, size=meta["size"], friction_direction=False)
+        bad = violations(results, built, scene=scene, size=meta["size"])
         if out is not None:
             bad += _check_folders(out, [r.mu_label for r in results])
         if bad:
@@ -246,6 +292,64 @@ def run_case(seed: int, write_every: int = 29) -> dict:
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def families(meta: dict) -> list[str]:
+    """The soak's families a scene belongs to (a scene may be in several)."""
+    f = []
+    if meta["refined"]:
+        f.append("refined (60-500 pairs)")
+    if max(meta["mu"]) > 1.0:
+        f.append("large mu (1-5)")
+    if meta["thermal"] and meta["counter"] == "body":
+        f.append("thermal, deformable partner")
+    if meta["law"] is not None:
+        f.append("conductance law")
+    if meta["heat"] == "flux":
+        f.append("heated by a flux only")
+    return f or ["basic"]
+
+
+def refusal_verdict(e) -> str:
+    """``proven`` when the error carries a proof that no state exists (the status
+    enumeration, or a load on free rigid-body modes above the friction capacity),
+    else ``unproven``."""
+    import thermocontact as tc
+
+    msg = str(e)
+    if isinstance(e, tc.NoEquilibrium) or re.search(r"(^|[^n])proven: ", msg):
+        return "proven"
+    return "unproven"
+
+
+#: the methods tried alone on an unproven refusal (solver.fallback = false)
+ALONE = ("lemke", "staggered", "active_set", "penalty")
+
+
+def other_methods(scene, built, size: float) -> dict:
+    """After an unproven refusal: each method alone. A verified state that meets
+    every invariant of :mod:`thermocontact.checks` means the default refused a
+    solvable scene (a defect); the penalty method's state, approximate by
+    construction, is judged by the core's own penalty verification."""
+    import thermocontact as tc
+    from thermocontact.checks import violations
+
+    tried = {}
+    for m in ALONE:
+        try:
+            sc = scene.with_values({"solver.method": m, "solver.fallback": False})
+            rs = tc.run_scene(sc, progress=False, figures=False, fields=False)
+        except tc.ThermocontactError as e:
+            tried[m] = type(e).__name__
+            continue
+        if m != "penalty":
+            bad = violations(rs, built, scene=sc, size=size)
+            if bad:
+                tried[m] = "invariant violated: " + bad[0][:200]
+                continue
+        tried[m] = "solved"
+        return {"alone": tried, "solved_by": m}
+    return {"alone": tried, "solved_by": None}
 
 
 def second_opinion(scene, built, size: float) -> dict:
@@ -288,9 +392,12 @@ def _brief(m: dict) -> str:
         ext = " on a rigid plane"
     else:
         ext = " on a rigid cylinder"
+    law = ""
+    if m["law"] is not None:
+        law = ", " + ", ".join(f"{k} {v}" for k, v in m["law"].items())
     return (f"{m['kind']} {m['nx']}x{m['ny']} {m['W']:.3g}x{m['H']:.3g} mm{ext}, {m['mode']}, "
             f"gap {m['gap']:.3g}, mu {m['mu']}, {m['increments']} increments"
-            + (f", thermal ({m['heat']})" if m["thermal"] else ""))
+            + (f", thermal ({m['heat']}{law})" if m["thermal"] else ""))
 
 
 # --------------------------------------------------------------------------
@@ -362,7 +469,15 @@ def summarize(cases: list[dict]) -> dict:
     defects = [c for c in cases if c["outcome"] == "defect"]
     false_alarms = [c for c in cases if c.get("false_alarm")]
     slow = sorted(cases, key=lambda c: -c.get("seconds", 0.0))[:10]
+    verdicts = Counter((c["error_class"], c["verdict"]) for c in cases if c.get("verdict"))
+    fam: dict[str, Counter] = {}
+    for c in cases:
+        for f in c.get("families", ["basic"]):
+            fam.setdefault(f, Counter())[c["outcome"] if not c.get("verdict") else c["verdict"]] += 1
     return {"n": len(cases), "outcomes": dict(outcomes), "typed_errors": dict(errors),
+            "verdicts": {f"{k[0]}|{k[1]}": v for k, v in verdicts.items()},
+            "unproven": [c for c in cases if c.get("verdict") == "unproven"],
+            "families": {k: dict(v) for k, v in fam.items()},
             "defects": defects, "false_alarms": false_alarms, "slowest": slow,
             "total_seconds": sum(c.get("seconds", 0.0) for c in cases)}
 
@@ -414,8 +529,44 @@ def generated(summary: dict, args, machine: dict) -> dict[str, str]:
                               if fa else "none"),
         "ray_terminations": str(summary["typed_errors"].get("LcpRayTermination", 0)),
         "examples": "\n".join(example_list(cases)),
+        "refusals": "\n".join(refusal_table(summary["verdicts"])),
+        "unproven_count": str(len(summary["unproven"])),
+        "unproven_share": f"{100.0 * len(summary['unproven']) / max(n, 1):.1f}%",
+        "unproven_list": "\n".join(unproven_list(summary["unproven"])),
+        "families": "\n".join(family_table(summary["families"])),
         "slowest": "\n".join(slowest_table(summary["slowest"])),
     }
+
+
+def refusal_table(verdicts: dict) -> list[str]:
+    classes = sorted({k.split("|")[0] for k in verdicts})
+    L = ["| class | proven (no state exists) | unproven |", "|---|---:|---:|"]
+    for c in classes:
+        L.append(f"| `{c}` | {verdicts.get(c + '|proven', 0)} | {verdicts.get(c + '|unproven', 0)} |")
+    return L
+
+
+def unproven_list(cases: list[dict]) -> list[str]:
+    if not cases:
+        return ["None."]
+    L = []
+    for c in cases[:30]:
+        alone = c.get("alone")
+        tried = ("; alone: " + ", ".join(f"{m} {o}" for m, o in alone.items())) if alone else ""
+        L.append(f"- seed {c['seed']} ({c['scene']}): `{c['error_class']}`{tried}; "
+                 f"{c.get('message', '')[:240]}")
+    if len(cases) > 30:
+        L.append(f"- ... and {len(cases) - 30} more (benchmarks/results/soak.json)")
+    return L
+
+
+def family_table(fam: dict) -> list[str]:
+    cols = ["solved", "typed error", "proven", "unproven", "defect"]
+    L = ["| family | scenes | " + " | ".join(cols) + " |", "|---|---:|" + "---:|" * len(cols)]
+    for f in sorted(fam, key=lambda k: (k != "basic", k)):
+        v = fam[f]
+        L.append(f"| {f} | {sum(v.values())} | " + " | ".join(str(v.get(c, 0)) for c in cols) + " |")
+    return L
 
 
 def outcome_table(outcomes: dict) -> list[str]:
@@ -503,6 +654,10 @@ def main(argv=None) -> int:
     print(f"{s['n']} scenes: {oc.get('solved', 0)} solved, {oc.get('typed error', 0)} typed errors "
           f"({', '.join(f'{k} {v}' for k, v in sorted(s['typed_errors'].items()))}), "
           f"{oc.get('defect', 0)} defects; {time.perf_counter() - t0:.0f} s")
+    print(f"  refusals: {s['verdicts']}; unproven {len(s['unproven'])} "
+          f"({100.0 * len(s['unproven']) / max(s['n'], 1):.1f}%)")
+    for f, v in sorted(s["families"].items()):
+        print(f"  {f}: {v}")
     for c in s["defects"]:
         print(f"  defect: seed {c['seed']}: {c.get('defect')} {c.get('message', '')}")
     if s["false_alarms"]:

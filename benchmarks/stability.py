@@ -134,12 +134,12 @@ def run(pb, mu: float, inc: int, opts: dict) -> tuple[dict, dict | None]:
     except _core.ThermocontactError as e:
         m = re.search(r"increment (\d+)", str(e))
         cls = type(e).__name__
-        return {"outcome": cls if cls in OUTCOMES else "other", "class": cls, "message": str(e),
+        return {"outcome": cls if cls in OUTCOMES else "other", "class": cls, "message": str(e), "increments": inc,
                 "at_increment": int(m.group(1)) if m else None, "verdict": verdict(str(e)),
                 "seconds": time.perf_counter() - t0}, None
     st = np.asarray(d["status"])
     closed = np.flatnonzero((st != 0).any(axis=1))
-    return {"outcome": "converged", "seconds": time.perf_counter() - t0, **chain_summary(d),
+    return {"outcome": "converged", "seconds": time.perf_counter() - t0, "increments": inc, **chain_summary(d),
             "residual": float(np.max(d["residual"])), "penetration": float(np.max(d["penetration"])),
             "elastic_slip": float(np.max(d["elastic_slip"])),
             "iterations": int(np.max(d["iterations"])), "pivots": int(np.sum(d["pivots"])),
@@ -395,9 +395,7 @@ def fallback_study(incs=(100, 200, 400, 800), cut_incs=(10, 20, 40, 80, 160), cu
             if d is not None:
                 row["status_x"] = "".join(str(int(v)) for v in
                                           np.asarray(d["status"][-1])[np.argsort(d["pair_x"])])
-                # every invariant but the outer iteration's residue of heat at open pairs
-                v = checks.violations(Results(d, sc.name, {}), b)
-                row["violations"] = [x for x in v if "carry load or heat" not in x]
+                row["violations"] = checks.violations(Results(d, sc.name, {}), b)
                 op = np.asarray(d["status"]) == 0
                 Q, P, St = (np.abs(np.asarray(d[k])) for k in ("Q", "P", "S_T"))
                 row["open_load"] = float(max(P[op].max(initial=0.0), St[op].max(initial=0.0)))
@@ -1113,11 +1111,14 @@ def fallback_numbers(data: dict) -> dict:
            if x["outcome"] != "converged" else "converges")
         for x in c.get("more_increments", [])) or "n/a"
     ok = [x for x in f["cut"] if x["outcome"] == "converged"]
-    clean = all(not x["violations"] and x["open_load"] == 0.0 for x in ok)
-    out["cut_checks"] = ((f"nothing in {len(ok)} runs but the outer iteration's residue of heat at open "
-                          f"pairs (at most {max(x['open_heat_rel'] for x in ok):.0e} of the largest Q)")
+    clean = all(not x["violations"] and x["open_load"] == 0.0 and x["open_heat_rel"] == 0.0 for x in ok)
+    out["cut_checks"] = (f"nothing in {len(ok)} runs (open pairs carry exactly P = S = Q = 0)"
                          if clean and ok else "see benchmarks/results/stability.json: "
                          + "; ".join(v for x in ok for v in x["violations"])[:300])
+    out["cut_law"] = f"h0 = {f['cut_h0']:g} at μ = {f['cut_mu']:g}"
+    bad = [x for x in f["cut"] if x["config"] == "default" and x["outcome"] != "converged"]
+    out["cut_refused"] = ("; ".join(f"{x['increments']} increments: `{x['class']}` at increment "
+                                    f"{x['at_increment']} ({x['verdict']})" for x in bad) or "none")
     cut = {(x["increments"], x["config"]): x for x in f["cut"]}
     d10 = cut.get((min(x["increments"] for x in f["cut"]), "default"))
     out["cut_first"] = ", ".join(f"{k} in {p} pieces" for k, p in d10["cut_increments"]) if d10 and \

@@ -225,9 +225,11 @@ def test_lemke_at_large_mu_on_example2_obeys_coulomb_or_is_rejected(example2_bui
 
 
 def test_verification_rejects_what_misses_the_tolerance(example2):
-    """A candidate above verify_tol is an error naming the increment, never an answer."""
+    """A Lemke candidate above verify_tol is an error naming the increment, never an
+    answer (fallback = false: the chain's active-set methods do not use the LCP's
+    residual tolerance and would answer instead)."""
     with pytest.raises(c.VerificationError, match=r"increment 8 \(mu = 0.3\): LCP solution failed verification"):
-        example2.solve(0.3, 10, {"verify_tol": 1e-300})
+        example2.solve(0.3, 10, {"verify_tol": 1e-300, "fallback": False})
 
 
 def test_warm_start_predictor_on_example2(example2):

@@ -7,10 +7,13 @@
 * every field finite, and the LCP residual <= ``residual``;
 * P >= 0; Coulomb |S_T| <= mu P; slipping pairs at |S_T| = mu P, their friction
   force against their slip; sticking pairs without slip;
-* open pairs: P = Q = 0 exactly, S_T = 0, gap >= 0; closed pairs: gap = 0;
+* open pairs: P = Q = 0 exactly (Q: unless a gap conductance applies), S_T = 0,
+  gap >= 0; closed pairs: gap = 0;
 * T1 = T2 at closed pairs that conduct perfectly (body-body, or a rigid body
   with a temperature, under the default thermal law 'perfect') when the problem
-  is thermal;
+  is thermal; at pairs of another law Q = h A (T1 - T2), h evaluated from the
+  scene's law (:func:`law_conductance`: h(p) closed, the gap law's h_g(g) or 0
+  open, 0 insulated) to ``heat`` x max |Q|;
 * every body in equilibrium: support reactions + external loads + contact
   forces = 0 in x and y (axisymmetric bodies: in y, the axial direction), and
   the artificial supports of free rigid-body modes unloaded.
@@ -34,7 +37,7 @@ from .results import Results
 from .scene import Scene
 
 __all__ = ["Tolerances", "InvariantError", "violations", "check_results", "external_force",
-           "pair_tangents"]
+           "pair_tangents", "law_conductance"]
 
 #: outward normals of a rectangle's sides
 _SIDES = {"bottom": (0.0, -1.0), "top": (0.0, 1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}
@@ -51,6 +54,7 @@ class Tolerances:
     temperature: float = 1e-6  # T1 = T2, relative to max |T| (at least 1 degC)
     length: float = 1e-10      # gap, relative to the model size
     slip: float = 1e-10        # slip of sticking pairs, relative to the model size
+    heat: float = 1e-6         # Q = h A (T1 - T2) of a conductance law, relative to max |Q|
 
 
 class InvariantError(ValueError):
@@ -165,14 +169,21 @@ class _Pairs:
             self.side1 = np.concatenate([np.full(len(p.nodes1), p.body1) for p in ps])
             self.side2 = np.concatenate([np.full(len(p.nodes1), -1 if p.body2 is None else p.body2)
                                          for p in ps])
+            conducts = [p.body2 is not None or scene.rigid[p.rigid].temperature is not None for p in ps]
+            law = [scene.contact.pairs[i].thermal if i < len(scene.contact.pairs) else None
+                   for i in range(len(ps))]
             self.thermal = np.concatenate([
-                np.full(len(p.nodes1), (p.body2 is not None or scene.rigid[p.rigid].temperature is not None)
-                        and (i >= len(scene.contact.pairs) or scene.contact.pairs[i].thermal.law == "perfect"))
+                np.full(len(p.nodes1), conducts[i] and (law[i] is None or law[i].law == "perfect"))
                 for i, p in enumerate(ps)])
+            # the law of each pair that follows one other than 'perfect' (None: perfect or adiabatic)
+            self.laws = [law[i] if conducts[i] and law[i] is not None and law[i].law != "perfect" else None
+                         for i, p in enumerate(ps) for _ in range(len(p.nodes1))]
         else:
             self.normals = np.zeros((0, 2))
             self.side1 = self.side2 = np.zeros(0, int)
             self.thermal = np.zeros(0, bool)
+            self.laws = []
+        self.gap_conducts = np.array([lw is not None and lw.gap is not None for lw in self.laws], bool)
         self.tangents = pair_tangents(self.normals)
         self.thermal_problem = (any(b.temperature or b.heat_flux or b.convection for b in scene.bodies)
                                 or any(r.temperature not in (None, 0.0) for r in scene.rigid.values()))
@@ -188,9 +199,10 @@ def _increment(r: Results, k: int, inc: str, pairs: _Pairs, scene: Scene, size: 
         return bad
     fscale = _force_scale(r, k, scene, size, amps, pairs.terms)
     bad += _contact_laws(r, k, inc, tol.force_slack * fscale, tol.length * size,
-                         tol.slip * size, tol, friction_direction)
+                         tol.slip * size, tol, friction_direction, pairs.gap_conducts)
     if pairs.thermal_problem:
         bad += _thermal_continuity(r, k, inc, pairs, tol)
+        bad += _thermal_laws(r, k, inc, pairs, tol)
     bad += _equilibrium(r, k, inc, pairs, scene, tol.force * fscale, amps)
     return bad
 
@@ -223,7 +235,7 @@ def _first(mask: np.ndarray) -> list[int]:
 
 
 def _contact_laws(r: Results, k: int, inc: str, ftol: float, lscale: float, sscale: float,
-                  tol: Tolerances, friction_direction: bool) -> list[str]:
+                  tol: Tolerances, friction_direction: bool, gap_conducts: np.ndarray) -> list[str]:
     """Signorini and Coulomb at every pair, consistent with its status."""
     mu = r.mu
     P, S, Q, gap, slip, st = r.P[k], r.S_T[k], r.Q[k], r.gap[k], r.slip[k], r.status[k]
@@ -249,7 +261,8 @@ def _contact_laws(r: Results, k: int, inc: str, ftol: float, lscale: float, ssca
     sk = stick & (np.abs(slip) > sscale)
     if np.any(sk):
         bad.append(f"{inc}: sticking pairs {_first(sk)} slip (max {np.abs(slip[sk]).max():.3e} mm)")
-    op = open_ & ((np.abs(P) > 0.0) | (np.abs(Q) > 0.0) | (np.abs(S) > ftol))
+    # heat across an open gap is the gap conductance's (checked with the thermal laws)
+    op = open_ & ((np.abs(P) > 0.0) | ((np.abs(Q) > 0.0) & ~gap_conducts) | (np.abs(S) > ftol))
     if np.any(op):
         bad.append(f"{inc}: open pairs {_first(op)} carry load or heat")
     if np.any(gap < -lscale):
@@ -270,6 +283,59 @@ def _thermal_continuity(r: Results, k: int, inc: str, pairs: _Pairs, tol: Tolera
         return []
     i = int(np.flatnonzero(th)[0])
     return [f"{inc}: closed pairs {_first(th)} with T1 != T2 (pair {i}: {T1[i]:.9g} vs {T2[i]:.9g})"]
+
+
+def _table(t, x: float) -> float:
+    """Linear interpolation in rows (x, h), held beyond the ends."""
+    xs, hs = zip(*t)
+    return float(np.interp(x, xs, hs))
+
+
+def law_conductance(law, closed: bool, p: float, g: float) -> float:
+    """h (W/(mm^2 degC)) of a thermal contact law (scene_model.ThermalLaw) at the
+    pressure p (MPa) of a closed pair or the gap g (mm) of an open one: the
+    formulas of docs/scene_format.md, evaluated here independently of the core."""
+    if law.law == "insulated":
+        return 0.0
+    if closed:
+        p = max(p, 0.0)
+        if law.table is not None:
+            return _table(law.table, p)
+        if law.h0 is not None:
+            return law.h0 * (p / law.p0) ** law.m
+        return float(law.h)
+    gl = law.gap
+    if gl is None:
+        return 0.0
+    g = max(g, 0.0)
+    if gl.table is not None:
+        return _table(gl.table, g)
+    if gl.k_gas is not None:
+        return gl.k_gas / (g + gl.g0)
+    return float(gl.h)
+
+
+def _thermal_laws(r: Results, k: int, inc: str, pairs: _Pairs, tol: Tolerances) -> list[str]:
+    """Q = h A (T1 - T2) at every pair of a law other than 'perfect'."""
+    idx = [i for i, lw in enumerate(pairs.laws) if lw is not None]
+    if not idx:
+        return []
+    P, Q, gap, st, A = r.P[k], r.Q[k], r.gap[k], r.status[k], r.area
+    jump = r.T1[k] - r.T2[k]
+    want = np.zeros(len(Q))
+    for i in idx:
+        closed = bool(st[i] > 0)
+        h = law_conductance(pairs.laws[i], closed, P[i] / A[i] if A[i] > 0 else 0.0, gap[i])
+        want[i] = h * A[i] * jump[i]
+    qscale = max(float(np.abs(Q).max(initial=0.0)), float(np.abs(want).max(initial=0.0)), 1e-300)
+    sel = np.zeros(len(Q), bool)
+    sel[idx] = True
+    off = sel & (np.abs(Q - want) > tol.heat * qscale)
+    if not np.any(off):
+        return []
+    i = int(np.flatnonzero(off)[0])
+    return [f"{inc}: pairs {_first(off)} break their thermal contact law "
+            f"(pair {i}: Q = {Q[i]:.6e}, h A (T1 - T2) = {want[i]:.6e})"]
 
 
 def _equilibrium(r: Results, k: int, inc: str, pairs: _Pairs, scene: Scene, ftol: float,

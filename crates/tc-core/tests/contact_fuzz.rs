@@ -4,11 +4,13 @@
 //! solution when it is frictionless and not thermal (the LCP matrix is then a
 //! P-matrix), so every typed solver failure there is a solver defect.
 //!
-//! `contact_fuzz_frictionless_always_solves` runs by default (200 seeds); the
-//! `#[ignore]` tests pin the defects found and survey the failures (run them
-//! with `cargo test -p tc-core --test contact_fuzz -- --ignored --nocapture`):
-//! they print, for each failing seed, the failure and whether the same LCP
-//! is solved once r's round-off entries (|r_i| <= 1e-12 max|r|) are set to zero.
+//! `contact_fuzz_frictionless_always_solves` runs by default (200 seeds), as do
+//! the frictional open-pair sweep and a solvable LCP on which Lemke alone stops
+//! on a ray; the `#[ignore]` survey prints the failures of frictional and
+//! thermal sweeps (run it with `cargo test -p tc-core --test contact_fuzz --
+//! --ignored --nocapture`): for each failing seed, the failure and whether the
+//! same LCP is solved once r's round-off entries (|r_i| <= 1e-12 max|r|) are
+//! set to zero.
 
 use faer::Mat;
 use tc_core::body::{Bc, BodySpec, Load};
@@ -140,16 +142,12 @@ fn contact_fuzz_frictionless_always_solves() {
     assert!(bad.is_empty(), "{solved} solved, {} failed:\n{}", bad.len(), bad.join("\n"));
 }
 
-/// Core defect: with friction, about half of these displacement-driven
-/// problems fail at increment 1 with "LCP solution failed verification
-/// (relative residual 1.000e0)". The pairs are open there (the prescribed
-/// displacement has not closed the gap yet) and r's tangential rows hold
-/// round-off (|r_i| ~ 1e-17 against gaps ~ 1e-2): the solver takes the
-/// starting basis as feasible and `verify` rejects it. Setting those entries
-/// to zero, the same LCP is solved with 0 pivots. Same root cause as
-/// fuzz.rs `lcp_tiny_negative_r_entry_is_rejected`.
+/// With friction, displacement-driven problems whose pairs are still open at
+/// increment 1 have r's tangential rows at round-off (|r_i| ~ 1e-17 against
+/// gaps ~ 1e-2); the starting basis is then feasible and must be verified as
+/// such, not rejected (it once was: "relative residual 1.000e0" in about half
+/// of these scenes).
 #[test]
-#[ignore = "core defect: VerificationError on frictional contact whose pairs are open (round-off in r)"]
 fn contact_fuzz_frictional_open_pairs_are_verified() {
     let (solved, bad) = sweep(0, 200, false, false);
     let verification: Vec<&String> = bad.iter().filter(|b| b.contains("failed verification")).collect();
@@ -251,23 +249,21 @@ fn brute_force(m: &Mat<f64>, r: &[f64]) -> Vec<Vec<f64>> {
     out
 }
 
-/// Core defect: Lemke's method ends on a ray ("no solution found") for a
-/// frictional contact LCP that has a solution. Seed 6 (Q4 mesh, friction, not
+/// Lemke's method may stop on a ray for a frictional contact LCP that has a
+/// solution: such LCPs are not copositive-plus. Seed 6 (Q4 mesh, friction, not
 /// thermal, increment 1, 5 pairs, n = 15): enumerating the 2^15 complementary
-/// bases finds exactly one solution, every pair closed and sticking. Seed 50
-/// (n = 21) is the same case (brute force in benchmarks/lcp_milp.py's dumps:
-/// one solution, all 7 pairs closed and sticking); so are 22 and 161 as far as
-/// a MILP search can tell. Frictional LCPs are not copositive-plus, so Lemke's
-/// method may legitimately stop on a ray, but the error then claims more than
-/// is known.
+/// bases finds exactly one solution, every pair closed and sticking; Lemke
+/// alone ends on a ray there. The problem's default chain (a fallback method
+/// after Lemke) must return that solution, verified, and never the ray.
 #[test]
-#[ignore = "core defect: LcpRayTermination on solvable frictional contact LCPs (seed 6)"]
-fn contact_fuzz_ray_termination_on_a_solvable_lcp() {
+fn contact_fuzz_solvable_lcp_where_lemke_rays_is_solved_by_the_chain() {
     let s = scene(6, false, false);
     let pb = problem(&s);
     let (m, r, groups) = first_lcp(&pb, &s);
     let sols = brute_force(&m, &r);
     assert_eq!(sols.len(), 1, "brute force: one solution");
-    let out = lcp::solve(&Lcp { m: &m, r: &r, groups: &groups }, None, &LcpOptions::default());
-    assert!(out.is_ok(), "seed 6: {:?}; the solution is w = {:?}", out.err(), sols[0]);
+    let alone = lcp::solve(&Lcp { m: &m, r: &r, groups: &groups }, None, &LcpOptions::default());
+    assert!(matches!(alone, Err(lcp::LcpFailure::RayTermination { .. })), "Lemke alone: {:?}", alone.err());
+    let out = pb.solve(s.mu, s.n, &SolveOptions::default());
+    assert!(out.is_ok(), "seed 6: {:?}", out.err());
 }

@@ -40,13 +40,23 @@ pub struct ActiveSet<'f> {
 
 /// Closed, sticking and slip direction (+1: D_T > 0) of every pair.
 #[derive(Clone, PartialEq)]
-pub(super) struct Sets {
+pub struct Sets {
     pub closed: Vec<bool>,
     pub stick: Vec<bool>,
     pub dir: Vec<f64>,
 }
 
 impl Sets {
+    /// The sets of a contact state: its statuses and slip directions.
+    pub(super) fn of(s: &ContactState) -> Self {
+        let p = s.status.len();
+        Sets {
+            closed: s.status.iter().map(|x| *x != Status::Open).collect(),
+            stick: s.status.iter().map(|x| *x != Status::Slip).collect(),
+            dir: (0..p).map(|i| if s.slip[i] < 0.0 || (s.slip[i] == 0.0 && s.tangential_force[i] > 0.0) { -1.0 } else { 1.0 }).collect(),
+        }
+    }
+
     fn key(&self) -> Vec<u8> {
         (0..self.closed.len())
             .map(|i| u8::from(self.closed[i]) | (u8::from(self.stick[i]) << 1) | (u8::from(self.dir[i] > 0.0) << 2))
@@ -68,13 +78,7 @@ impl<'f> ActiveSet<'f> {
     fn start(&self, step: &Step<'_>) -> Sets {
         let p = self.form.pairs.len();
         match step.prev {
-            Some(s) => Sets {
-                closed: s.status.iter().map(|x| *x != Status::Open).collect(),
-                stick: s.status.iter().map(|x| *x != Status::Slip).collect(),
-                dir: (0..p)
-                    .map(|i| if s.slip[i] < 0.0 || (s.slip[i] == 0.0 && s.tangential_force[i] > 0.0) { -1.0 } else { 1.0 })
-                    .collect(),
-            },
+            Some(s) => Sets::of(s),
             None => Sets {
                 closed: (0..p).map(|i| step.lt.gap0[i] - step.lt.c[2 * i] <= 0.0).collect(),
                 stick: vec![true; p],
@@ -394,9 +398,16 @@ pub(super) struct Check {
 
 impl ContactMethod for ActiveSet<'_> {
     fn solve(&mut self, step: &Step<'_>) -> Result<ContactState> {
+        let sets = self.start(step);
+        self.solve_from(step, sets)
+    }
+}
+
+impl ActiveSet<'_> {
+    /// The iteration from the sets `sets` (instead of the previous state's).
+    pub fn solve_from(&mut self, step: &Step<'_>, mut sets: Sets) -> Result<ContactState> {
         let p = self.form.pairs.len();
         let nonlinear = self.form.nonlinear_thermal();
-        let mut sets = self.start(step);
         let mut seen = HashSet::new();
         let mut one_at_a_time = false;
         // a pressure- or gap-dependent law: Newton on Q = H(P) Θ within the sets,

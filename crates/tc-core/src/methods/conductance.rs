@@ -87,13 +87,26 @@ impl<'f> ConductanceIteration<'f> {
         let rel: Vec<(f64, f64)> = (0..nt).map(|j| self.relation(j, closed[lay.therm[j]], h[j])).collect();
         // T from M's thermal block (which carries −R on the diagonal of constant-h pairs)
         let t = |i: usize, j: usize| m[(lay.q(i), lay.q(j))] + if i == j { ops.resistance[lay.therm[j]] } else { 0.0 };
-        let a = nalgebra::DMatrix::from_fn(nt, nt, |i, j| rel[i].0 * t(i, j) - if i == j { rel[i].1 } else { 0.0 });
-        let b = nalgebra::DVector::from_fn(nt, |i, _| -rel[i].0 * r[lay.q(i)]);
+        // a row with a = 0 says Q = 0: left out of the solve, so that an open
+        // pair's heat flow is exactly 0 and not the round-off of an LU
+        let live: Vec<usize> = (0..nt).filter(|&j| rel[j].0 != 0.0).collect();
+        let a = nalgebra::DMatrix::from_fn(live.len(), live.len(), |i, j| {
+            let (i, j) = (live[i], live[j]);
+            rel[i].0 * t(i, j) - if i == j { rel[i].1 } else { 0.0 }
+        });
+        let b = nalgebra::DVector::from_fn(live.len(), |i, _| -rel[live[i]].0 * r[lay.q(live[i])]);
+        let mut q = vec![0.0; nt];
+        if live.is_empty() {
+            return Ok(q); // every pair insulated or open: no heat crosses
+        }
         let x = a.lu().solve(&b).ok_or_else(|| Error::Verification {
             increment,
             detail: "singular thermal system in the conductance iteration (a body thermally held by nothing?)".into(),
         })?;
-        Ok(x.iter().copied().collect())
+        for (k, &j) in live.iter().enumerate() {
+            q[j] = x[k];
+        }
+        Ok(q)
     }
 
     /// The conductances a state calls for (NaN-free; 0 where no law applies).

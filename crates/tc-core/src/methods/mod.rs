@@ -1,7 +1,9 @@
 //! Methods that solve one increment's contact conditions, behind one trait
 //! (docs/methods.md): the paper's paired LCP by Lemke's method ([`lemke`]),
 //! the staggered thermal/mechanical iteration ([`staggered`]) and the
-//! penalty method ([`penalty`]). Each is built once per friction coefficient
+//! penalty method ([`penalty`]), the exact active sets ([`active_set`]) —
+//! also from the penalty's statuses ([`seeded`]) — and the status
+//! enumeration ([`enumeration`]). Each is built once per friction coefficient
 //! (from a [`Formulation`]) and then called once per increment; whatever it
 //! carries between increments (an LCP basis, say) stays inside it.
 
@@ -11,6 +13,7 @@ pub mod enumeration;
 pub mod lemke;
 pub mod mechanical;
 pub mod penalty;
+pub mod seeded;
 pub mod staggered;
 
 use crate::contact::{ContactState, LoadTerms};

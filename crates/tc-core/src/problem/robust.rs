@@ -25,6 +25,7 @@ use crate::methods::conductance::ConductanceIteration;
 use crate::methods::enumeration::{Enumeration, Verdict};
 use crate::methods::lemke::Lemke;
 use crate::methods::penalty::Penalty;
+use crate::methods::seeded::PenaltySeeded;
 use crate::methods::staggered::Staggered;
 use crate::methods::{ContactMethod, Step};
 
@@ -86,6 +87,8 @@ impl<'f> Chain<'f> {
                 if opt.method != Method::Staggered {
                     methods.push(("staggered", Box::new(Staggered::new(form, &opt.lcp, false, opt.max_iterations))));
                 }
+                methods
+                    .push(("active set from the penalty's statuses", Box::new(PenaltySeeded::new(form, &opt.penalty, opt.max_iterations))));
             }
         }
         let fallback = opt.fallback && opt.pairing && opt.method != Method::Penalty;
