@@ -9,17 +9,30 @@
 //!                                  B_uθ = −E_uᵀ K_uu⁻¹ K_uθ K_θθ⁻¹ E_θ   (2m×m)
 //! ```
 //!
-//! where E selects the contact DOFs: B = K̂⁻¹ of eq 34, formed column block by
-//! column block from multi-right-hand-side solves with the body's sparse
-//! Cholesky factors — never from a dense inverse of the full matrix. The load
-//! terms ū, θ̄ of eq 35 are the contact-node values of a solve with the
-//! external loads alone (see [`Body::solve`]).
+//! where E selects the free contact DOFs (a prescribed one has a zero row and
+//! column). The body's factors order those DOFs last (`body/factor.rs`):
+//! P K Pᵀ = L Lᵀ with the trailing m_c×m_c block L_cc, so, with W = L_cc⁻¹,
+//!
+//! ```text
+//!   B_uu = W_uᵀ W_u,   B_θθ = W_θᵀ W_θ                    (dense, O(m³))
+//!   K_θθ⁻¹ E_θ = P_θᵀ L_θ⁻ᵀ [0; W_θ]                       (backward sweep, m columns)
+//!   B_uθ = −W_uᵀ (L_u⁻¹ P_u K_uθ K_θθ⁻¹ E_θ)_c            (forward sweep, keep the last rows)
+//! ```
+//!
+//! — one half-solve per thermal column instead of full solves for 3m
+//! columns; docs/formulation.md §2.1. The sweeps run on column blocks of
+//! [`BLOCK`] right-hand sides held as rows, the blocks shared among the
+//! worker threads (faer's global parallelism degree). The load terms ū, θ̄ of
+//! eq 35 are the contact-node values of a solve with the external loads
+//! alone (see [`Body::solve`]).
 
-use faer::linalg::solvers::Solve;
-use faer::Mat;
+use faer::linalg::matmul::triangular::{matmul, BlockStructure};
+use faer::linalg::triangular_inverse::invert_lower_triangular;
+use faer::{Accum, Mat, Par};
 
 use crate::body::{Body, Constrained};
-use crate::fe::sparse;
+use crate::error::Result;
+use crate::memory::{Budget, F64};
 
 /// Condensed flexibility of one body at its contact nodes; DOF order
 /// (u_x, u_y) per node for `uu`/`ut` rows, node order as given.
@@ -31,77 +44,209 @@ pub struct Flexibility {
     pub tt: Mat<f64>,
 }
 
-/// Right-hand-side columns solved at once.
-const BLOCK: usize = 64;
+/// Right-hand sides per sweep (the largest block; smaller when memory is short).
+pub const BLOCK: usize = 64;
 
-/// Solves K X = E for the listed DOFs, in column blocks; `visit(j0, X_block)` sees full-length columns.
-fn solve_unit_columns(c: &Constrained, dofs: &[usize], mut visit: impl FnMut(usize, &Mat<f64>)) {
-    for j0 in (0..dofs.len()).step_by(BLOCK) {
-        let nb = BLOCK.min(dofs.len() - j0);
-        let mut rhs = Mat::<f64>::zeros(c.n_free, nb);
-        for (j, &d) in dofs[j0..j0 + nb].iter().enumerate() {
-            if let Some(f) = c.free[d] {
-                rhs[(f, j)] = 1.0;
-            }
+/// Condenses `body` onto its contact nodes (`body.contact`), without a memory limit.
+pub fn condense(body: &Body) -> Flexibility {
+    let plan = Plan::new(body, workers(), BLOCK);
+    run(body, &plan)
+}
+
+/// [`condense`], after checking that its work space fits in `budget` (the
+/// result's own matrices are reserved there beforehand, see [`bytes_needed`]);
+/// the right-hand-side blocks shrink (down to 4 columns, then one worker)
+/// before it gives up with `Error::MemoryLimit`.
+pub fn condense_within(body: &Body, budget: &Budget) -> Result<Flexibility> {
+    let mut plan = Plan::new(body, workers(), BLOCK);
+    while budget.check(plan.bytes(), String::new).is_err() && (plan.block > 4 || plan.workers > 1) {
+        if plan.block > 4 {
+            plan.block /= 2;
+        } else {
+            plan.workers = 1;
         }
-        c.factor.solve_in_place(rhs.as_mut());
-        visit(j0, &c.expand(&rhs));
+    }
+    budget.check(plan.bytes(), || format!("body '{}': the condensation's dense blocks and right-hand sides", body.name()))?;
+    Ok(run(body, &plan))
+}
+
+/// Threads for the sweeps: faer's global parallelism degree.
+pub fn workers() -> usize {
+    faer::get_global_parallelism().degree().max(1)
+}
+
+/// Sizes of one condensation.
+struct Plan {
+    /// free contact DOFs (u, θ) and field sizes (u, θ)
+    mu: usize,
+    mt: usize,
+    nu: usize,
+    nt: usize,
+    workers: usize,
+    block: usize,
+}
+
+impl Plan {
+    fn new(body: &Body, workers: usize, block: usize) -> Self {
+        let (mt, nt) = body.therm.as_ref().map_or((0, 0), |t| (t.factor.n_last(), t.n_free));
+        Plan { mu: body.mech.factor.n_last(), mt, nu: body.mech.n_free, nt, workers, block }
+    }
+
+    /// Transient bytes: L_cc, W and W ᵀW per field, and each worker's
+    /// right-hand sides (θ and u) and result block.
+    fn bytes(&self) -> f64 {
+        let dense = 3.0 * ((self.mu * self.mu + self.mt * self.mt) as f64);
+        let sweeps = if self.mt > 0 && self.mu > 0 { (self.workers * self.block * (self.nt + self.nu + 2 * self.mu)) as f64 } else { 0.0 };
+        F64 * (dense + sweeps)
     }
 }
 
-/// Condenses `body` onto `nodes`.
-pub fn condense(body: &Body, nodes: &[usize]) -> Flexibility {
+fn run(body: &Body, plan: &Plan) -> Flexibility {
+    let nodes = &body.contact;
     let m = nodes.len();
-    let udofs: Vec<usize> = nodes.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();
+    let par = faer::get_global_parallelism();
+    let wu = trailing_inverse(&body.mech, par);
     let mut uu = Mat::<f64>::zeros(2 * m, 2 * m);
-    solve_unit_columns(&body.mech, &udofs, |j0, x| {
-        for j in 0..x.ncols() {
-            for (i, &d) in udofs.iter().enumerate() {
-                uu[(i, j0 + j)] = x[(d, j)];
-            }
-        }
-    });
-    symmetrize(&mut uu);
+    scatter(&mut uu, &gram(&wu, par), &body.mech.contact, &body.mech.contact);
     let mut ut = Mat::<f64>::zeros(2 * m, m);
     let mut tt = Mat::<f64>::zeros(m, m);
     if let Some(th) = &body.therm {
-        solve_unit_columns(th, nodes, |j0, y| {
-            for j in 0..y.ncols() {
-                for (i, &v) in nodes.iter().enumerate() {
-                    tt[(i, j0 + j)] = y[(v, j)];
-                }
-            }
-            // coupling: Z = K_uθ Y (thermal load of a unit heat input), then u = K_uu⁻¹ Z
-            let mut z = Mat::<f64>::zeros(body.mech.n_free, y.ncols());
-            sparse::for_each(&body.kut, |r, col, val| {
-                if let Some(fr) = body.mech.free[r] {
-                    for j in 0..y.ncols() {
-                        z[(fr, j)] += val * y[(col, j)];
-                    }
-                }
-            });
-            body.mech.factor.solve_in_place(z.as_mut());
-            let zu = body.mech.expand(&z);
-            for j in 0..y.ncols() {
-                for (i, &d) in udofs.iter().enumerate() {
-                    ut[(i, j0 + j)] = -zu[(d, j)];
-                }
-            }
-        });
-        symmetrize(&mut tt);
-    }
-    Flexibility { nodes: nodes.to_vec(), uu, ut, tt }
-}
-
-fn symmetrize(a: &mut Mat<f64>) {
-    let n = a.nrows();
-    for j in 0..n {
-        for i in 0..j {
-            let v = 0.5 * (a[(i, j)] + a[(j, i)]);
-            a[(i, j)] = v;
-            a[(j, i)] = v;
+        let wt = trailing_inverse(th, par);
+        scatter(&mut tt, &gram(&wt, par), &th.contact, &th.contact);
+        if plan.mu > 0 && plan.mt > 0 {
+            let but = coupling(body, th, &wu, &wt, plan);
+            scatter(&mut ut, &but, &body.mech.contact, &th.contact);
         }
     }
+    Flexibility { nodes: nodes.clone(), uu, ut, tt }
+}
+
+/// W = L_cc⁻¹ of a field's factor.
+fn trailing_inverse(c: &Constrained, par: Par) -> Mat<f64> {
+    let l = c.factor.trailing_block();
+    let mut w = Mat::<f64>::zeros(l.nrows(), l.ncols());
+    invert_lower_triangular(w.as_mut(), l.as_ref(), par);
+    w
+}
+
+/// Wᵀ W for lower triangular W: its lower half computed, mirrored.
+fn gram(w: &Mat<f64>, par: Par) -> Mat<f64> {
+    let n = w.nrows();
+    let mut b = Mat::<f64>::zeros(n, n);
+    matmul(
+        b.as_mut(),
+        BlockStructure::TriangularLower,
+        Accum::Replace,
+        w.transpose(),
+        BlockStructure::TriangularUpper,
+        w.as_ref(),
+        BlockStructure::TriangularLower,
+        1.0,
+        par,
+    );
+    for j in 0..n {
+        for i in 0..j {
+            b[(i, j)] = b[(j, i)];
+        }
+    }
+    b
+}
+
+/// Copies the free-DOF block `b` into `out` at the rows and columns of the
+/// contact DOFs (`rows[i]`/`cols[j]`: a DOF's place in `b`, `None` when prescribed).
+fn scatter(out: &mut Mat<f64>, b: &Mat<f64>, rows: &[Option<usize>], cols: &[Option<usize>]) {
+    for (j, cj) in cols.iter().enumerate() {
+        let Some(cj) = *cj else { continue };
+        for (i, ri) in rows.iter().enumerate() {
+            if let Some(ri) = *ri {
+                out[(i, j)] = b[(ri, cj)];
+            }
+        }
+    }
+}
+
+/// B_uθ on the free contact DOFs (m_u × m_θ): per block of thermal columns
+/// j, Y = L_θ⁻ᵀ [0; W_θ e_j] (permuted θ order), Z = P_u K_uθ P_θᵀ Y, the
+/// forward sweep L_u⁻¹ Z, and −W_uᵀ times its last m_u rows.
+fn coupling(body: &Body, th: &Constrained, wu: &Mat<f64>, wt: &Mat<f64>, plan: &Plan) -> Mat<f64> {
+    let (mech, mu, mt) = (&body.mech, plan.mu, plan.mt);
+    let (kut, inv_u, inv_t) = (body.kut.symbolic(), mech.factor.inv(), th.factor.inv());
+    let kut_val = body.kut.val();
+    let blocks: Vec<usize> = (0..mt).step_by(plan.block.max(1)).collect();
+    let one = |j0: usize| -> Mat<f64> {
+        let nb = plan.block.min(mt - j0);
+        let (nt, nu) = (plan.nt, plan.nu);
+        let mut yt = Mat::<f64>::zeros(nb, nt);
+        for jj in 0..nb {
+            for i in j0 + jj..mt {
+                yt[(jj, nt - mt + i)] = wt[(i, j0 + jj)];
+            }
+        }
+        th.factor.backward_rows(&mut yt);
+        // Z = P_u K_uθ P_θᵀ Y, column by column of K_uθ (prescribed rows and columns left out)
+        let mut zt = Mat::<f64>::zeros(nb, nu);
+        for c in 0..kut.ncols() {
+            let Some(fc) = th.free[c] else { continue };
+            let range = kut.col_range(c);
+            for (r, v) in kut.row_idx()[range.clone()].iter().zip(&kut_val[range]) {
+                if let Some(fr) = mech.free[*r] {
+                    let (y, z) = (yt.col_as_slice(inv_t[fc]), zt.col_as_slice_mut(inv_u[fr]));
+                    z.iter_mut().zip(y).for_each(|(z, y)| *z += v * y);
+                }
+            }
+        }
+        drop(yt);
+        mech.factor.forward_rows(&mut zt);
+        // −L_cc⁻ᵀ (L⁻¹ Z)_c = −W_uᵀ (…)_c
+        let r = zt.as_ref().subcols(nu - mu, mu).transpose();
+        let mut g = Mat::<f64>::zeros(mu, nb);
+        matmul(
+            g.as_mut(),
+            BlockStructure::Rectangular,
+            Accum::Replace,
+            wu.transpose(),
+            BlockStructure::TriangularUpper,
+            r,
+            BlockStructure::Rectangular,
+            -1.0,
+            Par::Seq,
+        );
+        g
+    };
+    let parts = share(&blocks, plan.workers, &one);
+    let mut out = Mat::<f64>::zeros(mu, mt);
+    for (j0, g) in blocks.iter().zip(parts) {
+        for jj in 0..g.ncols() {
+            for i in 0..mu {
+                out[(i, j0 + jj)] = g[(i, jj)];
+            }
+        }
+    }
+    out
+}
+
+/// `f(j0)` for every block start, shared among `workers` threads (round-robin); results in block order.
+fn share(blocks: &[usize], workers: usize, f: &(dyn Fn(usize) -> Mat<f64> + Sync)) -> Vec<Mat<f64>> {
+    let workers = workers.clamp(1, blocks.len().max(1));
+    if workers == 1 {
+        return blocks.iter().map(|&j0| f(j0)).collect();
+    }
+    let mut out: Vec<Option<Mat<f64>>> = vec![None; blocks.len()];
+    std::thread::scope(|s| {
+        let mine = |w: usize| blocks.iter().enumerate().skip(w).step_by(workers).map(|(k, &j0)| (k, f(j0))).collect::<Vec<_>>();
+        let handles: Vec<_> = (1..workers).map(|w| (w, std::thread::Builder::new().spawn_scoped(s, move || mine(w)))).collect();
+        let mut done = mine(0);
+        for (w, h) in handles {
+            match h {
+                Ok(h) => done.extend(h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))),
+                Err(_) => done.extend(mine(w)), // no thread: do its share here
+            }
+        }
+        for (k, g) in done {
+            out[k] = Some(g);
+        }
+    });
+    out.into_iter().map(|g| g.unwrap_or_else(|| Mat::zeros(0, 0))).collect()
 }
 
 /// Bytes the dense condensed matrices of a body with `m` contact nodes need.

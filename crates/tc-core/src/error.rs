@@ -34,8 +34,9 @@ pub enum Error {
     Factorization { body: String, matrix: &'static str, detail: String },
     /// A contact pair is invalid.
     Pair { pair: usize, reason: String },
-    /// The dense condensed matrices would exceed the memory limit.
-    MemoryLimit { needed_mb: f64, limit_mb: f64 },
+    /// An allocation would take the problem above its memory limit; `what`
+    /// names what needs the memory (checked before allocating it).
+    MemoryLimit { what: String, needed_mb: f64, limit_mb: f64 },
     /// The LCP of an increment failed.
     Lcp { increment: usize, failure: LcpFailure, pairs: Vec<usize> },
     /// No equilibrium exists for a body whose rigid-body motion is free
@@ -94,8 +95,8 @@ impl fmt::Display for Error {
                 write!(f, "body '{body}': Cholesky factorisation of {matrix} failed: {detail}")
             }
             Error::Pair { pair, reason } => write!(f, "contact pair {pair}: {reason}"),
-            Error::MemoryLimit { needed_mb, limit_mb } => {
-                write!(f, "the dense condensed matrices need {needed_mb:.1} MB, above the memory limit of {limit_mb:.1} MB")
+            Error::MemoryLimit { what, needed_mb, limit_mb } => {
+                write!(f, "{what} need {needed_mb:.1} MB, above the memory limit of {limit_mb:.1} MB")
             }
             Error::Lcp { increment, failure, pairs } => {
                 write!(f, "increment {increment}: {failure}")?;

@@ -9,8 +9,9 @@
 //! Modules follow the method, each using only those before it
 //! (docs/architecture.md):
 //! [`mode`], [`lcp`] (the solver, which knows nothing of contact) → [`error`]
-//! → [`fe`] (mesh, material, elements, assembly) → [`body`] (boundary
-//! conditions, constraints, factorisation, rigid modes) → [`condensation`]
+//! → [`memory`] (the set-up's memory ledger) → [`fe`] (mesh, material,
+//! elements, assembly) → [`body`] (boundary conditions, constraints,
+//! contact-last ordering and factorisation, rigid modes) → [`condensation`]
 //! (eqs 30–35) → [`contact`] (pairs, operators of eq 36, the LCP of eqs
 //! 55–62, the contact state) → [`methods`] (Lemke, staggered, penalty) →
 //! [`problem`] (set-up, the load loop, recovery).
@@ -21,6 +22,7 @@ pub mod contact;
 pub mod error;
 pub mod fe;
 pub mod lcp;
+pub mod memory;
 pub mod methods;
 pub mod mode;
 pub mod problem;

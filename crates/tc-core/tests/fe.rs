@@ -44,7 +44,7 @@ fn patch_test_linear_displacement_and_temperature() {
         s.bcs.push(Bc::Displacement { nodes: vec![v], comp: 1, value: Load::new(uy(p), false) });
         s.bcs.push(Bc::Temperature { nodes: vec![v], value: Load::new(tt(p), false) });
     }
-    let b = Body::new(s, true, &vec![false; mesh.n_nodes()]).unwrap();
+    let b = Body::new(s, true, &[]).unwrap();
     let f = b.solve(1.0, None, None);
     for (v, p) in mesh.coords().iter().enumerate() {
         assert!((f.u[2 * v] - ux(*p)).abs() < 1e-10 * 1e-3);
@@ -75,7 +75,7 @@ fn free_plate_under_uniform_temperature_rise() {
     // a roller at the bottom-right corner removes the rotation
     s.bcs.push(Bc::Displacement { nodes: vec![*nodes(&mesh, "bottom").last().unwrap()], comp: 1, value: Load::default() });
     s.bcs.push(Bc::Temperature { nodes: (0..mesh.n_nodes()).collect(), value: Load::new(dt, true) });
-    let b = Body::new(s, true, &vec![false; mesh.n_nodes()]).unwrap();
+    let b = Body::new(s, true, &[]).unwrap();
     let f = b.solve(1.0, None, None);
     let e = (1.0 + STEEL.nu) * STEEL.alpha * dt;
     let st = b.recover(&f).stress;
@@ -100,7 +100,7 @@ fn conduction_with_a_convective_end() {
     fix(&mut s, "bottom", 1);
     temp(&mut s, "left", Load::new(t0, false));
     s.bcs.push(Bc::Convection { boundary: "right".into(), h, t_inf: Load::new(tinf, false) });
-    let b = Body::new(s, true, &vec![false; mesh.n_nodes()]).unwrap();
+    let b = Body::new(s, true, &[]).unwrap();
     let f = b.solve(1.0, None, None);
     for (v, p) in mesh.coords().iter().enumerate() {
         let exact = t0 + (tinf - t0) * h * p[0] / (k + h * l);
@@ -123,7 +123,7 @@ fn manufactured_solution_converges_at_third_order() {
                 s.bcs.push(Bc::Displacement { nodes: vec![v], comp: c, value: Load::new(u[c], false) });
             }
         }
-        let b = Body::new(s, false, &vec![false; m.n_nodes()]).unwrap();
+        let b = Body::new(s, false, &[]).unwrap();
         let f = b.solve(1.0, None, None);
         let mut e2 = 0.0;
         for e in 0..m.n_elements() {
@@ -190,10 +190,8 @@ fn condensation_matches_dense_inverse_and_superposition() {
     temp(&mut s, "bottom", Load::new(50.0, true));
     s.bcs.push(Bc::Traction { boundary: "right".into(), tx: Load::new(3.0, true), ty: Load::default() });
     let cn = nodes(&mesh, "top");
-    let mut avoid = vec![false; mesh.n_nodes()];
-    cn.iter().for_each(|&v| avoid[v] = true);
-    let b = Body::new(s, true, &avoid).unwrap();
-    let fl = condense(&b, &cn);
+    let b = Body::new(s, true, &cn).unwrap();
+    let fl = condense(&b);
     let free_u: Vec<usize> = (0..2 * mesh.n_nodes()).filter(|&d| b.mech.free[d].is_some()).collect();
     let th = b.therm.as_ref().unwrap();
     let free_t: Vec<usize> = (0..mesh.n_nodes()).filter(|&d| th.free[d].is_some()).collect();
@@ -274,7 +272,7 @@ fn bad_input_is_named() {
         (Material { alpha: f64::NAN, ..STEEL }, "alpha"),
     ] {
         let s = BodySpec::new("b1", mesh.clone(), mat);
-        match Body::new(s, false, &[false; 8]) {
+        match Body::new(s, false, &[]) {
             Err(Error::Material { body, field: f, .. }) => assert_eq!((body.as_str(), f), ("b1", field)),
             other => panic!("expected a material error, got {:?}", other.err()),
         }
@@ -282,16 +280,16 @@ fn bad_input_is_named() {
     // a body held only in x: its vertical motion is free and undeclared
     let mut s = BodySpec::new("floating", mesh.clone(), STEEL);
     fix(&mut s, "left", 0);
-    let e = Body::new(s.clone(), false, &[false; 8]).err().unwrap();
+    let e = Body::new(s.clone(), false, &[]).err().unwrap();
     assert!(matches!(e, Error::FreeRigidModes { ref body, ref modes } if body == "floating" && modes == "ty"), "{e}");
     s.free_modes = vec![RigidMode::Tx];
-    let e = Body::new(s, false, &[false; 8]).err().unwrap();
+    let e = Body::new(s, false, &[]).err().unwrap();
     assert!(matches!(e, Error::ConstrainedRigidMode { mode: RigidMode::Tx, .. }));
     // an inverted element (after counter-clockwise orientation: a bow-tie)
     let c = vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]];
     let bow = Mesh::new(c, ElementKind::Q4, vec![0, 1, 2, 3], Default::default());
     if let Ok(m) = bow {
         let s = BodySpec::new("bow", m, STEEL);
-        assert!(matches!(Body::new(s, false, &[false; 4]), Err(Error::BadElement { element: 0, .. }) | Err(Error::FreeRigidModes { .. })));
+        assert!(matches!(Body::new(s, false, &[]), Err(Error::BadElement { element: 0, .. }) | Err(Error::FreeRigidModes { .. })));
     }
 }

@@ -183,8 +183,7 @@ fn run_mesh(raw: Raw, what: Perturb) -> Result<String, String> {
         spec.bcs.push(Bc::Displacement { nodes: bottom, comp: 1, value: Load::default() });
         spec.bcs.push(Bc::Pressure { boundary: "top".into(), p: Load::new(1.0, true) });
         spec.bcs.push(Bc::Temperature { nodes: spec.mesh.boundary_nodes("fuzz", "top")?, value: Load::new(50.0, true) });
-        let n = spec.mesh.n_nodes();
-        let body = Body::new(spec, true, &vec![false; n])?;
+        let body = Body::new(spec, true, &[])?;
         let f = body.solve(1.0, None, None);
         if f.u.iter().chain(&f.t).any(|v| !v.is_finite()) {
             return Ok("solved with non-finite fields".into());
@@ -301,8 +300,7 @@ proptest! {
         spec.bcs.push(Bc::Displacement { nodes: bottom.clone(), comp: 1, value: Load::default() });
         spec.bcs.push(Bc::Temperature { nodes: bottom, value: Load::new(100.0, true) });
         spec.bcs.push(Bc::Traction { boundary: "top".into(), tx: Load::new(0.1, true), ty: Load::new(-1.0, true) });
-        let n = spec.mesh.n_nodes();
-        let body = catch_unwind(AssertUnwindSafe(|| Body::new(spec, true, &vec![false; n])));
+        let body = catch_unwind(AssertUnwindSafe(|| Body::new(spec, true, &[])));
         prop_assert!(body.is_ok(), "panic");
         let body = body.unwrap();
         prop_assert!(body.is_ok(), "valid mesh rejected: {:?}", body.err());

@@ -2,20 +2,25 @@
 //! eliminated: for K partitioned into free (f) and prescribed (p) DOFs,
 //!
 //! ```text
-//!   K_ff x_f = b_f − K_fp x_p,        K_ff = L Lᵀ (faer sparse Cholesky)
+//!   K_ff x_f = b_f − K_fp x_p,        P K_ff Pᵀ = L Lᵀ  ([`Factor`], contact DOFs last)
 //! ```
 //!
 //! factorised once (symbolic and numeric) and reused for every right-hand side
-//! of every increment.
+//! of every increment. The free contact DOFs, in the order given, are ordered
+//! last, so that the trailing block of L condenses the field onto them
+//! (`condensation.rs`); a prescribed contact DOF has no place there
+//! ([`Constrained::contact`] is `None` for it). The memory of the numeric
+//! factorisation is checked against the [`Budget`] after the symbolic phase,
+//! when nnz(L) is known, and before any value of L is allocated.
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{Mat, Side};
+use faer::{Mat, Par};
 
+use super::factor::{Analysis, Factor};
 use super::spec::Load;
 use crate::error::{Error, Result};
 use crate::fe::sparse::{self, Sparse};
+use crate::memory::{sparse_bytes, Budget};
 
 /// A prescribed DOF: its index, its value, and whether it is an artificial
 /// support (one that removes a declared rigid-body mode, eq 1).
@@ -36,26 +41,57 @@ pub struct Constrained {
     /// Full matrix (for reactions) and the free-prescribed coupling block K_fp.
     pub k: Sparse,
     pub k_fp: Sparse,
-    pub factor: Llt<usize, f64>,
+    /// P K_ff Pᵀ = L Lᵀ with the free contact DOFs last.
+    pub factor: Factor,
+    /// Per contact DOF given to [`Constrained::new`], in its order: its
+    /// position in the trailing block of L, `None` when it is prescribed.
+    pub contact: Vec<Option<usize>>,
 }
 
 impl Constrained {
-    /// Eliminates `prescribed` from `k` and factorises K_ff;
-    /// `body` and `what` name the matrix in a factorisation error.
-    pub fn new(body: &str, what: &'static str, k: Sparse, mut prescribed: Vec<Prescribed>) -> Result<Self> {
+    /// Eliminates `prescribed` from `k` and factorises K_ff with the free ones
+    /// of `contact` (DOF indices, distinct) last; `body` and `what` name the
+    /// matrix in a factorisation or memory error. `budget` is charged with K,
+    /// K_fp and the factor, and checked before the numeric factorisation.
+    pub fn new(
+        body: &str,
+        what: &'static str,
+        k: Sparse,
+        mut prescribed: Vec<Prescribed>,
+        contact: &[usize],
+        budget: &mut Budget,
+    ) -> Result<Self> {
         prescribed.sort_by_key(|p| p.dof);
         let (free, n_free) = numbering(k.nrows(), &prescribed);
-        let (k_ff, k_fp) = split(&k, &free, n_free, prescribed.len());
+        let (k_ff, k_fp) = split(&k, &free, n_free, prescribed.len(), true);
+        budget.hold(sparse_bytes(k.compute_nnz(), k.ncols()) + sparse_bytes(k_fp.compute_nnz(), k_fp.ncols()));
         let fail = |detail: String| Error::Factorization { body: body.to_string(), matrix: what, detail };
-        let symbolic = SymbolicLlt::try_new(k_ff.symbolic(), Side::Lower).map_err(|e| fail(format!("{e:?}")))?;
-        let factor = Llt::try_new_with_symbolic(symbolic, k_ff.as_ref(), Side::Lower)
-            .map_err(|e| fail(format!("{e:?} (the matrix is not positive definite: an unconstrained or disconnected part?)")))?;
-        Ok(Constrained { free, n_free, prescribed, k, k_fp, factor })
+        let mut last = Vec::with_capacity(contact.len());
+        let mut position = Vec::with_capacity(contact.len());
+        for &d in contact {
+            match free.get(d) {
+                Some(Some(f)) => {
+                    position.push(Some(last.len()));
+                    last.push(*f);
+                }
+                Some(None) => position.push(None),
+                None => return Err(fail(format!("contact DOF {d} is out of range ({} DOFs)", free.len()))),
+            }
+        }
+        let analysis = Analysis::new(k_ff.as_ref(), &last).map_err(fail)?;
+        let par = factor_parallelism(n_free);
+        budget.check(sparse_bytes(k_ff.compute_nnz(), n_free) + analysis.peak_bytes(par), || {
+            format!("body '{body}': the Cholesky factor of {what} (nnz(L) = {}) and its work space", analysis.nnz_l())
+        })?;
+        let factor = analysis.factorize(k_ff.as_ref(), par).map_err(fail)?;
+        drop(k_ff);
+        budget.hold(factor.bytes());
+        Ok(Constrained { free, n_free, prescribed, k, k_fp, factor, contact: position })
     }
 
     /// K_ff, the matrix that was factorised (rebuilt: it is not kept in memory).
     pub fn free_block(&self) -> Sparse {
-        split(&self.k, &self.free, self.n_free, self.prescribed.len()).0
+        split(&self.k, &self.free, self.n_free, self.prescribed.len(), false).0
     }
 
     /// Values of the prescribed DOFs at load factor λ.
@@ -65,25 +101,43 @@ impl Constrained {
 
     /// Solves K u = f with the prescribed values at λ; `f` has full length.
     pub fn solve(&self, f: &[f64], lam: f64) -> Vec<f64> {
-        let up = self.prescribed_values(lam);
-        let mut rhs = Mat::<f64>::zeros(self.n_free, 1);
-        for (d, &fi) in self.free.iter().zip(f) {
-            if let Some(d) = d {
-                rhs[(*d, 0)] = fi;
+        self.solve_many(&[(f, lam)]).pop().unwrap_or_default()
+    }
+
+    /// [`Constrained::solve`] for several (f, λ) at once: one multi-right-hand-side solve.
+    pub fn solve_many(&self, cases: &[(&[f64], f64)]) -> Vec<Vec<f64>> {
+        let mut rhs = Mat::<f64>::zeros(self.n_free, cases.len());
+        let mut ups = Vec::with_capacity(cases.len());
+        for (j, &(f, lam)) in cases.iter().enumerate() {
+            let up = self.prescribed_values(lam);
+            let col = rhs.col_as_slice_mut(j);
+            for (d, &fi) in self.free.iter().zip(f) {
+                if let Some(d) = d {
+                    col[*d] = fi;
+                }
             }
+            sparse::sub_mul(&self.k_fp, &up, col);
+            ups.push(up);
         }
-        sparse::sub_mul(&self.k_fp, &up, rhs.col_mut(0).try_as_col_major_mut().expect("contiguous column").as_slice_mut());
-        self.factor.solve_in_place(rhs.as_mut());
-        let mut u = vec![0.0; f.len()];
-        for (dof, d) in self.free.iter().enumerate() {
-            if let Some(d) = d {
-                u[dof] = rhs[(*d, 0)];
-            }
-        }
-        for (p, v) in self.prescribed.iter().zip(up) {
-            u[p.dof] = v;
-        }
-        u
+        self.factor.solve_in_place(rhs.as_mut(), Par::Seq);
+        cases
+            .iter()
+            .zip(ups)
+            .enumerate()
+            .map(|(j, (&(f, _), up))| {
+                let col = rhs.col_as_slice(j);
+                let mut u = vec![0.0; f.len()];
+                for (dof, d) in self.free.iter().enumerate() {
+                    if let Some(d) = d {
+                        u[dof] = col[*d];
+                    }
+                }
+                for (p, v) in self.prescribed.iter().zip(up) {
+                    u[p.dof] = v;
+                }
+                u
+            })
+            .collect()
     }
 
     /// Free-DOF columns → full-length columns (zeros at prescribed DOFs).
@@ -103,7 +157,7 @@ impl Constrained {
 /// K_ff of K with the `prescribed` DOFs eliminated, without factorising it.
 pub fn free_block_of(k: &Sparse, prescribed: &[Prescribed]) -> Sparse {
     let (free, n_free) = numbering(k.nrows(), prescribed);
-    split(k, &free, n_free, prescribed.len()).0
+    split(k, &free, n_free, prescribed.len(), false).0
 }
 
 /// Index of each DOF among the free ones (in DOF order), and their count.
@@ -123,10 +177,11 @@ fn numbering(n: usize, prescribed: &[Prescribed]) -> (Vec<Option<usize>>, usize)
     (free, n_free)
 }
 
-/// (K_ff, K_fp) of K for the free numbering `free`. K's columns hold sorted
-/// rows and the free numbering is monotonic, so both blocks are read off in
-/// CSC order directly.
-fn split(k: &Sparse, free: &[Option<usize>], n_free: usize, n_pres: usize) -> (Sparse, Sparse) {
+/// (K_ff, K_fp) of K for the free numbering `free`, K_ff's lower triangle
+/// only when `lower` (what the factorisation reads: half the memory). K's
+/// columns hold sorted rows and the free numbering is monotonic, so both
+/// blocks are read off in CSC order directly.
+fn split(k: &Sparse, free: &[Option<usize>], n_free: usize, n_pres: usize, lower: bool) -> (Sparse, Sparse) {
     let sym = k.symbolic();
     let vals = k.val();
     let (mut ff_ptr, mut ff_row, mut ff_val) = (vec![0usize], Vec::new(), Vec::new());
@@ -135,8 +190,12 @@ fn split(k: &Sparse, free: &[Option<usize>], n_free: usize, n_pres: usize) -> (S
         let range = sym.col_range(c);
         let (ptr, row, val) =
             if free[c].is_some() { (&mut ff_ptr, &mut ff_row, &mut ff_val) } else { (&mut fp_ptr, &mut fp_row, &mut fp_val) };
+        let skip_upper = lower && free[c].is_some();
         for (r, v) in sym.row_idx()[range.clone()].iter().zip(&vals[range]) {
             if let Some(fr) = free[*r] {
+                if skip_upper && *r < c {
+                    continue;
+                }
                 row.push(fr);
                 val.push(*v);
             }
@@ -146,4 +205,11 @@ fn split(k: &Sparse, free: &[Option<usize>], n_free: usize, n_pres: usize) -> (S
     let k_ff = SparseColMat::new(SymbolicSparseColMat::new_checked(n_free, n_free, ff_ptr, None, ff_row), ff_val);
     let k_fp = SparseColMat::new(SymbolicSparseColMat::new_checked(n_free, n_pres, fp_ptr, None, fp_row), fp_val);
     (k_ff, k_fp)
+}
+
+/// faer's parallelism for the numeric factorisation of an n_free × n_free
+/// matrix: faer's global setting (docs/formulation.md §2.1 for what it buys).
+fn factor_parallelism(n_free: usize) -> Par {
+    let _ = n_free;
+    faer::get_global_parallelism()
 }

@@ -1,12 +1,15 @@
 //! A deformable body: its definition ([`spec`]), nodal loads ([`loads`]), the
 //! assembled matrices with the prescribed DOFs eliminated and the sparse
-//! Cholesky factors of K_uu and K_θθ ([`constrained`]), computed once and
-//! reused for every right-hand side and increment, and the artificial supports
-//! of its declared rigid-body modes ([`rigid`]). The system of eq 24 is block
-//! triangular: K_θθ θ = q first, then K_uu u = f − K_uθ θ.
+//! Cholesky factors of K_uu and K_θθ ([`constrained`], [`factor`]) with the
+//! body's contact DOFs ordered last ([`ordering`]), computed once and reused
+//! for every right-hand side and increment and for the condensation, and the
+//! artificial supports of its declared rigid-body modes ([`rigid`]). The
+//! system of eq 24 is block triangular: K_θθ θ = q first, then K_uu u = f − K_uθ θ.
 
 pub mod constrained;
+pub mod factor;
 pub mod loads;
+pub mod ordering;
 pub mod rigid;
 pub mod spec;
 
@@ -15,6 +18,7 @@ use std::time::Instant;
 use crate::error::{Error, Result};
 use crate::fe::assembly::{assemble, recover};
 use crate::fe::sparse::{self, Sparse};
+use crate::memory::{sparse_bytes, Budget};
 
 pub use constrained::{Constrained, Prescribed};
 pub use loads::NodalLoads;
@@ -39,7 +43,19 @@ pub struct Body {
     pub f_ext: [Vec<f64>; 2],
     pub q_ext: [Vec<f64>; 2],
     pub modes: Modes,
+    /// The contact nodes, in the order the factors put them last (and the
+    /// condensation returns them).
+    pub contact: Vec<usize>,
     pub timings: SetupTimings,
+}
+
+/// One load case of [`Body::solve_many`]: load factor λ, extra nodal forces
+/// (2n) and heat inputs (n).
+#[derive(Debug, Clone, Copy)]
+pub struct Case<'a> {
+    pub lam: f64,
+    pub f_extra: Option<&'a [f64]>,
+    pub q_extra: Option<&'a [f64]>,
 }
 
 /// Result of a full solve of one body.
@@ -73,35 +89,61 @@ pub struct Standalone {
 
 impl Body {
     /// Assembles and factorises. `thermal`: whether the problem solves for
-    /// temperature; `avoid`: nodes (e.g. contact nodes) not to use as artificial supports.
-    pub fn new(spec: BodySpec, thermal: bool, avoid: &[bool]) -> Result<Self> {
+    /// temperature; `contact`: the contact nodes (distinct), in the order the
+    /// condensation wants them: their DOFs are ordered last in both factors,
+    /// and no artificial support is placed on them.
+    pub fn new(spec: BodySpec, thermal: bool, contact: &[usize]) -> Result<Self> {
+        Self::with_budget(spec, thermal, contact, &mut Budget::unlimited())
+    }
+
+    /// [`Body::new`], charging `budget` with the assembled matrices and the
+    /// factors, and checking it before each numeric factorisation.
+    pub fn with_budget(spec: BodySpec, thermal: bool, contact: &[usize], budget: &mut Budget) -> Result<Self> {
         spec.validate()?;
         let t0 = Instant::now();
         let name = spec.name.clone();
         let mesh = &spec.mesh;
         let n = mesh.n_nodes();
+        let mut avoid = vec![false; n];
+        for &v in contact {
+            if v >= n || std::mem::replace(&mut avoid[v], true) {
+                return Err(Error::Input { what: format!("body '{name}': contact node {v} is out of range ({n} nodes) or repeated") });
+            }
+        }
         let order = spec.gauss.unwrap_or(mesh.kind().default_gauss());
         let g = assemble(&name, mesh, &spec.material, order)?;
+        budget.hold(sparse_bytes(g.kut.compute_nnz(), g.kut.ncols()));
         let loads = NodalLoads::new(&spec)?;
         let assembly = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         // rigid-body modes: the declared ones get artificial supports (eq 1, 45–49)
         let constrained: Vec<bool> = loads.u_prescribed.iter().map(|p| p.is_some()).collect();
-        let supports = rigid::supports(&name, mesh.coords(), &constrained, &spec.free_modes, avoid)?;
-        let mech = Constrained::new(&name, "K_uu", g.kuu, mechanical_prescribed(&loads, &supports))?;
+        let supports = rigid::supports(&name, mesh.coords(), &constrained, &spec.free_modes, &avoid)?;
+        let udofs: Vec<usize> = contact.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();
+        let mech = Constrained::new(&name, "K_uu", g.kuu, mechanical_prescribed(&loads, &supports), &udofs, budget)?;
         let therm = if thermal {
             if loads.t_prescribed.iter().all(|p| p.is_none()) && loads.convection.is_empty() {
                 return Err(Error::FreeTemperature { body: name });
             }
             let ktt =
                 if loads.convection.is_empty() { g.ktt } else { sparse::add(&g.ktt, &sparse::from_triplets(n, n, &loads.convection)) };
-            Some(Constrained::new(&name, "K_θθ", ktt, prescribed(&loads.t_prescribed))?)
+            Some(Constrained::new(&name, "K_θθ", ktt, prescribed(&loads.t_prescribed), contact, budget)?)
         } else {
             None
         };
         let modes = Modes::new(mesh.coords());
         let factorization = t1.elapsed().as_secs_f64();
-        Ok(Body { spec, mech, therm, kut: g.kut, f_ext: loads.f, q_ext: loads.q, modes, timings: SetupTimings { assembly, factorization } })
+        Ok(Body {
+            spec,
+            mech,
+            therm,
+            kut: g.kut,
+            f_ext: loads.f,
+            q_ext: loads.q,
+            modes,
+            contact: contact.to_vec(),
+            timings: SetupTimings { assembly, factorization },
+        })
     }
 
     /// K_uu with the supports (and the artificial supports of the declared free
@@ -119,9 +161,8 @@ impl Body {
     /// Sets the body up alone (no contact, thermal when it carries a thermal
     /// load) and solves it at load factor λ.
     pub fn solve_standalone(spec: BodySpec, lam: f64) -> Result<Standalone> {
-        let n = spec.mesh.n_nodes();
         let thermal = spec.has_thermal_load();
-        let b = Body::new(spec, thermal, &vec![false; n])?;
+        let b = Body::new(spec, thermal, &[])?;
         let t0 = Instant::now();
         let fields = b.solve(lam, None, None);
         let recovered = b.recover(&fields);
@@ -145,21 +186,48 @@ impl Body {
 
     /// Solves the body at load factor λ with extra nodal forces (2n) and heat inputs (n).
     pub fn solve(&self, lam: f64, f_extra: Option<&[f64]>, q_extra: Option<&[f64]>) -> Fields {
-        let (mut f, mut q) = self.loads(lam);
-        if let Some(x) = q_extra {
-            q.iter_mut().zip(x).for_each(|(a, b)| *a += b);
-        }
-        let t = match &self.therm {
-            Some(th) => th.solve(&q, lam),
-            None => vec![0.0; self.n_nodes()],
+        self.solve_many(&[Case { lam, f_extra, q_extra }]).pop().unwrap_or(Fields { u: Vec::new(), t: Vec::new() })
+    }
+
+    /// [`Body::solve`] for several load cases at once: one multi-right-hand-side
+    /// solve per field (θ first, then u with the thermal loads −K_uθ θ).
+    pub fn solve_many(&self, cases: &[Case<'_>]) -> Vec<Fields> {
+        let nn = self.n_nodes();
+        let loads: Vec<(Vec<f64>, Vec<f64>)> = cases.iter().map(|c| self.loads(c.lam)).collect();
+        let ts: Vec<Vec<f64>> = match &self.therm {
+            Some(th) => {
+                let qs: Vec<Vec<f64>> = cases
+                    .iter()
+                    .zip(&loads)
+                    .map(|(c, (_, q))| {
+                        let mut q = q.clone();
+                        if let Some(x) = c.q_extra {
+                            q.iter_mut().zip(x).for_each(|(a, b)| *a += b);
+                        }
+                        q
+                    })
+                    .collect();
+                let rhs: Vec<(&[f64], f64)> = qs.iter().zip(cases).map(|(q, c)| (q.as_slice(), c.lam)).collect();
+                th.solve_many(&rhs)
+            }
+            None => vec![vec![0.0; nn]; cases.len()],
         };
-        if let Some(x) = f_extra {
-            f.iter_mut().zip(x).for_each(|(a, b)| *a += b);
-        }
-        // f − K_uθ θ: the thermal load of eq 24
-        sparse::sub_mul(&self.kut, &t, &mut f);
-        let u = self.mech.solve(&f, lam);
-        Fields { u, t }
+        let fs: Vec<Vec<f64>> = cases
+            .iter()
+            .zip(loads)
+            .zip(&ts)
+            .map(|((c, (mut f, _)), t)| {
+                if let Some(x) = c.f_extra {
+                    f.iter_mut().zip(x).for_each(|(a, b)| *a += b);
+                }
+                // f − K_uθ θ: the thermal load of eq 24
+                sparse::sub_mul(&self.kut, t, &mut f);
+                f
+            })
+            .collect();
+        let rhs: Vec<(&[f64], f64)> = fs.iter().zip(cases).map(|(f, c)| (f.as_slice(), c.lam)).collect();
+        let us = self.mech.solve_many(&rhs);
+        us.into_iter().zip(ts).map(|(u, t)| Fields { u, t }).collect()
     }
 
     /// Reaction forces at the supports: (sum over real supports (x, y), max |reaction| at artificial supports).

@@ -83,6 +83,8 @@ pub struct Problem {
     tractions: Vec<TractionRecovery>,
     pub setup_timings: Timings,
     memory_limit_mb: f64,
+    /// Bytes the set-up holds (matrices and factors; `memory::Budget`).
+    held_bytes: f64,
 }
 
 impl Problem {

@@ -2,6 +2,14 @@
 //! estimate (before anything is allocated), assembly and factorisation of
 //! each body, condensation onto the contact nodes, the contact operators and
 //! the traction recovery.
+//!
+//! Memory ([`Budget`]): the dense condensed, operator and LCP matrices are
+//! reserved first (checked before anything is allocated); each body's
+//! assembled matrices are then held, each factor is checked after its
+//! symbolic phase (nnz(L) known) and before its numeric one, and each
+//! condensation's dense blocks and right-hand-side columns before they are
+//! allocated. The ledger's total stays with the problem for the solve's own
+//! check (`solve.rs`).
 
 use std::collections::HashSet;
 use std::time::Instant;
@@ -9,13 +17,14 @@ use std::time::Instant;
 use super::recovery::traction_recovery;
 use super::{Problem, Timings};
 use crate::body::{Body, BodySpec};
-use crate::condensation::{bytes_needed, condense, Flexibility};
+use crate::condensation::{bytes_needed, condense_within, Flexibility};
 use crate::contact::{free_modes, operators, ContactNodes, Pair};
 use crate::error::{check_finite, Error, Result};
+use crate::memory::Budget;
 
 impl Problem {
     /// Validates, assembles, factorises and condenses. `memory_limit_mb`
-    /// bounds the dense condensed and LCP matrices (checked before allocating).
+    /// bounds what the set-up allocates (checked before each large allocation).
     pub fn new(specs: Vec<BodySpec>, pairs: Vec<Pair>, memory_limit_mb: f64) -> Result<Self> {
         if specs.is_empty() {
             return Err(Error::Input { what: "the problem has no bodies".into() });
@@ -33,29 +42,38 @@ impl Problem {
         let contact = contact_nodes(&specs, &pairs)?;
         let n_modes: usize = specs.iter().map(|s| s.free_modes.len()).sum();
         let p = pairs.len();
-        let needed: f64 = contact.nodes.iter().map(|n| bytes_needed(n.len(), thermal)).sum::<f64>()
+        let dense: f64 = contact.nodes.iter().map(|n| bytes_needed(n.len(), thermal)).sum::<f64>()
             + 8.0 * ((4 * p * p + 3 * p * p + 2 * p * n_modes) as f64)
             + 8.0 * 3.0 * ((4 * p + 2 * n_modes).pow(2) as f64);
-        if needed / 1e6 > memory_limit_mb {
-            return Err(Error::MemoryLimit { needed_mb: needed / 1e6, limit_mb: memory_limit_mb });
-        }
+        let mut budget = Budget::new(memory_limit_mb);
+        budget.reserve(dense, || "the dense condensed matrices".into())?;
         let mut timings = Timings::default();
         let mut bodies = Vec::with_capacity(specs.len());
         for (k, s) in specs.into_iter().enumerate() {
-            let mut avoid = vec![false; s.mesh.n_nodes()];
-            contact.nodes[k].iter().for_each(|&v| avoid[v] = true);
-            let b = Body::new(s, thermal, &avoid)?;
+            let b = Body::with_budget(s, thermal, &contact.nodes[k], &mut budget)?;
             timings.assembly += b.timings.assembly;
             timings.factorization += b.timings.factorization;
             bodies.push(b);
         }
         let t0 = Instant::now();
-        let flex: Vec<Flexibility> = bodies.iter().zip(&contact.nodes).map(|(b, n)| condense(b, n)).collect();
+        let flex = bodies.iter().map(|b| condense_within(b, &budget)).collect::<Result<Vec<Flexibility>>>()?;
         let ops = operators(&bodies, &flex, &contact, &pairs, thermal);
         timings.condensation = t0.elapsed().as_secs_f64();
         let tractions = traction_recovery(&bodies, &pairs)?;
         let modes = free_modes(&bodies);
-        Ok(Problem { bodies, pairs, thermal, modes, contact, flex, ops, tractions, setup_timings: timings, memory_limit_mb })
+        Ok(Problem {
+            bodies,
+            pairs,
+            thermal,
+            modes,
+            contact,
+            flex,
+            ops,
+            tractions,
+            setup_timings: timings,
+            memory_limit_mb,
+            held_bytes: budget.held(),
+        })
     }
 }
 

@@ -3,16 +3,19 @@
 //! Every load is `constant + ramped·λ`, so the contact-node values ū, θ̄ of a
 //! solve with the external loads alone (eq 35) are affine in λ: two solves per
 //! body serve every increment. Per increment: the load terms and r (eq 61),
-//! the equilibrium check of free rigid modes, the method's contact state, and
-//! its recovery.
+//! the equilibrium check of free rigid modes and the method's contact state;
+//! the recovery of all increments follows the loop (`recovery.rs`: one
+//! multi-right-hand-side solve per body and field instead of one per increment).
 
 use std::time::Instant;
 
 use super::options::{Method, SolveOptions};
+use super::recovery::Solved;
 use super::{Problem, Solution};
-use crate::body::Fields;
+use crate::body::{Case, Fields};
 use crate::contact::{lcp_rhs, load_terms, ContactState, Formulation};
 use crate::error::{Error, Result};
+use crate::memory::Budget;
 use crate::methods::lemke::Lemke;
 use crate::methods::penalty::Penalty;
 use crate::methods::staggered::Staggered;
@@ -56,12 +59,12 @@ impl Problem {
             return Err(Error::Input { what: "the number of increments must be >= 1".into() });
         }
         opt.validate()?;
-        // every increment keeps its fields: bound the results before running
+        // every increment keeps its fields; recovery adds their loads and right-hand sides
         let nodes: usize = self.bodies.iter().map(|b| b.n_nodes()).sum();
-        let per_increment = 8.0 * (3 * nodes + 12 * self.pairs.len()) as f64;
-        if n as f64 * per_increment / 1e6 > self.memory_limit_mb {
-            return Err(Error::MemoryLimit { needed_mb: n as f64 * per_increment / 1e6, limit_mb: self.memory_limit_mb });
-        }
+        let per_increment = 8.0 * (6 * nodes + 12 * self.pairs.len()) as f64;
+        let mut budget = Budget::new(self.memory_limit_mb);
+        budget.hold(self.held_bytes);
+        budget.check(n as f64 * per_increment, || format!("the results of {n} increments"))?;
         let mut timings = self.setup_timings.clone();
         let t0 = Instant::now();
         let form = Formulation::new(&self.pairs, &self.ops, mu, self.modes.len());
@@ -77,7 +80,7 @@ impl Problem {
         let p = self.pairs.len();
         let mut dt_prev = vec![0.0; p];
         let mut prev: Option<ContactState> = None;
-        let mut out = Vec::with_capacity(n.min(4096)); // n comes from the user: no blind preallocation
+        let mut solved = Vec::with_capacity(n.min(4096)); // n comes from the user: no blind preallocation
         for k in 1..=n {
             let lam = k as f64 / n as f64;
             let t1 = Instant::now();
@@ -94,14 +97,13 @@ impl Problem {
             let state = method.solve(&Step { increment: k, lt: &lt, r: &r, dt_prev: &dt_prev, prev: prev.as_ref() })?;
             let lcp_seconds = t2.elapsed().as_secs_f64();
             timings.lcp += lcp_seconds;
-            let t3 = Instant::now();
             dt_prev.clone_from(&state.delta_t);
             prev = Some(state.clone());
-            let mut inc = self.recover(lam, state);
-            inc.lcp_seconds = lcp_seconds;
-            timings.recovery += t3.elapsed().as_secs_f64();
-            out.push(inc);
+            solved.push(Solved { lam, contact: state, lcp_seconds });
         }
+        let t3 = Instant::now();
+        let out = self.recover_all(solved);
+        timings.recovery += t3.elapsed().as_secs_f64();
         Ok(Solution {
             mu,
             method: opt.method,
@@ -113,20 +115,21 @@ impl Problem {
         })
     }
 
-    /// ū, θ̄ at the contact nodes for λ = 0 and 1.
+    /// ū, θ̄ at the contact nodes for λ = 0 and 1 (one two-column solve per body).
     fn affine_loads(&self) -> AffineLoads {
-        let contact_values = |lam: f64| -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
-            let ext: Vec<Fields> = self.bodies.iter().map(|b| b.solve(lam, None, None)).collect();
+        let cases = [Case { lam: 0.0, f_extra: None, q_extra: None }, Case { lam: 1.0, f_extra: None, q_extra: None }];
+        let ext: Vec<Vec<Fields>> = self.bodies.iter().map(|b| b.solve_many(&cases)).collect();
+        let at = |i: usize| -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
             let u = ext
                 .iter()
                 .zip(&self.contact.nodes)
-                .map(|(f, nodes)| nodes.iter().flat_map(|&v| [f.u[2 * v], f.u[2 * v + 1]]).collect())
+                .map(|(f, nodes)| nodes.iter().flat_map(|&v| [f[i].u[2 * v], f[i].u[2 * v + 1]]).collect())
                 .collect();
-            let t = ext.iter().zip(&self.contact.nodes).map(|(f, nodes)| nodes.iter().map(|&v| f.t[v]).collect()).collect();
+            let t = ext.iter().zip(&self.contact.nodes).map(|(f, nodes)| nodes.iter().map(|&v| f[i].t[v]).collect()).collect();
             (u, t)
         };
-        let (u0, t0) = contact_values(0.0);
-        let (u1, t1) = contact_values(1.0);
+        let (u0, t0) = at(0);
+        let (u1, t1) = at(1);
         AffineLoads { u: [u0, u1], t: [t0, t1] }
     }
 }

@@ -1,0 +1,241 @@
+//! Fill-reducing orderings that put a given index set last, for condensation
+//! from the trailing block of a Cholesky factor ([`super::factor`]).
+//!
+//! For a symmetric n×n pattern A and m distinct indices c = (c_1, …, c_m),
+//! finds the permutation P (`fwd[new] = old`, `inv[old] = new`) with
+//!
+//! ```text
+//!   fwd[n−m+k] = c_k  (k < m: c last, in the given order),   fwd[..n−m] fill-reducing,
+//! ```
+//!
+//! choosing between two candidates by nnz(L) of P A Pᵀ = L Lᵀ:
+//!
+//! * `InteriorAmd`: AMD of A_ii (A without the rows and columns c), c appended;
+//! * `MovedAmd`: AMD of A, the entries of c then moved, stably, to the end.
+//!
+//! Neither is better everywhere (on structured grids the winner changes from
+//! size to size). nnz(L) is counted from the elimination tree by row subtrees
+//! (O(nnz(L)) integer work, no symbolic factorisation; the supernodal symbolic
+//! factorisation of the winner follows in [`super::factor`]). A may hold one
+//! triangle or both; row indices need not be sorted.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::amd;
+use faer::sparse::{SymbolicSparseColMat, SymbolicSparseColMatRef};
+
+/// How the indices before the trailing set were ordered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rule {
+    /// AMD of the block without the trailing set, that set appended.
+    InteriorAmd,
+    /// AMD of the whole matrix, the trailing set moved last.
+    MovedAmd,
+}
+
+impl Rule {
+    pub fn name(self) -> &'static str {
+        match self {
+            Rule::InteriorAmd => "AMD of the interior, contact DOFs appended",
+            Rule::MovedAmd => "AMD of the whole matrix, contact DOFs moved last",
+        }
+    }
+}
+
+/// A permutation with the trailing set last, and what it costs.
+#[derive(Debug, Clone)]
+pub struct Ordering {
+    /// `fwd[new] = old`.
+    pub fwd: Vec<usize>,
+    /// `inv[old] = new`.
+    pub inv: Vec<usize>,
+    pub rule: Rule,
+    /// nnz(L) of the factor in this order (diagonal included, no supernode padding).
+    pub nnz_l: usize,
+}
+
+/// The better of the two contact-last candidates for `a` with `last` last.
+/// Errors (as text): an index of `last` out of range or repeated, or AMD's
+/// own failure (its work space could not be allocated).
+pub fn contact_last(a: SymbolicSparseColMatRef<'_, usize>, last: &[usize]) -> Result<Ordering, String> {
+    let n = a.nrows();
+    let mut is_last = vec![false; n];
+    for &c in last {
+        if c >= n || std::mem::replace(&mut is_last[c], true) {
+            return Err(format!("trailing index {c} is out of range (n = {n}) or repeated"));
+        }
+    }
+    let mut best: Option<Ordering> = None;
+    for rule in [Rule::InteriorAmd, Rule::MovedAmd] {
+        let mut fwd: Vec<usize> = match rule {
+            Rule::MovedAmd => amd_order(a)?.into_iter().filter(|&i| !is_last[i]).collect(),
+            Rule::InteriorAmd => {
+                let (interior, pattern) = without(a, &is_last);
+                amd_order(pattern.as_ref())?.into_iter().map(|k| interior[k]).collect()
+            }
+        };
+        fwd.extend_from_slice(last);
+        let mut inv = vec![0usize; n];
+        for (new, &old) in fwd.iter().enumerate() {
+            inv[old] = new;
+        }
+        let nnz_l = factor_nnz(a, &inv);
+        if best.as_ref().is_none_or(|b| nnz_l < b.nnz_l) {
+            best = Some(Ordering { fwd, inv, rule, nnz_l });
+        }
+    }
+    best.ok_or_else(|| "no candidate ordering".to_string())
+}
+
+/// AMD of a symmetric pattern: `fwd`.
+fn amd_order(a: SymbolicSparseColMatRef<'_, usize>) -> Result<Vec<usize>, String> {
+    let n = a.nrows();
+    let (mut fwd, mut inv) = (vec![0usize; n], vec![0usize; n]);
+    let req = amd::order_maybe_unsorted_scratch::<usize>(n, a.compute_nnz());
+    let mut mem =
+        MemBuffer::try_new(req).map_err(|_| format!("AMD work space ({} MB) could not be allocated", req.size_bytes() / 1_000_000))?;
+    amd::order_maybe_unsorted(&mut fwd, &mut inv, a, amd::Control::default(), MemStack::new(&mut mem))
+        .map_err(|e| format!("AMD: {e:?}"))?;
+    Ok(fwd)
+}
+
+/// The indices not in the trailing set (increasing) and the pattern of A restricted to them.
+fn without(a: SymbolicSparseColMatRef<'_, usize>, is_last: &[bool]) -> (Vec<usize>, SymbolicSparseColMat<usize>) {
+    let n = a.nrows();
+    let interior: Vec<usize> = (0..n).filter(|&i| !is_last[i]).collect();
+    let mut local = vec![usize::MAX; n];
+    for (k, &i) in interior.iter().enumerate() {
+        local[i] = k;
+    }
+    let (mut ptr, mut row) = (Vec::with_capacity(interior.len() + 1), Vec::new());
+    ptr.push(0);
+    for &j in &interior {
+        row.extend(a.row_idx()[a.col_range(j)].iter().map(|&r| local[r]).filter(|&r| r != usize::MAX));
+        ptr.push(row.len());
+    }
+    let ni = interior.len();
+    (interior, SymbolicSparseColMat::new_unsorted_checked(ni, ni, ptr, None, row))
+}
+
+/// nnz(L) of P A Pᵀ = L Lᵀ (`inv[old] = new`): the elimination tree built
+/// column by column, each column's row subtree walked once (Liu's algorithm
+/// without path compression, as faer's `prefactorize_symbolic_cholesky`).
+pub fn factor_nnz(a: SymbolicSparseColMatRef<'_, usize>, inv: &[usize]) -> usize {
+    let n = a.nrows();
+    // upper pattern of P A Pᵀ by columns: entry (i, j), i < j, stored in column j
+    let mut count = vec![0usize; n + 1];
+    let for_each_upper = |f: &mut dyn FnMut(usize, usize)| {
+        for j in 0..n {
+            for &i in &a.row_idx()[a.col_range(j)] {
+                let (p, q) = (inv[i], inv[j]);
+                if p != q {
+                    f(p.min(q), p.max(q));
+                }
+            }
+        }
+    };
+    for_each_upper(&mut |_, j| count[j + 1] += 1);
+    for j in 0..n {
+        count[j + 1] += count[j];
+    }
+    let mut next = count.clone();
+    let mut rows = vec![0usize; count[n]];
+    for_each_upper(&mut |i, j| {
+        rows[next[j]] = i;
+        next[j] += 1;
+    });
+    drop(next);
+    const NONE: usize = usize::MAX;
+    let (mut parent, mut visited) = (vec![NONE; n], vec![NONE; n]);
+    let mut nnz = n;
+    for j in 0..n {
+        visited[j] = j;
+        for &i0 in &rows[count[j]..count[j + 1]] {
+            let mut i = i0;
+            while visited[i] != j {
+                if parent[i] == NONE {
+                    parent[i] = j;
+                }
+                nnz += 1;
+                visited[i] = j;
+                i = parent[i];
+            }
+        }
+    }
+    nnz
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::perm::PermRef;
+    use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering};
+    use faer::sparse::linalg::SupernodalThreshold;
+    use faer::Side;
+
+    /// The 5-point Laplacian pattern of an nx × ny grid, lower triangle.
+    fn grid(nx: usize, ny: usize) -> SymbolicSparseColMat<usize> {
+        let id = |i: usize, j: usize| j * nx + i;
+        let (mut ptr, mut row) = (vec![0usize], Vec::new());
+        for j in 0..ny {
+            for i in 0..nx {
+                row.push(id(i, j));
+                if i + 1 < nx {
+                    row.push(id(i + 1, j));
+                }
+                if j + 1 < ny {
+                    row.push(id(i, j + 1));
+                }
+                ptr.push(row.len());
+            }
+        }
+        SymbolicSparseColMat::new_checked(nx * ny, nx * ny, ptr, None, row)
+    }
+
+    #[test]
+    fn trailing_set_is_last_in_order_and_nnz_matches_faer() {
+        let a = grid(12, 9);
+        let top: Vec<usize> = (0..12).rev().map(|i| 8 * 12 + i).collect();
+        let o = contact_last(a.as_ref(), &top).unwrap();
+        assert_eq!(&o.fwd[o.fwd.len() - top.len()..], &top[..]);
+        for (new, &old) in o.fwd.iter().enumerate() {
+            assert_eq!(o.inv[old], new);
+        }
+        // faer's simplicial symbolic factor in the same order has exactly nnz(L) entries
+        let params =
+            CholeskySymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL, ..Default::default() };
+        let perm = PermRef::new_checked(&o.fwd, &o.inv, o.fwd.len());
+        let sym = factorize_symbolic_cholesky(a.as_ref(), Side::Lower, SymmetricOrdering::Custom(perm), params).unwrap();
+        assert_eq!(sym.len_val(), o.nnz_l);
+        // the better of both candidates
+        for rule in [Rule::InteriorAmd, Rule::MovedAmd] {
+            assert!(o.nnz_l <= candidate_nnz(a.as_ref(), &top, rule), "{rule:?}");
+        }
+    }
+
+    fn candidate_nnz(a: SymbolicSparseColMatRef<'_, usize>, last: &[usize], rule: Rule) -> usize {
+        let n = a.nrows();
+        let mut is_last = vec![false; n];
+        last.iter().for_each(|&c| is_last[c] = true);
+        let mut fwd: Vec<usize> = match rule {
+            Rule::MovedAmd => amd_order(a).unwrap().into_iter().filter(|&i| !is_last[i]).collect(),
+            Rule::InteriorAmd => {
+                let (interior, p) = without(a, &is_last);
+                amd_order(p.as_ref()).unwrap().into_iter().map(|k| interior[k]).collect()
+            }
+        };
+        fwd.extend_from_slice(last);
+        let mut inv = vec![0; n];
+        fwd.iter().enumerate().for_each(|(k, &o)| inv[o] = k);
+        factor_nnz(a, &inv)
+    }
+
+    #[test]
+    fn bad_trailing_sets_are_errors() {
+        let a = grid(3, 3);
+        assert!(contact_last(a.as_ref(), &[1, 1]).is_err());
+        assert!(contact_last(a.as_ref(), &[9]).is_err());
+        let all: Vec<usize> = (0..9).collect();
+        let o = contact_last(a.as_ref(), &all).unwrap();
+        assert_eq!(o.fwd, all);
+    }
+}
