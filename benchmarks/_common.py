@@ -292,17 +292,28 @@ GENERATED = re.compile(r"<!-- BEGIN generated:(?P<name>[A-Za-z0-9_.-]+) -->(?P<b
                        r"<!-- END generated:(?P=name) -->", re.S)
 
 
-def fill_generated(text: str, values: Mapping[str, Any], missing: str | None = None) -> str:
+#: parts that another script fills, in a doc shared with it: a script that has no
+#: value for one leaves it as it is (docs/benchmarks.md: accuracy_speed.py fills the
+#: rest, scale.py its "scale" part)
+FILLED_ELSEWHERE = {"scale": "benchmarks/scale.py"}
+
+
+def fill_generated(text: str, values: Mapping[str, Any], missing: str | None = None,
+                   only: set[str] | None = None) -> str:
     """``text`` with every generated part replaced by ``values[name]`` (as ``str``).
 
     A part whose BEGIN marker ends its line is a block: the value goes between the
     markers on lines of its own, set off by blank lines (a table stays a table);
     any other part is inline. Every value must have a part, and every part a value
-    unless ``missing`` is given (what a reduced run prints for the parts it lacks)."""
+    unless ``missing`` is given (what a reduced run prints for the parts it lacks),
+    or it is filled by another script (:data:`FILLED_ELSEWHERE`), or ``only`` is given:
+    then just the parts named there are replaced and the others stay as they are."""
     used: set[str] = set()
 
     def put(m: re.Match) -> str:
         name = m.group("name")
+        if (only is not None and name not in only) or (name in FILLED_ELSEWHERE and name not in values):
+            return m.group(0)
         if name not in values and missing is not None:
             value = missing
         else:
@@ -327,4 +338,14 @@ def update_doc(doc: Path, values: Mapping[str, Any], template: Path | None = Non
     text = (template or doc).read_text()
     doc.parent.mkdir(parents=True, exist_ok=True)
     doc.write_text(fill_generated(text, values, missing))
+    return doc
+
+
+def update_doc_parts(doc: Path, values: Mapping[str, Any], template: Path | None = None) -> Path:
+    """Rewrite only the generated parts of ``doc`` named in ``values`` (each must
+    exist); every other part and the prose stay: for a doc whose other parts
+    another script fills."""
+    text = (template or doc).read_text()
+    doc.parent.mkdir(parents=True, exist_ok=True)
+    doc.write_text(fill_generated(text, values, only=set(values)))
     return doc

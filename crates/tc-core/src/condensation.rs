@@ -32,7 +32,8 @@ use faer::{Accum, Mat, Par};
 
 use crate::body::{Body, Constrained};
 use crate::error::Result;
-use crate::memory::{Budget, F64};
+
+use crate::memory::{Budget, F64, INDEX};
 
 /// Condensed flexibility of one body at its contact nodes; DOF order
 /// (u_x, u_y) per node for `uu`/`ut` rows, node order as given.
@@ -44,13 +45,16 @@ pub struct Flexibility {
     pub tt: Mat<f64>,
 }
 
-/// Right-hand sides per sweep (the largest block; smaller when memory is short).
-pub const BLOCK: usize = 64;
+/// Right-hand sides in flight per sweep, all workers together (each worker
+/// holds `COLUMNS / workers` of them, at least [`MIN_BLOCK`]): 128 runs the
+/// supernodal updates near the speed of their dense kernels (docs/formulation.md §2.1).
+pub const COLUMNS: usize = 128;
+/// The smallest block a worker gets unless memory is short.
+pub const MIN_BLOCK: usize = 32;
 
 /// Condenses `body` onto its contact nodes (`body.contact`), without a memory limit.
 pub fn condense(body: &Body) -> Flexibility {
-    let plan = Plan::new(body, workers(), BLOCK);
-    run(body, &plan)
+    run(body, &Plan::new(body, workers()))
 }
 
 /// [`condense`], after checking that its work space fits in `budget` (the
@@ -58,7 +62,7 @@ pub fn condense(body: &Body) -> Flexibility {
 /// the right-hand-side blocks shrink (down to 4 columns, then one worker)
 /// before it gives up with `Error::MemoryLimit`.
 pub fn condense_within(body: &Body, budget: &Budget) -> Result<Flexibility> {
-    let mut plan = Plan::new(body, workers(), BLOCK);
+    let mut plan = Plan::new(body, workers());
     while budget.check(plan.bytes(), String::new).is_err() && (plan.block > 4 || plan.workers > 1) {
         if plan.block > 4 {
             plan.block /= 2;
@@ -83,21 +87,38 @@ struct Plan {
     nu: usize,
     nt: usize,
     workers: usize,
+    /// right-hand sides per sweep and worker (at most)
     block: usize,
+    /// entries of K_uθ (its grouped copy is part of the work space)
+    kut_nnz: usize,
 }
 
 impl Plan {
-    fn new(body: &Body, workers: usize, block: usize) -> Self {
+    fn new(body: &Body, workers: usize) -> Self {
         let (mt, nt) = body.therm.as_ref().map_or((0, 0), |t| (t.factor.n_last(), t.n_free));
-        Plan { mu: body.mech.factor.n_last(), mt, nu: body.mech.n_free, nt, workers, block }
+        let workers = workers.max(1);
+        let block = (COLUMNS / workers).max(MIN_BLOCK);
+        Plan { mu: body.mech.factor.n_last(), mt, nu: body.mech.n_free, nt, workers, block, kut_nnz: body.kut.compute_nnz() }
     }
 
-    /// Transient bytes: L_cc, W and W ᵀW per field, and each worker's
-    /// right-hand sides (θ and u) and result block.
+    /// Start of each block of thermal columns: as few blocks as `block` allows,
+    /// a multiple of the workers, of nearly equal width (no thin last block).
+    fn blocks(&self) -> Vec<usize> {
+        let per_round = self.workers * self.block;
+        let n = self.mt.div_ceil(per_round).max(1) * self.workers;
+        let n = n.min(self.mt.max(1));
+        (0..n).map(|k| k * self.mt / n).collect()
+    }
+
+    /// Transient bytes: L_cc, W and WᵀW per field, the grouped K_uθ, and each
+    /// worker's right-hand sides (θ and u) and result block.
     fn bytes(&self) -> f64 {
         let dense = 3.0 * ((self.mu * self.mu + self.mt * self.mt) as f64);
-        let sweeps = if self.mt > 0 && self.mu > 0 { (self.workers * self.block * (self.nt + self.nu + 2 * self.mu)) as f64 } else { 0.0 };
-        F64 * (dense + sweeps)
+        if self.mt == 0 || self.mu == 0 {
+            return F64 * dense;
+        }
+        let sweeps = (self.workers * self.block * (2 * self.nt + self.nu + self.mu)) as f64;
+        F64 * (dense + sweeps) + (2.0 * F64 + INDEX) * self.kut_nnz as f64 + 3.0 * INDEX * (self.nu + 1) as f64
     }
 }
 
@@ -170,11 +191,11 @@ fn scatter(out: &mut Mat<f64>, b: &Mat<f64>, rows: &[Option<usize>], cols: &[Opt
 /// forward sweep L_u⁻¹ Z, and −W_uᵀ times its last m_u rows.
 fn coupling(body: &Body, th: &Constrained, wu: &Mat<f64>, wt: &Mat<f64>, plan: &Plan) -> Mat<f64> {
     let (mech, mu, mt) = (&body.mech, plan.mu, plan.mt);
-    let (kut, inv_u, inv_t) = (body.kut.symbolic(), mech.factor.inv(), th.factor.inv());
-    let kut_val = body.kut.val();
-    let blocks: Vec<usize> = (0..mt).step_by(plan.block.max(1)).collect();
-    let one = |j0: usize| -> Mat<f64> {
-        let nb = plan.block.min(mt - j0);
+    let kut = permuted_coupling(body, th);
+    let starts = plan.blocks();
+    let one = |k: usize| -> Mat<f64> {
+        let j0 = starts[k];
+        let nb = starts.get(k + 1).copied().unwrap_or(mt) - j0;
         let (nt, nu) = (plan.nt, plan.nu);
         let mut yt = Mat::<f64>::zeros(nb, nt);
         for jj in 0..nb {
@@ -182,21 +203,37 @@ fn coupling(body: &Body, th: &Constrained, wu: &Mat<f64>, wt: &Mat<f64>, plan: &
                 yt[(jj, nt - mt + i)] = wt[(i, j0 + jj)];
             }
         }
-        th.factor.backward_rows(&mut yt);
-        // Z = P_u K_uθ P_θᵀ Y, column by column of K_uθ (prescribed rows and columns left out)
+        th.factor.backward_rows(&mut yt, Par::Seq);
+        // back to the free θ numbering (mesh order), for the product below
+        let mut yn = Mat::<f64>::zeros(nb, nt);
+        for (f, &p) in th.factor.inv().iter().enumerate() {
+            yn.col_as_slice_mut(f).copy_from_slice(yt.col_as_slice(p));
+        }
+        drop(yt);
+        // Z = P_u K_uθ P_θᵀ Y, node by node (each column of zt written once)
         let mut zt = Mat::<f64>::zeros(nb, nu);
-        for c in 0..kut.ncols() {
-            let Some(fc) = th.free[c] else { continue };
-            let range = kut.col_range(c);
-            for (r, v) in kut.row_idx()[range.clone()].iter().zip(&kut_val[range]) {
-                if let Some(fr) = mech.free[*r] {
-                    let (y, z) = (yt.col_as_slice(inv_t[fc]), zt.col_as_slice_mut(inv_u[fr]));
-                    z.iter_mut().zip(y).for_each(|(z, y)| *z += v * y);
+        let (mut z0, mut z1) = (vec![0.0; nb], vec![0.0; nb]);
+        for (v, rows) in kut.rows.iter().enumerate() {
+            let entries = &kut.entries[kut.ptr[v]..kut.ptr[v + 1]];
+            if entries.is_empty() {
+                continue;
+            }
+            z0.fill(0.0);
+            z1.fill(0.0);
+            for &(c, [a, b]) in entries {
+                for ((p, q), y) in z0.iter_mut().zip(z1.iter_mut()).zip(yn.col_as_slice(c)) {
+                    *p += a * y;
+                    *q += b * y;
+                }
+            }
+            for (r, z) in rows.iter().zip([&z0, &z1]) {
+                if *r != NONE {
+                    zt.col_as_slice_mut(*r).copy_from_slice(z);
                 }
             }
         }
-        drop(yt);
-        mech.factor.forward_rows(&mut zt);
+        drop(yn);
+        mech.factor.forward_rows(&mut zt, Par::Seq);
         // −L_cc⁻ᵀ (L⁻¹ Z)_c = −W_uᵀ (…)_c
         let r = zt.as_ref().subcols(nu - mu, mu).transpose();
         let mut g = Mat::<f64>::zeros(mu, nb);
@@ -213,9 +250,9 @@ fn coupling(body: &Body, th: &Constrained, wu: &Mat<f64>, wt: &Mat<f64>, plan: &
         );
         g
     };
-    let parts = share(&blocks, plan.workers, &one);
+    let parts = share(starts.len(), plan.workers, &one);
     let mut out = Mat::<f64>::zeros(mu, mt);
-    for (j0, g) in blocks.iter().zip(parts) {
+    for (j0, g) in starts.iter().zip(parts) {
         for jj in 0..g.ncols() {
             for i in 0..mu {
                 out[(i, j0 + jj)] = g[(i, jj)];
@@ -225,15 +262,67 @@ fn coupling(body: &Body, th: &Constrained, wu: &Mat<f64>, wt: &Mat<f64>, plan: &
     out
 }
 
-/// `f(j0)` for every block start, shared among `workers` threads (round-robin); results in block order.
-fn share(blocks: &[usize], workers: usize, f: &(dyn Fn(usize) -> Mat<f64> + Sync)) -> Vec<Mat<f64>> {
-    let workers = workers.clamp(1, blocks.len().max(1));
-    if workers == 1 {
-        return blocks.iter().map(|&j0| f(j0)).collect();
+/// K_uθ restricted to the free DOFs, grouped by node: the rows 2v, 2v+1 of a
+/// node share their columns (the element couplings), so each θ column of Y is
+/// read once for both. Rows in the mechanical factor's order (`NONE` for a
+/// prescribed one), columns in the free θ numbering (mesh order: the nodes of
+/// an element are close there, so the product reads Y nearly in order).
+struct Coupling {
+    rows: Vec<[usize; 2]>,
+    ptr: Vec<usize>,
+    entries: Vec<(usize, [f64; 2])>,
+}
+
+const NONE: usize = usize::MAX;
+
+fn permuted_coupling(body: &Body, th: &Constrained) -> Coupling {
+    let (mech, inv_u) = (&body.mech, body.mech.factor.inv());
+    let nn = body.n_nodes();
+    let row_of = |d: usize| mech.free[d].map_or(NONE, |f| inv_u[f]);
+    let (kut, val) = (body.kut.symbolic(), body.kut.val());
+    // pass 1 counts (column, node) pairs, pass 2 fills; a column's rows are sorted, so 2v and 2v+1 are adjacent
+    let mut ptr = vec![0usize; nn + 1];
+    let visit = |f: &mut dyn FnMut(usize, usize, [f64; 2])| {
+        for c in 0..kut.ncols() {
+            let Some(fc) = th.free[c] else { continue };
+            let (rows, vals) = (&kut.row_idx()[kut.col_range(c)], &val[kut.col_range(c)]);
+            let mut k = 0;
+            while k < rows.len() {
+                let v = rows[k] / 2;
+                let mut pair = [0.0; 2];
+                while k < rows.len() && rows[k] / 2 == v {
+                    pair[rows[k] % 2] += vals[k];
+                    k += 1;
+                }
+                if row_of(2 * v) != NONE || row_of(2 * v + 1) != NONE {
+                    f(v, fc, pair);
+                }
+            }
+        }
+    };
+    visit(&mut |v, _, _| ptr[v + 1] += 1);
+    for v in 0..nn {
+        ptr[v + 1] += ptr[v];
     }
-    let mut out: Vec<Option<Mat<f64>>> = vec![None; blocks.len()];
+    let mut next = ptr.clone();
+    let mut entries = vec![(0usize, [0.0; 2]); ptr[nn]];
+    visit(&mut |v, c, pair| {
+        entries[next[v]] = (c, pair);
+        next[v] += 1;
+    });
+    let rows = (0..nn).map(|v| [row_of(2 * v), row_of(2 * v + 1)]).collect();
+    Coupling { rows, ptr, entries }
+}
+
+/// `f(k)` for k in 0..n, shared among `workers` threads (round-robin); results in order.
+fn share(n: usize, workers: usize, f: &(dyn Fn(usize) -> Mat<f64> + Sync)) -> Vec<Mat<f64>> {
+    let workers = workers.clamp(1, n.max(1));
+    if workers == 1 {
+        return (0..n).map(f).collect();
+    }
+    let mut out: Vec<Option<Mat<f64>>> = vec![None; n];
     std::thread::scope(|s| {
-        let mine = |w: usize| blocks.iter().enumerate().skip(w).step_by(workers).map(|(k, &j0)| (k, f(j0))).collect::<Vec<_>>();
+        let mine = |w: usize| (w..n).step_by(workers).map(|k| (k, f(k))).collect::<Vec<_>>();
         let handles: Vec<_> = (1..workers).map(|w| (w, std::thread::Builder::new().spawn_scoped(s, move || mine(w)))).collect();
         let mut done = mine(0);
         for (w, h) in handles {

@@ -178,3 +178,91 @@ fn without_pairing_example2_conducts_across_open_gaps_or_insulates_closed_pairs(
         .any(|(a, b)| a.contact.normal_force.iter().zip(&b.contact.normal_force).any(|(x, y)| (x - y).abs() > 1e-3 * y.abs().max(1.0)));
     assert!(bad && differs, "without pairing a closed pair should be insulated (temperature jump) and the pressures differ");
 }
+
+#[test]
+fn batched_recovery_equals_one_solve_per_increment() {
+    // recovery runs after the load loop, all increments in one multi-right-hand-side
+    // solve per body and field: each increment's fields must be those of its own solve
+    // (the third problem has supernodal factors)
+    for pb in [common::example1(10.0, 8, 7, ElementKind::Q8), common::example2(), common::example1(10.0, 64, 40, ElementKind::Q8)] {
+        let sol = pb.solve(0.3, 10, &SolveOptions::default()).unwrap();
+        for inc in &sol.increments {
+            for (kb, b) in pb.bodies.iter().enumerate() {
+                let nn = b.n_nodes();
+                let (mut fx, mut qx) = (vec![0.0; 2 * nn], vec![0.0; nn]);
+                for (i, pr) in pb.pairs.iter().enumerate() {
+                    let (nv, tv) = (pr.normal, pr.tangent());
+                    for (sd, sg) in pr.sides().filter(|(sd, _)| sd.body == kb) {
+                        for x in 0..2 {
+                            fx[2 * sd.node + x] += sg * (-inc.contact.normal_force[i] * nv[x] + inc.contact.tangential_force[i] * tv[x]);
+                        }
+                        qx[sd.node] += -sg * inc.contact.heat_flow[i];
+                    }
+                }
+                let one = b.solve(inc.lam, Some(&fx), Some(&qx));
+                let scale = |v: &[f64]| v.iter().fold(1e-300f64, |a, x| a.max(x.abs()));
+                let du = one.u.iter().zip(&inc.fields[kb].u).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+                let dt = one.t.iter().zip(&inc.fields[kb].t).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+                // bitwise for the simplicial factors of the paper meshes; faer's multi-column
+                // supernodal kernels may round the last bit differently
+                assert!(du <= 1e-14 * scale(&one.u) && dt <= 1e-14 * scale(&one.t), "λ = {}: Δu {du:e}, Δθ {dt:e}", inc.lam);
+                if !b.mech.factor.is_supernodal() {
+                    assert!(du == 0.0 && dt == 0.0, "λ = {}: Δu {du:e}, Δθ {dt:e}", inc.lam);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn memory_limit_is_checked_before_each_large_allocation() {
+    // raising the limit step by step, set-up fails first at the dense matrices
+    // (reserved before anything else), then at a factor (after its symbolic phase,
+    // before its values), then at the condensation's work space, then succeeds
+    let build = |limit_mb: f64| {
+        let mesh = tc_core::Mesh::rectangle(0.0, 10.0, 0.0, 10.0, 48, 30, 1.0, 1.0, ElementKind::Q8).unwrap();
+        let mut s = tc_core::BodySpec::new("plate", mesh, common::STEEL);
+        common::fix(&mut s, "left", 0);
+        common::fix(&mut s, "bottom", 1);
+        common::temp(&mut s, "bottom", tc_core::Load::new(100.0, true));
+        let pairs = common::nodes(&s.mesh, "top")
+            .iter()
+            .map(|&v| tc_core::Pair {
+                a: tc_core::NodeRef { body: 0, node: v },
+                b: None,
+                normal: [0.0, 1.0],
+                gap0: 0.0,
+                rigid_temperature: Some(tc_core::Load::new(0.0, false)),
+            })
+            .collect();
+        Problem::new(vec![s], pairs, limit_mb)
+    };
+    let mut seen: Vec<&str> = Vec::new();
+    let mut limit = 0.5;
+    let ok = loop {
+        match build(limit) {
+            Ok(pb) => break pb,
+            Err(tc_core::Error::MemoryLimit { what, needed_mb, limit_mb }) => {
+                assert!(needed_mb > limit_mb && limit_mb == limit, "{what}: {needed_mb} MB against {limit_mb}");
+                let kind = if what.contains("dense condensed") {
+                    "dense"
+                } else if what.contains("Cholesky factor of K_uu") || what.contains("Cholesky factor of K_θθ") {
+                    "factor"
+                } else if what.contains("condensation") {
+                    "condensation"
+                } else {
+                    panic!("unexpected: {what}")
+                };
+                if seen.last() != Some(&kind) {
+                    seen.push(kind);
+                }
+            }
+            Err(e) => panic!("{e}"),
+        }
+        limit *= 1.1;
+    };
+    assert_eq!(seen, ["dense", "factor", "condensation"]);
+    // the solve checks its results against what the set-up holds
+    let e = ok.solve(0.3, 100_000, &SolveOptions::default()).err().unwrap();
+    assert!(matches!(e, tc_core::Error::MemoryLimit { ref what, .. } if what.contains("results of 100000 increments")), "{e}");
+}

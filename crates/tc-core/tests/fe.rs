@@ -293,3 +293,41 @@ fn bad_input_is_named() {
         assert!(matches!(Body::new(s, false, &[]), Err(Error::BadElement { element: 0, .. }) | Err(Error::FreeRigidModes { .. })));
     }
 }
+
+#[test]
+fn condensation_from_supernodal_trailing_blocks_matches_unit_load_solves() {
+    // large enough for supernodal factors; several thermal column blocks and both workers
+    let mesh = Mesh::rectangle(0.0, 6.0, 0.0, 3.0, 80, 30, 1.0, 0.8, ElementKind::Q8).unwrap();
+    let mut s = BodySpec::new("b", mesh.clone(), STEEL);
+    fix(&mut s, "left", 0);
+    fix(&mut s, "bottom", 1);
+    temp(&mut s, "bottom", Load::new(50.0, true));
+    // contact nodes in an order that is not the mesh's, one of them prescribed in x
+    let mut cn = nodes(&mesh, "top");
+    cn.reverse();
+    let b = Body::new(s, true, &cn).unwrap();
+    assert!(b.mech.factor.is_supernodal() && b.therm.as_ref().unwrap().factor.is_supernodal());
+    let fl = condense(&b);
+    let base = b.solve(0.0, None, None);
+    let cu: Vec<usize> = cn.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();
+    let (n, umax, tmax) = (mesh.n_nodes(), fl.uu.norm_max(), fl.tt.norm_max());
+    for j in (0..cn.len()).step_by(23) {
+        let mut qx = vec![0.0; n];
+        qx[cn[j]] = 1.0;
+        let f = b.solve(0.0, None, Some(&qx));
+        for (i, &d) in cu.iter().enumerate() {
+            assert!((f.u[d] - base.u[d] - fl.ut[(i, j)]).abs() < 1e-10 * fl.ut.norm_max(), "B_uθ[{i},{j}]");
+        }
+        for (i, &v) in cn.iter().enumerate() {
+            assert!((f.t[v] - base.t[v] - fl.tt[(i, j)]).abs() < 1e-10 * tmax, "B_θθ[{i},{j}]");
+        }
+    }
+    for j in (0..cu.len()).step_by(41) {
+        let mut fx = vec![0.0; 2 * n];
+        fx[cu[j]] = 1.0;
+        let f = b.solve(0.0, Some(&fx), None);
+        for (i, &d) in cu.iter().enumerate() {
+            assert!((f.u[d] - base.u[d] - fl.uu[(i, j)]).abs() < 1e-10 * umax, "B_uu[{i},{j}]");
+        }
+    }
+}

@@ -37,6 +37,9 @@ use faer::{Accum, Conj, Mat, MatMut, Par, Side};
 use super::ordering::{self, Rule};
 use crate::memory::{F64, INDEX};
 
+/// Entries of a supernode (rows × columns) from which the sweeps use threads.
+pub const PAR_MIN: usize = 128 * 128;
+
 /// The symbolic factorisation: ordering and structure of L, before any value.
 pub struct Analysis {
     symbolic: SymbolicCholesky<usize>,
@@ -206,8 +209,11 @@ impl Factor {
         l
     }
 
-    /// Xᵀ ← (L⁻¹ X)ᵀ for X = `xt`ᵀ: `xt` is k×n, one right-hand side per row, permuted order.
-    pub fn forward_rows(&self, xt: &mut Mat<f64>) {
+    /// Xᵀ ← (L⁻¹ X)ᵀ for X = `xt`ᵀ: `xt` is k×n, one right-hand side per row,
+    /// permuted order. `par` is used inside the supernodes of at least
+    /// [`PAR_MIN`] entries (the few large ones near the root); the others run
+    /// sequentially, where threads would cost more than they save.
+    pub fn forward_rows(&self, xt: &mut Mat<f64>, par: Par) {
         debug_assert_eq!(xt.ncols(), self.n());
         let k = xt.nrows();
         match self.symbolic.raw() {
@@ -219,14 +225,15 @@ impl Factor {
                     let (start, v, pat) = (node.start(), node.val(), node.pattern());
                     let size = v.ncols();
                     let (top, bot) = v.split_at_row(size);
+                    let par = if size * v.nrows() >= PAR_MIN { par } else { Par::Seq };
                     // x_s ← L_ss⁻¹ x_s
-                    solve_lower_triangular_in_place(top, xt.as_mut().subcols_mut(start, size).transpose_mut(), Par::Seq);
+                    solve_lower_triangular_in_place(top, xt.as_mut().subcols_mut(start, size).transpose_mut(), par);
                     if pat.is_empty() {
                         continue;
                     }
                     // x_pattern −= L_ps x_s, as rows: t = x_sᵀ L_psᵀ (k × |pattern|)
                     let mut t = tmp.as_mut().subcols_mut(0, pat.len());
-                    matmul(t.as_mut(), Accum::Replace, xt.as_ref().subcols(start, size), bot.transpose(), 1.0, Par::Seq);
+                    matmul(t.as_mut(), Accum::Replace, xt.as_ref().subcols(start, size), bot.transpose(), 1.0, par);
                     for (idx, &i) in pat.iter().enumerate() {
                         sub_assign(xt.col_as_slice_mut(i), tmp.col_as_slice(idx));
                     }
@@ -249,8 +256,9 @@ impl Factor {
         }
     }
 
-    /// Xᵀ ← (L⁻ᵀ X)ᵀ for X = `xt`ᵀ (k×n, one right-hand side per row, permuted order).
-    pub fn backward_rows(&self, xt: &mut Mat<f64>) {
+    /// Xᵀ ← (L⁻ᵀ X)ᵀ for X = `xt`ᵀ (k×n, one right-hand side per row,
+    /// permuted order); `par` as in [`Factor::forward_rows`].
+    pub fn backward_rows(&self, xt: &mut Mat<f64>, par: Par) {
         debug_assert_eq!(xt.ncols(), self.n());
         let k = xt.nrows();
         match self.symbolic.raw() {
@@ -262,16 +270,17 @@ impl Factor {
                     let (start, v, pat) = (node.start(), node.val(), node.pattern());
                     let size = v.ncols();
                     let (top, bot) = v.split_at_row(size);
+                    let par = if size * v.nrows() >= PAR_MIN { par } else { Par::Seq };
                     if !pat.is_empty() {
                         // x_s −= L_psᵀ x_pattern, as rows: x_sᵀ −= x_patternᵀ L_ps
                         for (idx, &i) in pat.iter().enumerate() {
                             tmp.col_as_slice_mut(idx).copy_from_slice(xt.col_as_slice(i));
                         }
                         let t = tmp.as_ref().subcols(0, pat.len());
-                        matmul(xt.as_mut().subcols_mut(start, size), Accum::Add, t, bot, -1.0, Par::Seq);
+                        matmul(xt.as_mut().subcols_mut(start, size), Accum::Add, t, bot, -1.0, par);
                     }
                     // x_s ← L_ss⁻ᵀ x_s
-                    solve_upper_triangular_in_place(top.transpose(), xt.as_mut().subcols_mut(start, size).transpose_mut(), Par::Seq);
+                    solve_upper_triangular_in_place(top.transpose(), xt.as_mut().subcols_mut(start, size).transpose_mut(), par);
                 }
             }
             SymbolicCholeskyRaw::Simplicial(s) => {
@@ -391,8 +400,8 @@ mod tests {
             let b = Mat::<f64>::from_fn(n, 5, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
             // forward then backward in the permuted order = a full solve
             let mut xt = Mat::<f64>::from_fn(5, n, |j, i| b[(f.fwd()[i], j)]);
-            f.forward_rows(&mut xt);
-            f.backward_rows(&mut xt);
+            f.forward_rows(&mut xt, Par::Seq);
+            f.backward_rows(&mut xt, Par::Seq);
             let x = Mat::<f64>::from_fn(n, 5, |i, j| xt[(j, f.inv()[i])]);
             let mut y = b.clone();
             f.solve_in_place(y.as_mut(), Par::Seq);

@@ -14,10 +14,11 @@
 //! * `MovedAmd`: AMD of A, the entries of c then moved, stably, to the end.
 //!
 //! Neither is better everywhere (on structured grids the winner changes from
-//! size to size). nnz(L) is counted from the elimination tree by row subtrees
-//! (O(nnz(L)) integer work, no symbolic factorisation; the supernodal symbolic
-//! factorisation of the winner follows in [`super::factor`]). A may hold one
-//! triangle or both; row indices need not be sorted.
+//! size to size). nnz(L) is counted from the elimination tree and the column
+//! counts of Gilbert, Ng and Peyton ([`factor_nnz`], O(nnz(A) α(n)), no
+//! symbolic factorisation; the supernodal symbolic factorisation of the winner
+//! follows in [`super::factor`]). A may hold one triangle or both; row indices
+//! need not be sorted.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::amd;
@@ -67,11 +68,11 @@ pub fn contact_last(a: SymbolicSparseColMatRef<'_, usize>, last: &[usize]) -> Re
     let mut best: Option<Ordering> = None;
     for rule in [Rule::InteriorAmd, Rule::MovedAmd] {
         let mut fwd: Vec<usize> = match rule {
-            Rule::MovedAmd => amd_order(a)?.into_iter().filter(|&i| !is_last[i]).collect(),
             Rule::InteriorAmd => {
                 let (interior, pattern) = without(a, &is_last);
                 amd_order(pattern.as_ref())?.into_iter().map(|k| interior[k]).collect()
             }
+            Rule::MovedAmd => amd_order(a)?.into_iter().filter(|&i| !is_last[i]).collect(),
         };
         fwd.extend_from_slice(last);
         let mut inv = vec![0usize; n];
@@ -116,52 +117,140 @@ fn without(a: SymbolicSparseColMatRef<'_, usize>, is_last: &[bool]) -> (Vec<usiz
     (interior, SymbolicSparseColMat::new_unsorted_checked(ni, ni, ptr, None, row))
 }
 
-/// nnz(L) of P A Pᵀ = L Lᵀ (`inv[old] = new`): the elimination tree built
-/// column by column, each column's row subtree walked once (Liu's algorithm
-/// without path compression, as faer's `prefactorize_symbolic_cholesky`).
+/// nnz(L) of P A Pᵀ = L Lᵀ (`inv[old] = new`, diagonal included) in
+/// O(nnz(A) α(n)): the elimination tree, its postorder and the column counts
+/// of Gilbert, Ng and Peyton (1994), as CSparse's `cs_etree`, `cs_post`,
+/// `cs_counts` (T. Davis, *Direct Methods for Sparse Linear Systems*, §4.1–4.5).
 pub fn factor_nnz(a: SymbolicSparseColMatRef<'_, usize>, inv: &[usize]) -> usize {
     let n = a.nrows();
-    // upper pattern of P A Pᵀ by columns: entry (i, j), i < j, stored in column j
-    let mut count = vec![0usize; n + 1];
-    let for_each_upper = |f: &mut dyn FnMut(usize, usize)| {
-        for j in 0..n {
-            for &i in &a.row_idx()[a.col_range(j)] {
-                let (p, q) = (inv[i], inv[j]);
-                if p != q {
-                    f(p.min(q), p.max(q));
-                }
-            }
-        }
-    };
-    for_each_upper(&mut |_, j| count[j + 1] += 1);
-    for j in 0..n {
-        count[j + 1] += count[j];
-    }
-    let mut next = count.clone();
-    let mut rows = vec![0usize; count[n]];
-    for_each_upper(&mut |i, j| {
-        rows[next[j]] = i;
-        next[j] += 1;
-    });
-    drop(next);
+    // the strictly upper and strictly lower patterns of P A Pᵀ, by columns
+    let (up_ptr, up_row, lo_ptr, lo_row) = permuted_patterns(a, inv);
     const NONE: usize = usize::MAX;
-    let (mut parent, mut visited) = (vec![NONE; n], vec![NONE; n]);
-    let mut nnz = n;
-    for j in 0..n {
-        visited[j] = j;
-        for &i0 in &rows[count[j]..count[j + 1]] {
+    // elimination tree (path-compressed ancestors)
+    let mut parent = vec![NONE; n];
+    let mut ancestor = vec![NONE; n];
+    for k in 0..n {
+        for &i0 in &up_row[up_ptr[k]..up_ptr[k + 1]] {
             let mut i = i0;
-            while visited[i] != j {
-                if parent[i] == NONE {
-                    parent[i] = j;
+            while i != NONE && i < k {
+                let next = ancestor[i];
+                ancestor[i] = k;
+                if next == NONE {
+                    parent[i] = k;
                 }
-                nnz += 1;
-                visited[i] = j;
-                i = parent[i];
+                i = next;
             }
         }
     }
-    nnz
+    // postorder of the forest
+    let (mut head, mut next) = (vec![NONE; n], vec![NONE; n]);
+    for j in (0..n).rev() {
+        if parent[j] != NONE {
+            next[j] = head[parent[j]];
+            head[parent[j]] = j;
+        }
+    }
+    let mut post = Vec::with_capacity(n);
+    let mut stack = Vec::new();
+    for root in (0..n).filter(|&j| parent[j] == NONE) {
+        stack.push(root);
+        while let Some(&p) = stack.last() {
+            let i = head[p];
+            if i == NONE {
+                stack.pop();
+                post.push(p);
+            } else {
+                head[p] = next[i];
+                stack.push(i);
+            }
+        }
+    }
+    // column counts: leaves of the row subtrees, least common ancestors by path compression
+    let mut delta = vec![0isize; n];
+    let mut first = vec![NONE; n];
+    for (k, &j0) in post.iter().enumerate() {
+        delta[j0] = isize::from(first[j0] == NONE);
+        let mut j = j0;
+        while j != NONE && first[j] == NONE {
+            first[j] = k;
+            j = parent[j];
+        }
+    }
+    let mut anc: Vec<usize> = (0..n).collect();
+    let (mut maxfirst, mut prevleaf) = (vec![NONE; n], vec![NONE; n]);
+    for &j in &post {
+        if parent[j] != NONE {
+            delta[parent[j]] -= 1;
+        }
+        for &i in &lo_row[lo_ptr[j]..lo_ptr[j + 1]] {
+            // is j a leaf of row i's subtree? (i > j by construction)
+            if maxfirst[i] != NONE && first[j] <= maxfirst[i] {
+                continue;
+            }
+            maxfirst[i] = first[j];
+            let jprev = std::mem::replace(&mut prevleaf[i], j);
+            delta[j] += 1;
+            if jprev != NONE {
+                // a later leaf: the least common ancestor of jprev and j loses one
+                let mut q = jprev;
+                while q != anc[q] {
+                    q = anc[q];
+                }
+                let mut s = jprev;
+                while s != q {
+                    let up = anc[s];
+                    anc[s] = q;
+                    s = up;
+                }
+                delta[q] -= 1;
+            }
+        }
+        if parent[j] != NONE {
+            anc[j] = parent[j];
+        }
+    }
+    for j in 0..n {
+        if parent[j] != NONE {
+            delta[parent[j]] += delta[j];
+        }
+    }
+    delta.iter().map(|&c| c.max(0) as usize).sum()
+}
+
+/// (upper ptr, upper rows, lower ptr, lower rows) of P A Pᵀ without its diagonal:
+/// column j of "upper" holds the i < j, of "lower" the i > j (A: one triangle or both;
+/// an entry stored twice appears twice, which the counts ignore).
+fn permuted_patterns(a: SymbolicSparseColMatRef<'_, usize>, inv: &[usize]) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<usize>) {
+    let n = a.nrows();
+    let (mut up_ptr, mut lo_ptr) = (vec![0usize; n + 1], vec![0usize; n + 1]);
+    for j in 0..n {
+        for &i in &a.row_idx()[a.col_range(j)] {
+            let (p, q) = (inv[i], inv[j]);
+            if p != q {
+                up_ptr[p.max(q) + 1] += 1;
+                lo_ptr[p.min(q) + 1] += 1;
+            }
+        }
+    }
+    for j in 0..n {
+        up_ptr[j + 1] += up_ptr[j];
+        lo_ptr[j + 1] += lo_ptr[j];
+    }
+    let (mut up_next, mut lo_next) = (up_ptr.clone(), lo_ptr.clone());
+    let (mut up_row, mut lo_row) = (vec![0usize; up_ptr[n]], vec![0usize; lo_ptr[n]]);
+    for j in 0..n {
+        for &i in &a.row_idx()[a.col_range(j)] {
+            let (p, q) = (inv[i], inv[j]);
+            if p != q {
+                let (lo, hi) = (p.min(q), p.max(q));
+                up_row[up_next[hi]] = lo;
+                up_next[hi] += 1;
+                lo_row[lo_next[lo]] = hi;
+                lo_next[lo] += 1;
+            }
+        }
+    }
+    (up_ptr, up_row, lo_ptr, lo_row)
 }
 
 #[cfg(test)]
@@ -227,6 +316,46 @@ mod tests {
         let mut inv = vec![0; n];
         fwd.iter().enumerate().for_each(|(k, &o)| inv[o] = k);
         factor_nnz(a, &inv)
+    }
+
+    #[test]
+    fn column_counts_match_faer_on_random_patterns() {
+        let params =
+            CholeskySymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL, ..Default::default() };
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move |m: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % m as u64) as usize
+        };
+        for n in [1usize, 2, 7, 30, 90] {
+            // lower triangle: diagonal plus random entries, some columns repeated in both triangles
+            let mut cols: Vec<Vec<usize>> = (0..n).map(|j| vec![j]).collect();
+            for _ in 0..2 * n {
+                let (i, j) = (next(n), next(n));
+                let (i, j) = (i.max(j), i.min(j));
+                if !cols[j].contains(&i) {
+                    cols[j].push(i);
+                }
+            }
+            let (mut ptr, mut row) = (vec![0usize], Vec::new());
+            for c in &mut cols {
+                c.sort_unstable();
+                row.extend_from_slice(c);
+                ptr.push(row.len());
+            }
+            let a = SymbolicSparseColMat::new_checked(n, n, ptr, None, row);
+            let mut fwd: Vec<usize> = (0..n).collect();
+            for k in (1..n).rev() {
+                fwd.swap(k, next(k + 1));
+            }
+            let mut inv = vec![0; n];
+            fwd.iter().enumerate().for_each(|(k, &o)| inv[o] = k);
+            let perm = PermRef::new_checked(&fwd, &inv, n);
+            let sym = factorize_symbolic_cholesky(a.as_ref(), Side::Lower, SymmetricOrdering::Custom(perm), params).unwrap();
+            assert_eq!(factor_nnz(a.as_ref(), &inv), sym.len_val(), "n = {n}");
+        }
     }
 
     #[test]
