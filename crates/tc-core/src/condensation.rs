@@ -33,7 +33,7 @@ use faer::{Accum, Mat, Par};
 use crate::body::{Body, Constrained};
 use crate::error::Result;
 
-use crate::memory::{Budget, F64, INDEX};
+use crate::memory::{Budget, F64};
 
 /// Condensed flexibility of one body at its contact nodes; DOF order
 /// (u_x, u_y) per node for `uu`/`ut` rows, node order as given.
@@ -74,10 +74,15 @@ pub fn condense_within(body: &Body, budget: &Budget) -> Result<Flexibility> {
     Ok(run(body, &plan))
 }
 
-/// Threads for the sweeps: faer's global parallelism degree.
+/// Threads for the sweeps: faer's global parallelism degree (`RAYON_NUM_THREADS`,
+/// `faer::set_global_parallelism`).
 pub fn workers() -> usize {
     faer::get_global_parallelism().degree().max(1)
 }
+
+/// Below this many free displacement DOFs, or thermal contact columns, the
+/// sweeps run on one thread: starting a second costs more than it saves there.
+pub const PARALLEL_MIN_DOFS: usize = 10_000;
 
 /// Sizes of one condensation.
 struct Plan {
@@ -89,16 +94,15 @@ struct Plan {
     workers: usize,
     /// right-hand sides per sweep and worker (at most)
     block: usize,
-    /// entries of K_uθ (its grouped copy is part of the work space)
-    kut_nnz: usize,
 }
 
 impl Plan {
     fn new(body: &Body, workers: usize) -> Self {
         let (mt, nt) = body.therm.as_ref().map_or((0, 0), |t| (t.factor.n_last(), t.n_free));
-        let workers = workers.max(1);
+        let nu = body.mech.n_free;
+        let workers = if nu < PARALLEL_MIN_DOFS || mt < 2 * MIN_BLOCK { 1 } else { workers.max(1) };
         let block = (COLUMNS / workers).max(MIN_BLOCK);
-        Plan { mu: body.mech.factor.n_last(), mt, nu: body.mech.n_free, nt, workers, block, kut_nnz: body.kut.compute_nnz() }
+        Plan { mu: body.mech.factor.n_last(), mt, nu, nt, workers, block }
     }
 
     /// Start of each block of thermal columns: as few blocks as `block` allows,
@@ -110,15 +114,15 @@ impl Plan {
         (0..n).map(|k| k * self.mt / n).collect()
     }
 
-    /// Transient bytes: L_cc, W and WᵀW per field, the grouped K_uθ, and each
-    /// worker's right-hand sides (θ and u) and result block.
+    /// Transient bytes: L_cc, W and WᵀW per field, and each worker's
+    /// right-hand sides (θ and u), scratch and result block.
     fn bytes(&self) -> f64 {
         let dense = 3.0 * ((self.mu * self.mu + self.mt * self.mt) as f64);
         if self.mt == 0 || self.mu == 0 {
             return F64 * dense;
         }
-        let sweeps = (self.workers * self.block * (2 * self.nt + self.nu + self.mu)) as f64;
-        F64 * (dense + sweeps) + (2.0 * F64 + INDEX) * self.kut_nnz as f64 + 3.0 * INDEX * (self.nu + 1) as f64
+        let sweeps = (self.workers * self.block * (self.nt + self.nu + self.mu)) as f64;
+        F64 * (dense + sweeps) + self.workers as f64 * (self.nt.max(self.nu) + self.block * self.mu) as f64
     }
 }
 
@@ -188,54 +192,44 @@ fn scatter(out: &mut Mat<f64>, b: &Mat<f64>, rows: &[Option<usize>], cols: &[Opt
 
 /// B_uθ on the free contact DOFs (m_u × m_θ): per block of thermal columns
 /// j, Y = L_θ⁻ᵀ [0; W_θ e_j] (permuted θ order), Z = P_u K_uθ P_θᵀ Y, the
-/// forward sweep L_u⁻¹ Z, and −W_uᵀ times its last m_u rows.
+/// forward sweep L_u⁻¹ Z, and −W_uᵀ times its last m_u rows. The product
+/// K_uθ Y runs in the mesh's own order (Y permuted back in place, Z permuted
+/// to the factor's order after it), where an element's nodes are close.
 fn coupling(body: &Body, th: &Constrained, wu: &Mat<f64>, wt: &Mat<f64>, plan: &Plan) -> Mat<f64> {
-    let (mech, mu, mt) = (&body.mech, plan.mu, plan.mt);
-    let kut = permuted_coupling(body, th);
+    let (mech, mu, mt, nt, nu) = (&body.mech, plan.mu, plan.mt, plan.nt, plan.nu);
     let starts = plan.blocks();
-    let one = |k: usize| -> Mat<f64> {
+    let width = (0..starts.len()).map(|k| starts.get(k + 1).copied().unwrap_or(mt) - starts[k]).max().unwrap_or(0);
+    // each worker's right-hand sides, allocated once and touched in order (a first
+    // touch in the sweeps' scattered order costs a page fault per page)
+    let work = || Work { y: Mat::<f64>::zeros(width, nt), z: Mat::<f64>::zeros(width, nu), done: Vec::new(), tmp: vec![0.0; width] };
+    let one = |w: &mut Work, k: usize| -> Mat<f64> {
         let j0 = starts[k];
         let nb = starts.get(k + 1).copied().unwrap_or(mt) - j0;
-        let (nt, nu) = (plan.nt, plan.nu);
-        let mut yt = Mat::<f64>::zeros(nb, nt);
+        w.y.fill(0.0);
         for jj in 0..nb {
             for i in j0 + jj..mt {
-                yt[(jj, nt - mt + i)] = wt[(i, j0 + jj)];
+                w.y[(jj, nt - mt + i)] = wt[(i, j0 + jj)];
             }
         }
-        th.factor.backward_rows(&mut yt, Par::Seq);
-        // back to the free θ numbering (mesh order), for the product below
-        let mut yn = Mat::<f64>::zeros(nb, nt);
-        for (f, &p) in th.factor.inv().iter().enumerate() {
-            yn.col_as_slice_mut(f).copy_from_slice(yt.col_as_slice(p));
-        }
-        drop(yt);
-        // Z = P_u K_uθ P_θᵀ Y, node by node (each column of zt written once)
-        let mut zt = Mat::<f64>::zeros(nb, nu);
-        let (mut z0, mut z1) = (vec![0.0; nb], vec![0.0; nb]);
-        for (v, rows) in kut.rows.iter().enumerate() {
-            let entries = &kut.entries[kut.ptr[v]..kut.ptr[v + 1]];
-            if entries.is_empty() {
-                continue;
-            }
-            z0.fill(0.0);
-            z1.fill(0.0);
-            for &(c, [a, b]) in entries {
-                for ((p, q), y) in z0.iter_mut().zip(z1.iter_mut()).zip(yn.col_as_slice(c)) {
-                    *p += a * y;
-                    *q += b * y;
-                }
-            }
-            for (r, z) in rows.iter().zip([&z0, &z1]) {
-                if *r != NONE {
-                    zt.col_as_slice_mut(*r).copy_from_slice(z);
+        th.factor.backward_rows(&mut w.y, Par::Seq);
+        permute_columns(&mut w.y, th.factor.inv(), &mut w.done, &mut w.tmp); // free θ (mesh) order
+                                                                             // Z = K_uθ Y on the free DOFs, column by column of K_uθ (mesh order)
+        w.z.fill(0.0);
+        let (kut, val) = (body.kut.symbolic(), body.kut.val());
+        for c in 0..kut.ncols() {
+            let Some(fc) = th.free[c] else { continue };
+            w.tmp.copy_from_slice(w.y.col_as_slice(fc));
+            let range = kut.col_range(c);
+            for (r, v) in kut.row_idx()[range.clone()].iter().zip(&val[range]) {
+                if let Some(fr) = mech.free[*r] {
+                    w.z.col_as_slice_mut(fr).iter_mut().zip(&w.tmp).for_each(|(z, y)| *z += v * y);
                 }
             }
         }
-        drop(yn);
-        mech.factor.forward_rows(&mut zt, Par::Seq);
+        permute_columns(&mut w.z, mech.factor.fwd(), &mut w.done, &mut w.tmp); // the u factor's order
+        mech.factor.forward_rows(&mut w.z, Par::Seq);
         // −L_cc⁻ᵀ (L⁻¹ Z)_c = −W_uᵀ (…)_c
-        let r = zt.as_ref().subcols(nu - mu, mu).transpose();
+        let r = w.z.as_ref().subrows(0, nb).subcols(nu - mu, mu).transpose();
         let mut g = Mat::<f64>::zeros(mu, nb);
         matmul(
             g.as_mut(),
@@ -250,7 +244,7 @@ fn coupling(body: &Body, th: &Constrained, wu: &Mat<f64>, wt: &Mat<f64>, plan: &
         );
         g
     };
-    let parts = share(starts.len(), plan.workers, &one);
+    let parts = share(starts.len(), plan.workers, &work, &one);
     let mut out = Mat::<f64>::zeros(mu, mt);
     for (j0, g) in starts.iter().zip(parts) {
         for jj in 0..g.ncols() {
@@ -262,67 +256,60 @@ fn coupling(body: &Body, th: &Constrained, wu: &Mat<f64>, wt: &Mat<f64>, plan: &
     out
 }
 
-/// K_uθ restricted to the free DOFs, grouped by node: the rows 2v, 2v+1 of a
-/// node share their columns (the element couplings), so each θ column of Y is
-/// read once for both. Rows in the mechanical factor's order (`NONE` for a
-/// prescribed one), columns in the free θ numbering (mesh order: the nodes of
-/// an element are close there, so the product reads Y nearly in order).
-struct Coupling {
-    rows: Vec<[usize; 2]>,
-    ptr: Vec<usize>,
-    entries: Vec<(usize, [f64; 2])>,
+/// A worker's right-hand sides (as rows) and scratch.
+struct Work {
+    y: Mat<f64>,
+    z: Mat<f64>,
+    done: Vec<bool>,
+    tmp: Vec<f64>,
 }
 
-const NONE: usize = usize::MAX;
-
-fn permuted_coupling(body: &Body, th: &Constrained) -> Coupling {
-    let (mech, inv_u) = (&body.mech, body.mech.factor.inv());
-    let nn = body.n_nodes();
-    let row_of = |d: usize| mech.free[d].map_or(NONE, |f| inv_u[f]);
-    let (kut, val) = (body.kut.symbolic(), body.kut.val());
-    // pass 1 counts (column, node) pairs, pass 2 fills; a column's rows are sorted, so 2v and 2v+1 are adjacent
-    let mut ptr = vec![0usize; nn + 1];
-    let visit = |f: &mut dyn FnMut(usize, usize, [f64; 2])| {
-        for c in 0..kut.ncols() {
-            let Some(fc) = th.free[c] else { continue };
-            let (rows, vals) = (&kut.row_idx()[kut.col_range(c)], &val[kut.col_range(c)]);
-            let mut k = 0;
-            while k < rows.len() {
-                let v = rows[k] / 2;
-                let mut pair = [0.0; 2];
-                while k < rows.len() && rows[k] / 2 == v {
-                    pair[rows[k] % 2] += vals[k];
-                    k += 1;
-                }
-                if row_of(2 * v) != NONE || row_of(2 * v + 1) != NONE {
-                    f(v, fc, pair);
-                }
-            }
+/// Column j of `x` ← old column `src[j]`, in place (cycle by cycle).
+fn permute_columns(x: &mut Mat<f64>, src: &[usize], done: &mut Vec<bool>, tmp: &mut [f64]) {
+    done.clear();
+    done.resize(src.len(), false);
+    for start in 0..src.len() {
+        if done[start] {
+            continue;
         }
-    };
-    visit(&mut |v, _, _| ptr[v + 1] += 1);
-    for v in 0..nn {
-        ptr[v + 1] += ptr[v];
+        done[start] = true;
+        if src[start] == start {
+            continue;
+        }
+        tmp.copy_from_slice(x.col_as_slice(start));
+        let mut j = start;
+        loop {
+            let s = src[j];
+            if s == start {
+                x.col_as_slice_mut(j).copy_from_slice(tmp);
+                break;
+            }
+            if j < s {
+                let (a, b) = x.as_mut().split_at_col_mut(s);
+                a.col_mut(j).copy_from(b.col(0));
+            } else {
+                let (a, b) = x.as_mut().split_at_col_mut(j);
+                b.col_mut(0).copy_from(a.col(s));
+            }
+            done[s] = true;
+            j = s;
+        }
     }
-    let mut next = ptr.clone();
-    let mut entries = vec![(0usize, [0.0; 2]); ptr[nn]];
-    visit(&mut |v, c, pair| {
-        entries[next[v]] = (c, pair);
-        next[v] += 1;
-    });
-    let rows = (0..nn).map(|v| [row_of(2 * v), row_of(2 * v + 1)]).collect();
-    Coupling { rows, ptr, entries }
 }
 
-/// `f(k)` for k in 0..n, shared among `workers` threads (round-robin); results in order.
-fn share(n: usize, workers: usize, f: &(dyn Fn(usize) -> Mat<f64> + Sync)) -> Vec<Mat<f64>> {
+/// `f(state, k)` for k in 0..n, shared among `workers` threads (round-robin),
+/// each with its own `state()`; results in order.
+fn share<S>(n: usize, workers: usize, state: &(dyn Fn() -> S + Sync), f: &(dyn Fn(&mut S, usize) -> Mat<f64> + Sync)) -> Vec<Mat<f64>> {
     let workers = workers.clamp(1, n.max(1));
+    let mine = |w: usize| {
+        let mut st = state();
+        (w..n).step_by(workers).map(|k| (k, f(&mut st, k))).collect::<Vec<_>>()
+    };
     if workers == 1 {
-        return (0..n).map(f).collect();
+        return mine(0).into_iter().map(|(_, g)| g).collect();
     }
     let mut out: Vec<Option<Mat<f64>>> = vec![None; n];
     std::thread::scope(|s| {
-        let mine = |w: usize| (w..n).step_by(workers).map(|k| (k, f(k))).collect::<Vec<_>>();
         let handles: Vec<_> = (1..workers).map(|w| (w, std::thread::Builder::new().spawn_scoped(s, move || mine(w)))).collect();
         let mut done = mine(0);
         for (w, h) in handles {

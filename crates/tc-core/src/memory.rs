@@ -70,6 +70,11 @@ impl Budget {
     pub fn hold(&mut self, bytes: f64) {
         self.held += bytes;
     }
+
+    /// Records `bytes` held before as freed.
+    pub fn release(&mut self, bytes: f64) {
+        self.held = (self.held - bytes).max(0.0);
+    }
 }
 
 /// Bytes of a sparse CSC matrix with `nnz` entries and `ncols` columns.

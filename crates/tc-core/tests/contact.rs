@@ -218,9 +218,10 @@ fn batched_recovery_equals_one_solve_per_increment() {
 fn memory_limit_is_checked_before_each_large_allocation() {
     // raising the limit step by step, set-up fails first at the dense matrices
     // (reserved before anything else), then at a factor (after its symbolic phase,
-    // before its values), then at the condensation's work space, then succeeds
+    // before its values), then at the condensation's work space (its dense
+    // trailing blocks: a long strip with many contact nodes), then succeeds
     let build = |limit_mb: f64| {
-        let mesh = tc_core::Mesh::rectangle(0.0, 10.0, 0.0, 10.0, 48, 30, 1.0, 1.0, ElementKind::Q8).unwrap();
+        let mesh = tc_core::Mesh::rectangle(0.0, 40.0, 0.0, 1.0, 160, 2, 1.0, 1.0, ElementKind::Q8).unwrap();
         let mut s = tc_core::BodySpec::new("plate", mesh, common::STEEL);
         common::fix(&mut s, "left", 0);
         common::fix(&mut s, "bottom", 1);

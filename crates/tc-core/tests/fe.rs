@@ -195,8 +195,9 @@ fn condensation_matches_dense_inverse_and_superposition() {
     let free_u: Vec<usize> = (0..2 * mesh.n_nodes()).filter(|&d| b.mech.free[d].is_some()).collect();
     let th = b.therm.as_ref().unwrap();
     let free_t: Vec<usize> = (0..mesh.n_nodes()).filter(|&d| th.free[d].is_some()).collect();
-    let kuu_inv = inv(&restrict(&dense(&b.mech.k), &free_u, &free_u));
-    let ktt_inv = inv(&restrict(&dense(&th.k), &free_t, &free_t));
+    let g = b.assembled().unwrap();
+    let kuu_inv = inv(&restrict(&dense(&g.kuu), &free_u, &free_u));
+    let ktt_inv = inv(&restrict(&dense(&g.ktt), &free_t, &free_t));
     let kut = restrict(&dense(&b.kut), &free_u, &free_t);
     let pos = |free: &[usize], d: usize| free.iter().position(|&x| x == d);
     let cu: Vec<usize> = cn.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();

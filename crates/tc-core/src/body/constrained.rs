@@ -17,6 +17,7 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Mat, Par};
 
 use super::factor::{Analysis, Factor};
+use super::ordering;
 use super::spec::Load;
 use crate::error::{Error, Result};
 use crate::fe::sparse::{self, Sparse};
@@ -38,9 +39,11 @@ pub struct Constrained {
     pub n_free: usize,
     /// Prescribed DOFs in increasing DOF order.
     pub prescribed: Vec<Prescribed>,
-    /// Full matrix (for reactions) and the free-prescribed coupling block K_fp.
-    pub k: Sparse,
+    /// The blocks K_fp (free × prescribed: the loads of prescribed values and,
+    /// transposed, the reactions) and K_pp (prescribed × prescribed, reactions);
+    /// K itself is not kept (`Body::assembled` rebuilds it).
     pub k_fp: Sparse,
+    pub k_pp: Sparse,
     /// P K_ff Pᵀ = L Lᵀ with the free contact DOFs last.
     pub factor: Factor,
     /// Per contact DOF given to [`Constrained::new`], in its order: its
@@ -63,8 +66,6 @@ impl Constrained {
     ) -> Result<Self> {
         prescribed.sort_by_key(|p| p.dof);
         let (free, n_free) = numbering(k.nrows(), &prescribed);
-        let (k_ff, k_fp) = split(&k, &free, n_free, prescribed.len(), true);
-        budget.hold(sparse_bytes(k.compute_nnz(), k.ncols()) + sparse_bytes(k_fp.compute_nnz(), k_fp.ncols()));
         let fail = |detail: String| Error::Factorization { body: body.to_string(), matrix: what, detail };
         let mut last = Vec::with_capacity(contact.len());
         let mut position = Vec::with_capacity(contact.len());
@@ -78,7 +79,16 @@ impl Constrained {
                 None => return Err(fail(format!("contact DOF {d} is out of range ({} DOFs)", free.len()))),
             }
         }
-        let analysis = Analysis::new(k_ff.as_ref(), &last).map_err(fail)?;
+        let k_bytes = sparse_bytes(k.compute_nnz(), k.ncols());
+        budget.hold(k_bytes);
+        let (k_ff, k_fp, k_pp) = split(&k, &free, n_free, prescribed.len(), true);
+        // ordered on K's pattern, restricted to the free DOFs (ordering.rs)
+        let order = ordering::restricted(k.symbolic(), contact, &free, k_ff.symbolic()).map_err(fail)?;
+        drop(k);
+        budget.release(k_bytes);
+        budget.hold(sparse_bytes(k_fp.compute_nnz(), k_fp.ncols()) + sparse_bytes(k_pp.compute_nnz(), k_pp.ncols()));
+        let analysis = Analysis::with_ordering(k_ff.as_ref(), &order, last.len(), Default::default()).map_err(fail)?;
+        drop(order);
         let par = factor_parallelism(n_free);
         budget.check(sparse_bytes(k_ff.compute_nnz(), n_free) + analysis.peak_bytes(par), || {
             format!("body '{body}': the Cholesky factor of {what} (nnz(L) = {}) and its work space", analysis.nnz_l())
@@ -86,12 +96,31 @@ impl Constrained {
         let factor = analysis.factorize(k_ff.as_ref(), par).map_err(fail)?;
         drop(k_ff);
         budget.hold(factor.bytes());
-        Ok(Constrained { free, n_free, prescribed, k, k_fp, factor, contact: position })
+        Ok(Constrained { free, n_free, prescribed, k_fp, k_pp, factor, contact: position })
     }
 
-    /// K_ff, the matrix that was factorised (rebuilt: it is not kept in memory).
-    pub fn free_block(&self) -> Sparse {
-        split(&self.k, &self.free, self.n_free, self.prescribed.len(), false).0
+    /// (K u)_p at the prescribed DOFs (in [`Constrained::prescribed`]'s order):
+    /// K_pf u_f + K_pp u_p, for the reactions; `u` has full length.
+    pub fn prescribed_rows(&self, u: &[f64]) -> Vec<f64> {
+        let uf: Vec<f64> = {
+            let mut uf = vec![0.0; self.n_free];
+            for (d, f) in self.free.iter().enumerate() {
+                if let Some(f) = f {
+                    uf[*f] = u[d];
+                }
+            }
+            uf
+        };
+        let up: Vec<f64> = self.prescribed.iter().map(|p| u[p.dof]).collect();
+        let mut r = vec![0.0; self.prescribed.len()];
+        for (kp, rp) in r.iter_mut().enumerate() {
+            // column kp of K_fp is row kp of K_pf (K symmetric)
+            let (fp, pp) = (self.k_fp.symbolic(), self.k_pp.symbolic());
+            let a: f64 = fp.row_idx()[fp.col_range(kp)].iter().zip(&self.k_fp.val()[fp.col_range(kp)]).map(|(i, v)| v * uf[*i]).sum();
+            let b: f64 = pp.row_idx()[pp.col_range(kp)].iter().zip(&self.k_pp.val()[pp.col_range(kp)]).map(|(i, v)| v * up[*i]).sum();
+            *rp = a + b;
+        }
+        r
     }
 
     /// Values of the prescribed DOFs at load factor λ.
@@ -177,39 +206,67 @@ fn numbering(n: usize, prescribed: &[Prescribed]) -> (Vec<Option<usize>>, usize)
     (free, n_free)
 }
 
-/// (K_ff, K_fp) of K for the free numbering `free`, K_ff's lower triangle
-/// only when `lower` (what the factorisation reads: half the memory). K's
-/// columns hold sorted rows and the free numbering is monotonic, so both
-/// blocks are read off in CSC order directly.
-fn split(k: &Sparse, free: &[Option<usize>], n_free: usize, n_pres: usize, lower: bool) -> (Sparse, Sparse) {
+/// (K_ff, K_fp, K_pp) of K for the free numbering `free` (prescribed DOFs
+/// numbered in increasing order), K_ff's lower triangle only when `lower`
+/// (what the factorisation reads: half the memory). K's columns hold sorted
+/// rows and both numberings are monotonic, so the blocks are read off in CSC
+/// order directly.
+fn split(k: &Sparse, free: &[Option<usize>], n_free: usize, n_pres: usize, lower: bool) -> (Sparse, Sparse, Sparse) {
     let sym = k.symbolic();
     let vals = k.val();
+    let mut pres = vec![usize::MAX; free.len()];
+    let mut np = 0;
+    for (d, f) in free.iter().enumerate() {
+        if f.is_none() {
+            pres[d] = np;
+            np += 1;
+        }
+    }
     let (mut ff_ptr, mut ff_row, mut ff_val) = (vec![0usize], Vec::new(), Vec::new());
     let (mut fp_ptr, mut fp_row, mut fp_val) = (vec![0usize], Vec::new(), Vec::new());
+    let (mut pp_ptr, mut pp_row, mut pp_val) = (vec![0usize], Vec::new(), Vec::new());
     for c in 0..k.ncols() {
         let range = sym.col_range(c);
-        let (ptr, row, val) =
-            if free[c].is_some() { (&mut ff_ptr, &mut ff_row, &mut ff_val) } else { (&mut fp_ptr, &mut fp_row, &mut fp_val) };
-        let skip_upper = lower && free[c].is_some();
-        for (r, v) in sym.row_idx()[range.clone()].iter().zip(&vals[range]) {
-            if let Some(fr) = free[*r] {
-                if skip_upper && *r < c {
-                    continue;
+        let rows_vals = sym.row_idx()[range.clone()].iter().zip(&vals[range]);
+        if free[c].is_some() {
+            for (r, v) in rows_vals {
+                if let Some(fr) = free[*r] {
+                    if !(lower && *r < c) {
+                        ff_row.push(fr);
+                        ff_val.push(*v);
+                    }
                 }
-                row.push(fr);
-                val.push(*v);
             }
+            ff_ptr.push(ff_row.len());
+        } else {
+            for (r, v) in rows_vals {
+                match free[*r] {
+                    Some(fr) => {
+                        fp_row.push(fr);
+                        fp_val.push(*v);
+                    }
+                    None => {
+                        pp_row.push(pres[*r]);
+                        pp_val.push(*v);
+                    }
+                }
+            }
+            fp_ptr.push(fp_row.len());
+            pp_ptr.push(pp_row.len());
         }
-        ptr.push(row.len());
     }
     let k_ff = SparseColMat::new(SymbolicSparseColMat::new_checked(n_free, n_free, ff_ptr, None, ff_row), ff_val);
     let k_fp = SparseColMat::new(SymbolicSparseColMat::new_checked(n_free, n_pres, fp_ptr, None, fp_row), fp_val);
-    (k_ff, k_fp)
+    let k_pp = SparseColMat::new(SymbolicSparseColMat::new_checked(n_pres, n_pres, pp_ptr, None, pp_row), pp_val);
+    (k_ff, k_fp, k_pp)
 }
 
-/// faer's parallelism for the numeric factorisation of an n_free × n_free
-/// matrix: faer's global setting (docs/formulation.md §2.1 for what it buys).
+/// faer's parallelism for the numeric factorisation: sequential. On the
+/// 2-core machine of docs/benchmarks.md § Scale, faer's parallel supernodal
+/// factorisation with two threads was slower than with one at every size
+/// from 10³ to 10⁶ DOFs (by 5–25 %), so the second thread goes to the
+/// condensation's sweeps instead (`condensation::workers`).
 fn factor_parallelism(n_free: usize) -> Par {
     let _ = n_free;
-    faer::get_global_parallelism()
+    Par::Seq
 }

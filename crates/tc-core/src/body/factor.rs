@@ -21,7 +21,8 @@
 //! `SymbolicCholesky::factorize_numeric_llt`, `LltRef::solve_in_place_with_conj`,
 //! and for the trailing block and the sweeps the raw factor
 //! (`SymbolicCholeskyRaw::{Supernodal, Simplicial}`, `SupernodalLltRef::supernode`).
-//! No ordering (m = 0) is plain AMD, as faer's high-level `SymbolicLlt` does.
+//! With no trailing set (m = 0) the order is AMD's, as faer's high-level
+//! `SymbolicLlt` has it.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::matmul::matmul;
@@ -46,7 +47,7 @@ pub struct Analysis {
     fwd: Vec<usize>,
     inv: Vec<usize>,
     n_last: usize,
-    rule: Option<Rule>,
+    rule: Rule,
 }
 
 /// The numeric factor.
@@ -56,38 +57,35 @@ pub struct Factor {
     fwd: Vec<usize>,
     inv: Vec<usize>,
     n_last: usize,
-    rule: Option<Rule>,
+    rule: Rule,
 }
 
 impl Analysis {
     /// Orders `a` (its lower triangle is read; a pattern with both triangles
-    /// works too) with `last` last and computes the structure of L.
+    /// works too) with `last` last ([`ordering::contact_last`]) and computes
+    /// the structure of L.
     pub fn new(a: SparseColMatRef<'_, usize, f64>, last: &[usize]) -> Result<Self, String> {
-        Self::with_params(a, last, CholeskySymbolicParams::default())
+        let o = ordering::contact_last(a.symbolic(), last)?;
+        Self::with_ordering(a, &o, last.len(), CholeskySymbolicParams::default())
     }
 
-    /// [`Analysis::new`] with faer's symbolic parameters (tests force the supernodal or simplicial kind).
-    pub fn with_params(a: SparseColMatRef<'_, usize, f64>, last: &[usize], params: CholeskySymbolicParams<'_>) -> Result<Self, String> {
+    /// The structure of L for `a` in the order `o` (from [`ordering`]), whose
+    /// last `n_last` indices are the trailing set; faer's symbolic parameters
+    /// `params` (tests force the supernodal or the simplicial kind).
+    pub fn with_ordering(
+        a: SparseColMatRef<'_, usize, f64>,
+        o: &ordering::Ordering,
+        n_last: usize,
+        params: CholeskySymbolicParams<'_>,
+    ) -> Result<Self, String> {
         let n = a.nrows();
-        if a.ncols() != n {
-            return Err(format!("the matrix is {} × {}, not square", n, a.ncols()));
+        if a.ncols() != n || o.fwd.len() != n || o.inv.len() != n || n_last > n {
+            return Err(format!("the matrix is {} × {}, its ordering of {} indices", n, a.ncols(), o.fwd.len()));
         }
-        let (symbolic, rule) = if last.is_empty() {
-            (factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Amd, params), None)
-        } else {
-            let o = ordering::contact_last(a.symbolic(), last)?;
-            let perm = PermRef::new_checked(&o.fwd, &o.inv, n);
-            (factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Custom(perm), params), Some(o.rule))
-        };
-        let symbolic = symbolic.map_err(|e| format!("symbolic factorisation: {e:?}"))?;
-        let (fwd, inv) = match symbolic.perm() {
-            Some(p) => (p.arrays().0.to_vec(), p.arrays().1.to_vec()),
-            None => ((0..n).collect(), (0..n).collect()),
-        };
-        if fwd[n - last.len()..] != *last {
-            return Err("the ordering does not put the contact DOFs last".into());
-        }
-        Ok(Analysis { symbolic, fwd, inv, n_last: last.len(), rule })
+        let perm = PermRef::new_checked(&o.fwd, &o.inv, n);
+        let symbolic = factorize_symbolic_cholesky(a.symbolic(), Side::Lower, SymmetricOrdering::Custom(perm), params)
+            .map_err(|e| format!("symbolic factorisation: {e:?}"))?;
+        Ok(Analysis { symbolic, fwd: o.fwd.clone(), inv: o.inv.clone(), n_last, rule: o.rule })
     }
 
     /// Stored entries of L (supernodes padded by faer's relaxation).
@@ -138,9 +136,16 @@ impl Factor {
     pub fn nnz_l(&self) -> usize {
         self.values.len()
     }
-    /// The ordering rule chosen (`None`: plain AMD, no trailing set).
-    pub fn rule(&self) -> Option<Rule> {
+    /// The ordering rule chosen.
+    pub fn rule(&self) -> Rule {
         self.rule
+    }
+    /// (supernodes, Σ |pattern|) of a supernodal factor ((columns, nnz − n) of a simplicial one).
+    pub fn shape(&self) -> (usize, usize) {
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(s) => (s.n_supernodes(), s.row_idx().len()),
+            SymbolicCholeskyRaw::Simplicial(s) => (s.nrows(), s.row_idx().len() - s.nrows()),
+        }
     }
     pub fn is_supernodal(&self) -> bool {
         matches!(self.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_))
@@ -379,7 +384,8 @@ mod tests {
         let ad = full(&a);
         let inv = ad.as_ref().llt(Side::Lower).unwrap().inverse();
         for params in kinds() {
-            let f = Analysis::with_params(a.as_ref(), &last, params).unwrap().factorize(a.as_ref(), Par::Seq).unwrap();
+            let o = ordering::contact_last(a.symbolic(), &last).unwrap();
+            let f = Analysis::with_ordering(a.as_ref(), &o, last.len(), params).unwrap().factorize(a.as_ref(), Par::Seq).unwrap();
             assert_eq!(f.fwd()[n - last.len()..], last[..]);
             let l = f.trailing_block();
             let w = l.as_ref().partial_piv_lu().inverse(); // L_cc⁻¹
@@ -396,7 +402,8 @@ mod tests {
         let ad = full(&a);
         let last: Vec<usize> = vec![5, 2, 17, 40];
         for params in kinds() {
-            let f = Analysis::with_params(a.as_ref(), &last, params).unwrap().factorize(a.as_ref(), Par::Seq).unwrap();
+            let o = ordering::contact_last(a.symbolic(), &last).unwrap();
+            let f = Analysis::with_ordering(a.as_ref(), &o, last.len(), params).unwrap().factorize(a.as_ref(), Par::Seq).unwrap();
             let b = Mat::<f64>::from_fn(n, 5, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
             // forward then backward in the permuted order = a full solve
             let mut xt = Mat::<f64>::from_fn(5, n, |j, i| b[(f.fwd()[i], j)]);
@@ -414,7 +421,7 @@ mod tests {
     fn no_trailing_set_is_plain_amd_and_indefinite_fails() {
         let a = spd(4, 4);
         let f = Analysis::new(a.as_ref(), &[]).unwrap().factorize(a.as_ref(), Par::Seq).unwrap();
-        assert_eq!((f.n_last(), f.rule()), (0, None));
+        assert_eq!((f.n_last(), f.rule()), (0, Rule::MovedAmd));
         assert_eq!(f.trailing_block().nrows(), 0);
         let mut t = vec![Triplet::new(0usize, 0usize, 1.0), Triplet::new(1, 0, 2.0), Triplet::new(1, 1, 1.0)];
         t.push(Triplet::new(2, 2, 1.0));

@@ -16,7 +16,7 @@ pub mod spec;
 use std::time::Instant;
 
 use crate::error::{Error, Result};
-use crate::fe::assembly::{assemble, recover};
+use crate::fe::assembly::{assemble, recover, Global};
 use crate::fe::sparse::{self, Sparse};
 use crate::memory::{sparse_bytes, Budget};
 
@@ -233,22 +233,33 @@ impl Body {
     /// Reaction forces at the supports: (sum over real supports (x, y), max |reaction| at artificial supports).
     pub fn reactions(&self, fields: &Fields, lam: f64, f_extra: Option<&[f64]>) -> ([f64; 2], f64) {
         let (f, _) = self.loads(lam);
-        let mut r = sparse::mul(&self.mech.k, &fields.u);
+        let ku = self.mech.prescribed_rows(&fields.u);
         let kt = sparse::mul(&self.kut, &fields.t);
-        r.iter_mut().zip(&kt).zip(&f).for_each(|((a, b), c)| *a += b - c);
-        if let Some(x) = f_extra {
-            r.iter_mut().zip(x).for_each(|(a, b)| *a -= b);
-        }
         let mut tot = [0.0; 2];
         let mut art: f64 = 0.0;
-        for p in &self.mech.prescribed {
+        for (p, ku) in self.mech.prescribed.iter().zip(ku) {
+            let mut r = ku + (kt[p.dof] - f[p.dof]);
+            if let Some(x) = f_extra {
+                r -= x[p.dof];
+            }
             if p.artificial {
-                art = art.max(r[p.dof].abs());
+                art = art.max(r.abs());
             } else {
-                tot[p.dof % 2] += r[p.dof];
+                tot[p.dof % 2] += r;
             }
         }
         (tot, art)
+    }
+
+    /// K_uu, K_uθ and K_θθ (with the convection terms) assembled again: the
+    /// body keeps only the blocks it solves with (for tests and exports).
+    pub fn assembled(&self) -> Result<Global> {
+        let mesh = &self.spec.mesh;
+        let g = assemble(&self.spec.name, mesh, &self.spec.material, self.spec.gauss.unwrap_or(mesh.kind().default_gauss()))?;
+        let loads = NodalLoads::new(&self.spec)?;
+        let n = mesh.n_nodes();
+        let ktt = if loads.convection.is_empty() { g.ktt } else { sparse::add(&g.ktt, &sparse::from_triplets(n, n, &loads.convection)) };
+        Ok(Global { ktt, ..g })
     }
 
     /// Nodal stresses and heat fluxes of a solution.

@@ -58,28 +58,54 @@ pub struct Ordering {
 /// Errors (as text): an index of `last` out of range or repeated, or AMD's
 /// own failure (its work space could not be allocated).
 pub fn contact_last(a: SymbolicSparseColMatRef<'_, usize>, last: &[usize]) -> Result<Ordering, String> {
+    let identity: Vec<Option<usize>> = (0..a.nrows()).map(Some).collect();
+    restricted(a, last, &identity, a)
+}
+
+/// [`contact_last`] computed on a larger pattern `a` (e.g. the assembled
+/// matrix, before the prescribed DOFs are eliminated) and restricted to the
+/// indices that `keep` maps (`keep[i] = Some(k)`: index i of `a` is index k of
+/// `kept`, the pattern that is factorised). Both candidates' orders are
+/// restricted, and nnz(L) is counted on `kept`; the kept entries of `last`
+/// end the order, in their order.
+///
+/// Why not order `kept` itself: eliminating indices never adds fill, and on
+/// the structured grids of the examples AMD orders the assembled pattern much
+/// better than the constrained one (Example 1 refined, r = 32: nnz(L) of K_uu
+/// 46.6 M against 63.9 M; docs/formulation.md §2.1).
+pub fn restricted(
+    a: SymbolicSparseColMatRef<'_, usize>,
+    last: &[usize],
+    keep: &[Option<usize>],
+    kept: SymbolicSparseColMatRef<'_, usize>,
+) -> Result<Ordering, String> {
     let n = a.nrows();
+    if keep.len() != n || keep.iter().flatten().count() != kept.nrows() || keep.iter().flatten().any(|&k| k >= kept.nrows()) {
+        return Err(format!("the kept indices do not map {n} indices onto the {} of the factorised matrix", kept.nrows()));
+    }
     let mut is_last = vec![false; n];
     for &c in last {
         if c >= n || std::mem::replace(&mut is_last[c], true) {
             return Err(format!("trailing index {c} is out of range (n = {n}) or repeated"));
         }
     }
+    let rules: &[Rule] = if last.is_empty() { &[Rule::MovedAmd] } else { &[Rule::InteriorAmd, Rule::MovedAmd] };
     let mut best: Option<Ordering> = None;
-    for rule in [Rule::InteriorAmd, Rule::MovedAmd] {
-        let mut fwd: Vec<usize> = match rule {
+    for &rule in rules {
+        let mut order: Vec<usize> = match rule {
             Rule::InteriorAmd => {
                 let (interior, pattern) = without(a, &is_last);
                 amd_order(pattern.as_ref())?.into_iter().map(|k| interior[k]).collect()
             }
             Rule::MovedAmd => amd_order(a)?.into_iter().filter(|&i| !is_last[i]).collect(),
         };
-        fwd.extend_from_slice(last);
-        let mut inv = vec![0usize; n];
+        order.extend_from_slice(last);
+        let fwd: Vec<usize> = order.iter().filter_map(|&i| keep[i]).collect();
+        let mut inv = vec![0usize; fwd.len()];
         for (new, &old) in fwd.iter().enumerate() {
             inv[old] = new;
         }
-        let nnz_l = factor_nnz(a, &inv);
+        let nnz_l = factor_nnz(kept, &inv);
         if best.as_ref().is_none_or(|b| nnz_l < b.nnz_l) {
             best = Some(Ordering { fwd, inv, rule, nnz_l });
         }
