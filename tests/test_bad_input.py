@@ -401,6 +401,22 @@ def test_default_memory_limit_rejects_90_gb_before_allocating():
     assert needed > 80_000 and "memory limit of 2048.0 MB" in str(e.value)
 
 
+def test_factor_beyond_the_memory_limit_is_rejected_before_its_values():
+    # a limit the assembly (Python's check) and the dense condensed matrices fit
+    # but the Cholesky factor, known after its symbolic phase, does not
+    from thermocontact import catalogue
+    from thermocontact.build import assembly_mb
+
+    limit = 1.02 * assembly_mb(catalogue.example("example1", r=8).bodies[0].mesh)
+    built = build_problem(catalogue.example("example1", r=8, values={"solver.memory_limit_mb": limit}))
+    with pytest.raises(MemoryLimitError) as e:
+        built.problem.setup()
+    msg = str(e.value)
+    assert msg.startswith("body 'plate': the Cholesky factor of K_uu (nnz(L) = ")
+    needed = float(msg.split(" need ")[1].split(" MB")[0])
+    assert needed > limit and f"above the memory limit of {limit:.1f} MB" in msg
+
+
 @pytest.mark.parametrize("nx,ny", [(1000, 1000), (1_000_000, 1_000_000)])
 def test_assembly_beyond_the_memory_limit_names_the_body(nx, ny):
     d = block()

@@ -221,8 +221,9 @@ def assembly_mb(spec) -> float:
 
 def check_memory(scene: Scene) -> None:
     """Rejects a body whose assembly alone would exceed the memory limit, before
-    anything is allocated (the core's own check covers the dense condensed
-    matrices; an allocation failure in the assembly would abort the process)."""
+    anything is allocated (the core's own checks cover the dense condensed
+    matrices, the factors and the condensation; an allocation failure in the
+    assembly would abort the process)."""
     lim = scene.solver.memory_limit_mb
     limit = DEFAULT_MEMORY_LIMIT_MB if lim is None else lim
     for b in scene.bodies:
@@ -242,7 +243,8 @@ def build_problem(scene: Scene, *,
     takes them, for conditions no scene key expresses (e.g. node temperatures).
 
     Raises MemoryLimitError (before allocating) when a body's assembly would
-    exceed the memory limit; the core checks the condensed matrices at setup."""
+    exceed the memory limit; the core checks the rest of the set-up (dense
+    condensed matrices, factors, condensation) at setup."""
     check_memory(scene)
     bodies = [make_body(b, scene.materials) for b in scene.bodies]
     if prepare is not None:
