@@ -297,8 +297,9 @@ fn bad_input_is_named() {
 
 #[test]
 fn condensation_from_supernodal_trailing_blocks_matches_unit_load_solves() {
-    // large enough for supernodal factors; several thermal column blocks and both workers
-    let mesh = Mesh::rectangle(0.0, 6.0, 0.0, 3.0, 80, 30, 1.0, 0.8, ElementKind::Q8).unwrap();
+    // large enough for supernodal factors, several thermal column blocks, both workers
+    // and both fields factorised at once (more than 10⁴ nodes)
+    let mesh = Mesh::rectangle(0.0, 6.0, 0.0, 3.0, 100, 40, 1.0, 0.8, ElementKind::Q8).unwrap();
     let mut s = BodySpec::new("b", mesh.clone(), STEEL);
     fix(&mut s, "left", 0);
     fix(&mut s, "bottom", 1);

@@ -51,52 +51,69 @@ pub struct Constrained {
     pub contact: Vec<Option<usize>>,
 }
 
+/// A field analysed (prescribed DOFs eliminated, ordered, symbolic factor)
+/// but not yet factorised: what [`Constrained::new`] holds between its memory
+/// check and the numeric factorisation, so that a body can check both fields'
+/// peaks together and factorise them at once.
+pub struct Pending {
+    body: String,
+    what: &'static str,
+    free: Vec<Option<usize>>,
+    n_free: usize,
+    prescribed: Vec<Prescribed>,
+    k_ff: Sparse,
+    k_fp: Sparse,
+    k_pp: Sparse,
+    analysis: Analysis,
+    contact: Vec<Option<usize>>,
+}
+
 impl Constrained {
     /// Eliminates `prescribed` from `k` and factorises K_ff with the free ones
     /// of `contact` (DOF indices, distinct) last; `body` and `what` name the
-    /// matrix in a factorisation or memory error. `budget` is charged with K,
-    /// K_fp and the factor, and checked before the numeric factorisation.
+    /// matrix in a factorisation or memory error. `budget` is charged with
+    /// K_fp, K_pp and the factor, and checked before the numeric factorisation.
     pub fn new(
         body: &str,
         what: &'static str,
         k: Sparse,
-        mut prescribed: Vec<Prescribed>,
+        prescribed: Vec<Prescribed>,
         contact: &[usize],
         budget: &mut Budget,
     ) -> Result<Self> {
+        let p = Self::analyse(body, what, &k, &prescribed, contact)?;
+        drop(k);
+        budget.hold(p.held_bytes());
+        budget.check(p.peak_bytes(), || p.describe())?;
+        let c = p.factorize()?;
+        budget.hold(c.factor.bytes());
+        Ok(c)
+    }
+
+    /// The steps of [`Constrained::new`] before its memory check: elimination,
+    /// the ordering (on K's pattern, restricted to the free DOFs, contact last)
+    /// and the symbolic factorisation.
+    pub fn analyse(body: &str, what: &'static str, k: &Sparse, prescribed: &[Prescribed], contact: &[usize]) -> Result<Pending> {
+        let mut prescribed = prescribed.to_vec();
         prescribed.sort_by_key(|p| p.dof);
         let (free, n_free) = numbering(k.nrows(), &prescribed);
         let fail = |detail: String| Error::Factorization { body: body.to_string(), matrix: what, detail };
-        let mut last = Vec::with_capacity(contact.len());
+        let mut n_last = 0;
         let mut position = Vec::with_capacity(contact.len());
         for &d in contact {
             match free.get(d) {
-                Some(Some(f)) => {
-                    position.push(Some(last.len()));
-                    last.push(*f);
+                Some(Some(_)) => {
+                    position.push(Some(n_last));
+                    n_last += 1;
                 }
                 Some(None) => position.push(None),
                 None => return Err(fail(format!("contact DOF {d} is out of range ({} DOFs)", free.len()))),
             }
         }
-        let k_bytes = sparse_bytes(k.compute_nnz(), k.ncols());
-        budget.hold(k_bytes);
-        let (k_ff, k_fp, k_pp) = split(&k, &free, n_free, prescribed.len(), true);
-        // ordered on K's pattern, restricted to the free DOFs (ordering.rs)
+        let (k_ff, k_fp, k_pp) = split(k, &free, n_free, prescribed.len(), true);
         let order = ordering::restricted(k.symbolic(), contact, &free, k_ff.symbolic()).map_err(fail)?;
-        drop(k);
-        budget.release(k_bytes);
-        budget.hold(sparse_bytes(k_fp.compute_nnz(), k_fp.ncols()) + sparse_bytes(k_pp.compute_nnz(), k_pp.ncols()));
-        let analysis = Analysis::with_ordering(k_ff.as_ref(), &order, last.len(), Default::default()).map_err(fail)?;
-        drop(order);
-        let par = factor_parallelism(n_free);
-        budget.check(sparse_bytes(k_ff.compute_nnz(), n_free) + analysis.peak_bytes(par), || {
-            format!("body '{body}': the Cholesky factor of {what} (nnz(L) = {}) and its work space", analysis.nnz_l())
-        })?;
-        let factor = analysis.factorize(k_ff.as_ref(), par).map_err(fail)?;
-        drop(k_ff);
-        budget.hold(factor.bytes());
-        Ok(Constrained { free, n_free, prescribed, k_fp, k_pp, factor, contact: position })
+        let analysis = Analysis::with_ordering(k_ff.as_ref(), &order, n_last, Default::default()).map_err(fail)?;
+        Ok(Pending { body: body.to_string(), what, free, n_free, prescribed, k_ff, k_fp, k_pp, analysis, contact: position })
     }
 
     /// (K u)_p at the prescribed DOFs (in [`Constrained::prescribed`]'s order):
@@ -180,6 +197,35 @@ impl Constrained {
             }
         }
         full
+    }
+}
+
+impl Pending {
+    /// Bytes kept from here on besides the factor: K_fp and K_pp.
+    pub fn held_bytes(&self) -> f64 {
+        sparse_bytes(self.k_fp.compute_nnz(), self.k_fp.ncols()) + sparse_bytes(self.k_pp.compute_nnz(), self.k_pp.ncols())
+    }
+
+    /// Peak bytes of the numeric factorisation on top of what is held: K_ff,
+    /// the factor's values and structure, faer's scratch.
+    pub fn peak_bytes(&self) -> f64 {
+        sparse_bytes(self.k_ff.compute_nnz(), self.n_free) + self.analysis.peak_bytes(factor_parallelism(self.n_free))
+    }
+
+    /// What a memory error names.
+    pub fn describe(&self) -> String {
+        format!("body '{}': the Cholesky factor of {} (nnz(L) = {}) and its work space", self.body, self.what, self.analysis.nnz_l())
+    }
+
+    /// The numeric factorisation; K_ff is dropped.
+    pub fn factorize(self) -> Result<Constrained> {
+        let Pending { body, what, free, n_free, prescribed, k_ff, k_fp, k_pp, analysis, contact } = self;
+        let factor = analysis.factorize(k_ff.as_ref(), factor_parallelism(n_free)).map_err(|detail| Error::Factorization {
+            body,
+            matrix: what,
+            detail,
+        })?;
+        Ok(Constrained { free, n_free, prescribed, k_fp, k_pp, factor, contact })
     }
 }
 

@@ -20,7 +20,7 @@ use crate::fe::assembly::{assemble, recover, Global};
 use crate::fe::sparse::{self, Sparse};
 use crate::memory::{sparse_bytes, Budget};
 
-pub use constrained::{Constrained, Prescribed};
+pub use constrained::{Constrained, Pending, Prescribed};
 pub use loads::NodalLoads;
 pub use rigid::Modes;
 pub use spec::{Bc, BodySpec, Load};
@@ -120,16 +120,51 @@ impl Body {
         let constrained: Vec<bool> = loads.u_prescribed.iter().map(|p| p.is_some()).collect();
         let supports = rigid::supports(&name, mesh.coords(), &constrained, &spec.free_modes, &avoid)?;
         let udofs: Vec<usize> = contact.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();
-        let mech = Constrained::new(&name, "K_uu", g.kuu, mechanical_prescribed(&loads, &supports), &udofs, budget)?;
-        let therm = if thermal {
-            if loads.t_prescribed.iter().all(|p| p.is_none()) && loads.convection.is_empty() {
-                return Err(Error::FreeTemperature { body: name });
-            }
+        let mech_prescribed = mechanical_prescribed(&loads, &supports);
+        let determined = !(loads.t_prescribed.iter().all(|p| p.is_none()) && loads.convection.is_empty());
+        let (mech, therm) = if thermal && determined && concurrent(n) {
+            // both fields analysed, checked together and factorised at once, on two threads
             let ktt =
                 if loads.convection.is_empty() { g.ktt } else { sparse::add(&g.ktt, &sparse::from_triplets(n, n, &loads.convection)) };
-            Some(Constrained::new(&name, "K_θθ", ktt, prescribed(&loads.t_prescribed), contact, budget)?)
+            let tp = prescribed(&loads.t_prescribed);
+            let (pu, pt) = both(
+                || Constrained::analyse(&name, "K_uu", &g.kuu, &mech_prescribed, &udofs),
+                || Constrained::analyse(&name, "K_θθ", &ktt, &tp, contact),
+            );
+            drop((g.kuu, ktt));
+            let (pu, pt) = (pu?, pt?);
+            budget.hold(pu.held_bytes() + pt.held_bytes());
+            if budget.check(pu.peak_bytes() + pt.peak_bytes(), String::new).is_ok() {
+                let job = std::sync::Mutex::new(Some(pt));
+                let take = || job.lock().ok().and_then(|mut p| p.take()).map(Pending::factorize);
+                let (mech, therm) = both(|| pu.factorize(), take);
+                let lost = || Error::Input { what: format!("body '{name}': the factorisation of K_θθ did not run") };
+                let (mech, therm) = (mech?, therm.ok_or_else(lost)??);
+                budget.hold(mech.factor.bytes() + therm.factor.bytes());
+                (mech, Some(therm))
+            } else {
+                // one at a time, each checked on its own
+                budget.check(pu.peak_bytes(), || pu.describe())?;
+                let mech = pu.factorize()?;
+                budget.hold(mech.factor.bytes());
+                budget.check(pt.peak_bytes(), || pt.describe())?;
+                let therm = pt.factorize()?;
+                budget.hold(therm.factor.bytes());
+                (mech, Some(therm))
+            }
         } else {
-            None
+            let mech = Constrained::new(&name, "K_uu", g.kuu, mech_prescribed, &udofs, budget)?;
+            let therm = if thermal {
+                if !determined {
+                    return Err(Error::FreeTemperature { body: name });
+                }
+                let ktt =
+                    if loads.convection.is_empty() { g.ktt } else { sparse::add(&g.ktt, &sparse::from_triplets(n, n, &loads.convection)) };
+                Some(Constrained::new(&name, "K_θθ", ktt, prescribed(&loads.t_prescribed), contact, budget)?)
+            } else {
+                None
+            };
+            (mech, therm)
         };
         let modes = Modes::new(mesh.coords());
         let factorization = t1.elapsed().as_secs_f64();
@@ -277,6 +312,29 @@ impl Body {
             .map(|&m| (0..f.len()).map(|d| f[d] * self.modes.value(m, self.spec.mesh.coords()[d / 2], d % 2)).sum())
             .collect()
     }
+}
+
+/// Whether a body of `n` nodes factorises its two fields on two threads:
+/// when faer's global parallelism has two and the body is large enough
+/// (docs/formulation.md §2.1).
+fn concurrent(n: usize) -> bool {
+    faer::get_global_parallelism().degree() >= 2 && n >= CONCURRENT_MIN_NODES
+}
+
+/// Nodes from which the fields of a body are factorised concurrently.
+pub const CONCURRENT_MIN_NODES: usize = 10_000;
+
+/// `a()` and `b()`, `b` on a second thread (here when none can be started).
+fn both<A, B: Send>(a: impl FnOnce() -> A, b: impl Fn() -> B + Sync) -> (A, B) {
+    std::thread::scope(|s| {
+        let h = std::thread::Builder::new().spawn_scoped(s, &b);
+        let ra = a();
+        let rb = match h {
+            Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
+            Err(_) => b(),
+        };
+        (ra, rb)
+    })
 }
 
 /// The prescribed displacements and the artificial supports, in DOF order.

@@ -90,8 +90,7 @@ pub fn restricted(
         }
     }
     let rules: &[Rule] = if last.is_empty() { &[Rule::MovedAmd] } else { &[Rule::InteriorAmd, Rule::MovedAmd] };
-    let mut best: Option<Ordering> = None;
-    for &rule in rules {
+    let candidate = |rule: Rule| -> Result<Ordering, String> {
         let mut order: Vec<usize> = match rule {
             Rule::InteriorAmd => {
                 let (interior, pattern) = without(a, &is_last);
@@ -106,12 +105,35 @@ pub fn restricted(
             inv[old] = new;
         }
         let nnz_l = factor_nnz(kept, &inv);
-        if best.as_ref().is_none_or(|b| nnz_l < b.nnz_l) {
-            best = Some(Ordering { fwd, inv, rule, nnz_l });
+        Ok(Ordering { fwd, inv, rule, nnz_l })
+    };
+    // the two candidates on two threads when there are two and the matrix is large
+    let threads = faer::get_global_parallelism().degree();
+    let found: Vec<Result<Ordering, String>> = if rules.len() == 2 && threads >= 2 && n >= PARALLEL_MIN {
+        std::thread::scope(|s| {
+            let other = std::thread::Builder::new().spawn_scoped(s, || candidate(rules[1]));
+            let first = candidate(rules[0]);
+            let second = match other {
+                Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
+                Err(_) => candidate(rules[1]), // no thread: here
+            };
+            vec![first, second]
+        })
+    } else {
+        rules.iter().map(|&r| candidate(r)).collect()
+    };
+    let mut best: Option<Ordering> = None;
+    for o in found {
+        let o = o?;
+        if best.as_ref().is_none_or(|b| o.nnz_l < b.nnz_l) {
+            best = Some(o);
         }
     }
     best.ok_or_else(|| "no candidate ordering".to_string())
 }
+
+/// Indices from which the two candidates are computed on two threads.
+pub const PARALLEL_MIN: usize = 20_000;
 
 /// AMD of a symmetric pattern: `fwd`.
 fn amd_order(a: SymbolicSparseColMatRef<'_, usize>) -> Result<Vec<usize>, String> {
