@@ -54,7 +54,12 @@ pub const MIN_BLOCK: usize = 32;
 
 /// Condenses `body` onto its contact nodes (`body.contact`), without a memory limit.
 pub fn condense(body: &Body) -> Flexibility {
-    run(body, &Plan::new(body, workers()))
+    run(body, &Plan::new(body, default_workers(body)))
+}
+
+/// [`condense`] with the sweeps shared by exactly `workers` threads.
+pub fn condense_threads(body: &Body, workers: usize) -> Flexibility {
+    run(body, &Plan::new(body, workers))
 }
 
 /// [`condense`], after checking that its work space fits in `budget` (the
@@ -62,7 +67,7 @@ pub fn condense(body: &Body) -> Flexibility {
 /// the right-hand-side blocks shrink (down to 4 columns, then one worker)
 /// before it gives up with `Error::MemoryLimit`.
 pub fn condense_within(body: &Body, budget: &Budget) -> Result<Flexibility> {
-    let mut plan = Plan::new(body, workers());
+    let mut plan = Plan::new(body, default_workers(body));
     while budget.check(plan.bytes(), String::new).is_err() && (plan.block > 4 || plan.workers > 1) {
         if plan.block > 4 {
             plan.block /= 2;
@@ -80,9 +85,19 @@ pub fn workers() -> usize {
     faer::get_global_parallelism().degree().max(1)
 }
 
-/// Below this many free displacement DOFs, or thermal contact columns, the
-/// sweeps run on one thread: starting a second costs more than it saves there.
-pub const PARALLEL_MIN_DOFS: usize = 10_000;
+/// Below this many free displacement DOFs, or 2 [`MIN_BLOCK`] thermal contact
+/// columns, the sweeps run on one thread: a second costs more than it saves there.
+pub const PARALLEL_MIN_DOFS: usize = 50_000;
+
+/// [`workers`], or 1 for a small body (see [`PARALLEL_MIN_DOFS`]).
+fn default_workers(body: &Body) -> usize {
+    let mt = body.therm.as_ref().map_or(0, |t| t.factor.n_last());
+    if body.mech.n_free < PARALLEL_MIN_DOFS || mt < 2 * MIN_BLOCK {
+        1
+    } else {
+        workers()
+    }
+}
 
 /// Sizes of one condensation.
 struct Plan {
@@ -100,7 +115,7 @@ impl Plan {
     fn new(body: &Body, workers: usize) -> Self {
         let (mt, nt) = body.therm.as_ref().map_or((0, 0), |t| (t.factor.n_last(), t.n_free));
         let nu = body.mech.n_free;
-        let workers = if nu < PARALLEL_MIN_DOFS || mt < 2 * MIN_BLOCK { 1 } else { workers.max(1) };
+        let workers = workers.max(1);
         let block = (COLUMNS / workers).max(MIN_BLOCK);
         Plan { mu: body.mech.factor.n_last(), mt, nu, nt, workers, block }
     }
@@ -122,7 +137,7 @@ impl Plan {
             return F64 * dense;
         }
         let sweeps = (self.workers * self.block * (self.nt + self.nu + self.mu)) as f64;
-        F64 * (dense + sweeps) + self.workers as f64 * (self.nt.max(self.nu) + self.block * self.mu) as f64
+        F64 * (dense + sweeps)
     }
 }
 
@@ -192,16 +207,22 @@ fn scatter(out: &mut Mat<f64>, b: &Mat<f64>, rows: &[Option<usize>], cols: &[Opt
 
 /// B_uθ on the free contact DOFs (m_u × m_θ): per block of thermal columns
 /// j, Y = L_θ⁻ᵀ [0; W_θ e_j] (permuted θ order), Z = P_u K_uθ P_θᵀ Y, the
-/// forward sweep L_u⁻¹ Z, and −W_uᵀ times its last m_u rows. The product
-/// K_uθ Y runs in the mesh's own order (Y permuted back in place, Z permuted
-/// to the factor's order after it), where an element's nodes are close.
+/// forward sweep L_u⁻¹ Z, and −W_uᵀ times its last m_u rows.
 fn coupling(body: &Body, th: &Constrained, wu: &Mat<f64>, wt: &Mat<f64>, plan: &Plan) -> Mat<f64> {
     let (mech, mu, mt, nt, nu) = (&body.mech, plan.mu, plan.mt, plan.nt, plan.nu);
     let starts = plan.blocks();
     let width = (0..starts.len()).map(|k| starts.get(k + 1).copied().unwrap_or(mt) - starts[k]).max().unwrap_or(0);
     // each worker's right-hand sides, allocated once and touched in order (a first
     // touch in the sweeps' scattered order costs a page fault per page)
-    let work = || Work { y: Mat::<f64>::zeros(width, nt), z: Mat::<f64>::zeros(width, nu), done: Vec::new(), tmp: vec![0.0; width] };
+    let work = || Work { y: Mat::<f64>::zeros(width, nt), z: Mat::<f64>::zeros(width, nu), tmp: vec![0.0; width] };
+    let (kut, kut_val, inv_u) = (body.kut.symbolic(), body.kut.val(), mech.factor.inv());
+    // free θ index → its DOF (= node)
+    let mut t_dof = vec![0usize; nt];
+    for (d, f) in th.free.iter().enumerate() {
+        if let Some(f) = f {
+            t_dof[*f] = d;
+        }
+    }
     let one = |w: &mut Work, k: usize| -> Mat<f64> {
         let j0 = starts[k];
         let nb = starts.get(k + 1).copied().unwrap_or(mt) - j0;
@@ -212,21 +233,19 @@ fn coupling(body: &Body, th: &Constrained, wu: &Mat<f64>, wt: &Mat<f64>, plan: &
             }
         }
         th.factor.backward_rows(&mut w.y, Par::Seq);
-        permute_columns(&mut w.y, th.factor.inv(), &mut w.done, &mut w.tmp); // free θ (mesh) order
-                                                                             // Z = K_uθ Y on the free DOFs, column by column of K_uθ (mesh order)
+        // Z = P_u K_uθ P_θᵀ Y, θ column by θ column in the thermal factor's order: both
+        // factors follow one node order, so the columns of Z it touches are close by
         w.z.fill(0.0);
-        let (kut, val) = (body.kut.symbolic(), body.kut.val());
-        for c in 0..kut.ncols() {
-            let Some(fc) = th.free[c] else { continue };
-            w.tmp.copy_from_slice(w.y.col_as_slice(fc));
+        for (p, &ft) in th.factor.fwd().iter().enumerate() {
+            let c = t_dof[ft];
+            w.tmp.copy_from_slice(w.y.col_as_slice(p));
             let range = kut.col_range(c);
-            for (r, v) in kut.row_idx()[range.clone()].iter().zip(&val[range]) {
+            for (r, v) in kut.row_idx()[range.clone()].iter().zip(&kut_val[range]) {
                 if let Some(fr) = mech.free[*r] {
-                    w.z.col_as_slice_mut(fr).iter_mut().zip(&w.tmp).for_each(|(z, y)| *z += v * y);
+                    w.z.col_as_slice_mut(inv_u[fr]).iter_mut().zip(&w.tmp).for_each(|(z, y)| *z += v * y);
                 }
             }
         }
-        permute_columns(&mut w.z, mech.factor.fwd(), &mut w.done, &mut w.tmp); // the u factor's order
         mech.factor.forward_rows(&mut w.z, Par::Seq);
         // −L_cc⁻ᵀ (L⁻¹ Z)_c = −W_uᵀ (…)_c
         let r = w.z.as_ref().subrows(0, nb).subcols(nu - mu, mu).transpose();
@@ -260,41 +279,7 @@ fn coupling(body: &Body, th: &Constrained, wu: &Mat<f64>, wt: &Mat<f64>, plan: &
 struct Work {
     y: Mat<f64>,
     z: Mat<f64>,
-    done: Vec<bool>,
     tmp: Vec<f64>,
-}
-
-/// Column j of `x` ← old column `src[j]`, in place (cycle by cycle).
-fn permute_columns(x: &mut Mat<f64>, src: &[usize], done: &mut Vec<bool>, tmp: &mut [f64]) {
-    done.clear();
-    done.resize(src.len(), false);
-    for start in 0..src.len() {
-        if done[start] {
-            continue;
-        }
-        done[start] = true;
-        if src[start] == start {
-            continue;
-        }
-        tmp.copy_from_slice(x.col_as_slice(start));
-        let mut j = start;
-        loop {
-            let s = src[j];
-            if s == start {
-                x.col_as_slice_mut(j).copy_from_slice(tmp);
-                break;
-            }
-            if j < s {
-                let (a, b) = x.as_mut().split_at_col_mut(s);
-                a.col_mut(j).copy_from(b.col(0));
-            } else {
-                let (a, b) = x.as_mut().split_at_col_mut(j);
-                b.col_mut(0).copy_from(a.col(s));
-            }
-            done[s] = true;
-            j = s;
-        }
-    }
 }
 
 /// `f(state, k)` for k in 0..n, shared among `workers` threads (round-robin),

@@ -6,7 +6,7 @@ mod common;
 use common::{fix, nodes, temp, STEEL};
 use faer::Mat;
 use tc_core::body::{Bc, Body, BodySpec, Load};
-use tc_core::condensation::condense;
+use tc_core::condensation::{condense, condense_threads};
 use tc_core::fe::element::{point, Shape, Q8};
 use tc_core::{ElementKind, Error, Material, Mesh, RigidMode};
 
@@ -310,6 +310,11 @@ fn condensation_from_supernodal_trailing_blocks_matches_unit_load_solves() {
     let b = Body::new(s, true, &cn).unwrap();
     assert!(b.mech.factor.is_supernodal() && b.therm.as_ref().unwrap().factor.is_supernodal());
     let fl = condense(&b);
+    // the thermal columns shared by one, two or three threads (blocks of other widths)
+    for t in [1, 2, 3] {
+        let ft = condense_threads(&b, t);
+        assert!(ft.uu == fl.uu && ft.tt == fl.tt && rel(&ft.ut, &fl.ut) < 1e-13, "{t} thread(s)");
+    }
     let base = b.solve(0.0, None, None);
     let cu: Vec<usize> = cn.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();
     let (n, umax, tmax) = (mesh.n_nodes(), fl.uu.norm_max(), fl.tt.norm_max());

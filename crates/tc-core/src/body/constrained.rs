@@ -81,7 +81,9 @@ impl Constrained {
         contact: &[usize],
         budget: &mut Budget,
     ) -> Result<Self> {
-        let p = Self::analyse(body, what, &k, &prescribed, contact)?;
+        let fail = |detail: String| Error::Factorization { body: body.to_string(), matrix: what, detail };
+        let orders = ordering::candidates(k.symbolic(), contact).map_err(fail)?;
+        let p = Self::analyse(body, what, &k, &prescribed, contact, &orders)?;
         drop(k);
         budget.hold(p.held_bytes());
         budget.check(p.peak_bytes(), || p.describe())?;
@@ -91,9 +93,17 @@ impl Constrained {
     }
 
     /// The steps of [`Constrained::new`] before its memory check: elimination,
-    /// the ordering (on K's pattern, restricted to the free DOFs, contact last)
-    /// and the symbolic factorisation.
-    pub fn analyse(body: &str, what: &'static str, k: &Sparse, prescribed: &[Prescribed], contact: &[usize]) -> Result<Pending> {
+    /// the best of the candidate orders of K's DOFs (`orders`, contact DOFs
+    /// last; [`ordering::best`]) restricted to the free DOFs, and the
+    /// symbolic factorisation.
+    pub fn analyse(
+        body: &str,
+        what: &'static str,
+        k: &Sparse,
+        prescribed: &[Prescribed],
+        contact: &[usize],
+        orders: &[ordering::Candidate],
+    ) -> Result<Pending> {
         let mut prescribed = prescribed.to_vec();
         prescribed.sort_by_key(|p| p.dof);
         let (free, n_free) = numbering(k.nrows(), &prescribed);
@@ -111,7 +121,10 @@ impl Constrained {
             }
         }
         let (k_ff, k_fp, k_pp) = split(k, &free, n_free, prescribed.len(), true);
-        let order = ordering::restricted(k.symbolic(), contact, &free, k_ff.symbolic()).map_err(fail)?;
+        let order = ordering::best(orders, &free, k_ff.symbolic()).map_err(fail)?;
+        if order.fwd[n_free - n_last..].iter().ne(contact.iter().filter_map(|&d| free[d]).collect::<Vec<_>>().iter()) {
+            return Err(fail("the ordering does not put the contact DOFs last".into()));
+        }
         let analysis = Analysis::with_ordering(k_ff.as_ref(), &order, n_last, Default::default()).map_err(fail)?;
         Ok(Pending { body: body.to_string(), what, free, n_free, prescribed, k_ff, k_fp, k_pp, analysis, contact: position })
     }
@@ -210,6 +223,16 @@ impl Pending {
     /// the factor's values and structure, faer's scratch.
     pub fn peak_bytes(&self) -> f64 {
         sparse_bytes(self.k_ff.compute_nnz(), self.n_free) + self.analysis.peak_bytes(factor_parallelism(self.n_free))
+    }
+
+    /// Free DOFs.
+    pub fn n_free(&self) -> usize {
+        self.n_free
+    }
+
+    /// The ordering rule chosen.
+    pub fn rule(&self) -> ordering::Rule {
+        self.analysis.rule()
     }
 
     /// What a memory error names.

@@ -88,6 +88,11 @@ impl Analysis {
         Ok(Analysis { symbolic, fwd: o.fwd.clone(), inv: o.inv.clone(), n_last, rule: o.rule })
     }
 
+    /// The ordering rule chosen.
+    pub fn rule(&self) -> Rule {
+        self.rule
+    }
+
     /// Stored entries of L (supernodes padded by faer's relaxation).
     pub fn nnz_l(&self) -> usize {
         self.symbolic.len_val()

@@ -121,50 +121,29 @@ impl Body {
         let supports = rigid::supports(&name, mesh.coords(), &constrained, &spec.free_modes, &avoid)?;
         let udofs: Vec<usize> = contact.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();
         let mech_prescribed = mechanical_prescribed(&loads, &supports);
-        let determined = !(loads.t_prescribed.iter().all(|p| p.is_none()) && loads.convection.is_empty());
-        let (mech, therm) = if thermal && determined && concurrent(n) {
-            // both fields analysed, checked together and factorised at once, on two threads
+        // one node order for both fields: candidates on the node graph (K_θθ's assembled pattern)
+        let nodes = ordering::candidates(g.ktt.symbolic(), contact).map_err(|detail| Error::Factorization {
+            body: name.clone(),
+            matrix: "K_uu",
+            detail,
+        })?;
+        let pu = Constrained::analyse(&name, "K_uu", &g.kuu, &mech_prescribed, &udofs, &ordering::expand(&nodes, 2))?;
+        drop(g.kuu);
+        let mut pending = vec![pu];
+        if thermal {
+            if loads.t_prescribed.iter().all(|p| p.is_none()) && loads.convection.is_empty() {
+                // as before: the displacement factor is made (and may fail) first
+                factorize_all(pending, budget)?;
+                return Err(Error::FreeTemperature { body: name });
+            }
             let ktt =
                 if loads.convection.is_empty() { g.ktt } else { sparse::add(&g.ktt, &sparse::from_triplets(n, n, &loads.convection)) };
-            let tp = prescribed(&loads.t_prescribed);
-            let (pu, pt) = both(
-                || Constrained::analyse(&name, "K_uu", &g.kuu, &mech_prescribed, &udofs),
-                || Constrained::analyse(&name, "K_θθ", &ktt, &tp, contact),
-            );
-            drop((g.kuu, ktt));
-            let (pu, pt) = (pu?, pt?);
-            budget.hold(pu.held_bytes() + pt.held_bytes());
-            if budget.check(pu.peak_bytes() + pt.peak_bytes(), String::new).is_ok() {
-                let job = std::sync::Mutex::new(Some(pt));
-                let take = || job.lock().ok().and_then(|mut p| p.take()).map(Pending::factorize);
-                let (mech, therm) = both(|| pu.factorize(), take);
-                let lost = || Error::Input { what: format!("body '{name}': the factorisation of K_θθ did not run") };
-                let (mech, therm) = (mech?, therm.ok_or_else(lost)??);
-                budget.hold(mech.factor.bytes() + therm.factor.bytes());
-                (mech, Some(therm))
-            } else {
-                // one at a time, each checked on its own
-                budget.check(pu.peak_bytes(), || pu.describe())?;
-                let mech = pu.factorize()?;
-                budget.hold(mech.factor.bytes());
-                budget.check(pt.peak_bytes(), || pt.describe())?;
-                let therm = pt.factorize()?;
-                budget.hold(therm.factor.bytes());
-                (mech, Some(therm))
-            }
-        } else {
-            let mech = Constrained::new(&name, "K_uu", g.kuu, mech_prescribed, &udofs, budget)?;
-            let therm = if thermal {
-                if !determined {
-                    return Err(Error::FreeTemperature { body: name });
-                }
-                let ktt =
-                    if loads.convection.is_empty() { g.ktt } else { sparse::add(&g.ktt, &sparse::from_triplets(n, n, &loads.convection)) };
-                Some(Constrained::new(&name, "K_θθ", ktt, prescribed(&loads.t_prescribed), contact, budget)?)
-            } else {
-                None
-            };
-            (mech, therm)
+            let chosen: Vec<ordering::Candidate> = nodes.into_iter().filter(|c| c.rule == pending[0].rule()).collect();
+            pending.push(Constrained::analyse(&name, "K_θθ", &ktt, &prescribed(&loads.t_prescribed), contact, &chosen)?);
+        }
+        let mut fields = factorize_all(pending, budget)?.into_iter();
+        let (Some(mech), therm) = (fields.next(), fields.next()) else {
+            return Err(Error::Input { what: format!("body '{name}': a factorisation did not run") });
         };
         let modes = Modes::new(mesh.coords());
         let factorization = t1.elapsed().as_secs_f64();
@@ -314,15 +293,36 @@ impl Body {
     }
 }
 
-/// Whether a body of `n` nodes factorises its two fields on two threads:
-/// when faer's global parallelism has two and the body is large enough
-/// (docs/formulation.md §2.1).
-fn concurrent(n: usize) -> bool {
-    faer::get_global_parallelism().degree() >= 2 && n >= CONCURRENT_MIN_NODES
+/// Factorises the analysed fields, checking the budget first: together (their
+/// peaks added) on two threads when faer's global parallelism has two and the
+/// body is large enough, else one after the other, each checked on its own.
+fn factorize_all(pending: Vec<Pending>, budget: &mut Budget) -> Result<Vec<Constrained>> {
+    budget.hold(pending.iter().map(|p| p.held_bytes()).sum());
+    let together: f64 = pending.iter().map(|p| p.peak_bytes()).sum();
+    let large = pending.first().is_some_and(|p| p.n_free() >= CONCURRENT_MIN_DOFS);
+    if pending.len() == 2 && large && faer::get_global_parallelism().degree() >= 2 && budget.check(together, String::new).is_ok() {
+        let mut it = pending.into_iter();
+        let (Some(a), Some(b)) = (it.next(), it.next()) else { return Ok(Vec::new()) };
+        let job = std::sync::Mutex::new(Some(b));
+        let take = || job.lock().ok().and_then(|mut p| p.take()).map(Pending::factorize);
+        let (a, b) = both(|| a.factorize(), take);
+        let a = a?;
+        let b = b.ok_or_else(|| Error::Input { what: "a factorisation did not run".into() })??;
+        budget.hold(a.factor.bytes() + b.factor.bytes());
+        return Ok(vec![a, b]);
+    }
+    let mut out = Vec::with_capacity(pending.len());
+    for p in pending {
+        budget.check(p.peak_bytes(), || p.describe())?;
+        let c = p.factorize()?;
+        budget.hold(c.factor.bytes());
+        out.push(c);
+    }
+    Ok(out)
 }
 
-/// Nodes from which the fields of a body are factorised concurrently.
-pub const CONCURRENT_MIN_NODES: usize = 10_000;
+/// Free displacement DOFs from which a body's two fields are factorised at once.
+pub const CONCURRENT_MIN_DOFS: usize = 20_000;
 
 /// `a()` and `b()`, `b` on a second thread (here when none can be started).
 fn both<A, B: Send>(a: impl FnOnce() -> A, b: impl Fn() -> B + Sync) -> (A, B) {

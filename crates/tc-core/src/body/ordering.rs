@@ -2,13 +2,13 @@
 //! from the trailing block of a Cholesky factor ([`super::factor`]).
 //!
 //! For a symmetric n×n pattern A and m distinct indices c = (c_1, …, c_m),
-//! finds the permutation P (`fwd[new] = old`, `inv[old] = new`) with
+//! the permutation P (`fwd[new] = old`, `inv[old] = new`) has
 //!
 //! ```text
 //!   fwd[n−m+k] = c_k  (k < m: c last, in the given order),   fwd[..n−m] fill-reducing,
 //! ```
 //!
-//! choosing between two candidates by nnz(L) of P A Pᵀ = L Lᵀ:
+//! and is the better, by nnz(L) of P A Pᵀ = L Lᵀ, of two candidates:
 //!
 //! * `InteriorAmd`: AMD of A_ii (A without the rows and columns c), c appended;
 //! * `MovedAmd`: AMD of A, the entries of c then moved, stably, to the end.
@@ -16,9 +16,17 @@
 //! Neither is better everywhere (on structured grids the winner changes from
 //! size to size). nnz(L) is counted from the elimination tree and the column
 //! counts of Gilbert, Ng and Peyton ([`factor_nnz`], O(nnz(A) α(n)), no
-//! symbolic factorisation; the supernodal symbolic factorisation of the winner
-//! follows in [`super::factor`]). A may hold one triangle or both; row indices
-//! need not be sorted.
+//! symbolic factorisation). A may hold one triangle or both; row indices need
+//! not be sorted.
+//!
+//! A body orders its *nodes* once ([`candidates`] of the mesh's node graph, the
+//! assembled pattern of K_θθ, contact nodes last) and both fields follow that
+//! order ([`expand`]: node v's DOFs 2v, 2v+1 for u), restricted to their free
+//! DOFs ([`best`]): AMD treats a node's two displacement DOFs as one
+//! supervariable anyway (the node order gives K_uu the same nnz(L) as AMD of
+//! K_uu itself on the examples), one ordering serves both factors, and the
+//! condensation's coupling K_uθ reads both fields' vectors in nearly the same
+//! order.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::amd;
@@ -54,35 +62,27 @@ pub struct Ordering {
     pub nnz_l: usize,
 }
 
+/// A candidate order of the indices of some pattern, with how it was made.
+#[derive(Debug, Clone)]
+pub struct Candidate {
+    pub rule: Rule,
+    /// The indices, first to last (the trailing set at the end).
+    pub order: Vec<usize>,
+}
+
 /// The better of the two contact-last candidates for `a` with `last` last.
 /// Errors (as text): an index of `last` out of range or repeated, or AMD's
 /// own failure (its work space could not be allocated).
 pub fn contact_last(a: SymbolicSparseColMatRef<'_, usize>, last: &[usize]) -> Result<Ordering, String> {
     let identity: Vec<Option<usize>> = (0..a.nrows()).map(Some).collect();
-    restricted(a, last, &identity, a)
+    best(&candidates(a, last)?, &identity, a)
 }
 
-/// [`contact_last`] computed on a larger pattern `a` (e.g. the assembled
-/// matrix, before the prescribed DOFs are eliminated) and restricted to the
-/// indices that `keep` maps (`keep[i] = Some(k)`: index i of `a` is index k of
-/// `kept`, the pattern that is factorised). Both candidates' orders are
-/// restricted, and nnz(L) is counted on `kept`; the kept entries of `last`
-/// end the order, in their order.
-///
-/// Why not order `kept` itself: eliminating indices never adds fill, and on
-/// the structured grids of the examples AMD orders the assembled pattern much
-/// better than the constrained one (Example 1 refined, r = 32: nnz(L) of K_uu
-/// 46.6 M against 63.9 M; docs/formulation.md §2.1).
-pub fn restricted(
-    a: SymbolicSparseColMatRef<'_, usize>,
-    last: &[usize],
-    keep: &[Option<usize>],
-    kept: SymbolicSparseColMatRef<'_, usize>,
-) -> Result<Ordering, String> {
+/// The contact-last candidates of pattern `a` (InteriorAmd, MovedAmd; only
+/// the AMD itself when `last` is empty), on two threads when faer's global
+/// parallelism has two and `a` is large.
+pub fn candidates(a: SymbolicSparseColMatRef<'_, usize>, last: &[usize]) -> Result<Vec<Candidate>, String> {
     let n = a.nrows();
-    if keep.len() != n || keep.iter().flatten().count() != kept.nrows() || keep.iter().flatten().any(|&k| k >= kept.nrows()) {
-        return Err(format!("the kept indices do not map {n} indices onto the {} of the factorised matrix", kept.nrows()));
-    }
     let mut is_last = vec![false; n];
     for &c in last {
         if c >= n || std::mem::replace(&mut is_last[c], true) {
@@ -90,7 +90,7 @@ pub fn restricted(
         }
     }
     let rules: &[Rule] = if last.is_empty() { &[Rule::MovedAmd] } else { &[Rule::InteriorAmd, Rule::MovedAmd] };
-    let candidate = |rule: Rule| -> Result<Ordering, String> {
+    let one = |rule: Rule| -> Result<Candidate, String> {
         let mut order: Vec<usize> = match rule {
             Rule::InteriorAmd => {
                 let (interior, pattern) = without(a, &is_last);
@@ -99,37 +99,68 @@ pub fn restricted(
             Rule::MovedAmd => amd_order(a)?.into_iter().filter(|&i| !is_last[i]).collect(),
         };
         order.extend_from_slice(last);
-        let fwd: Vec<usize> = order.iter().filter_map(|&i| keep[i]).collect();
-        let mut inv = vec![0usize; fwd.len()];
-        for (new, &old) in fwd.iter().enumerate() {
-            inv[old] = new;
-        }
-        let nnz_l = factor_nnz(kept, &inv);
-        Ok(Ordering { fwd, inv, rule, nnz_l })
+        Ok(Candidate { rule, order })
     };
-    // the two candidates on two threads when there are two and the matrix is large
     let threads = faer::get_global_parallelism().degree();
-    let found: Vec<Result<Ordering, String>> = if rules.len() == 2 && threads >= 2 && n >= PARALLEL_MIN {
+    if rules.len() == 2 && threads >= 2 && n >= PARALLEL_MIN {
         std::thread::scope(|s| {
-            let other = std::thread::Builder::new().spawn_scoped(s, || candidate(rules[1]));
-            let first = candidate(rules[0]);
+            let other = std::thread::Builder::new().spawn_scoped(s, || one(rules[1]));
+            let first = one(rules[0])?;
             let second = match other {
-                Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
-                Err(_) => candidate(rules[1]), // no thread: here
+                Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))?,
+                Err(_) => one(rules[1])?, // no thread: here
             };
-            vec![first, second]
+            Ok(vec![first, second])
         })
     } else {
-        rules.iter().map(|&r| candidate(r)).collect()
-    };
-    let mut best: Option<Ordering> = None;
-    for o in found {
-        let o = o?;
-        if best.as_ref().is_none_or(|b| o.nnz_l < b.nnz_l) {
-            best = Some(o);
+        rules.iter().map(|&r| one(r)).collect()
+    }
+}
+
+/// Node candidates expanded to DOFs: node v's DOFs `per_node·v + c`,
+/// c = 0..per_node, in that order (displacements: (u_x, u_y)).
+pub fn expand(nodes: &[Candidate], per_node: usize) -> Vec<Candidate> {
+    nodes
+        .iter()
+        .map(|c| Candidate { rule: c.rule, order: c.order.iter().flat_map(|&v| (0..per_node).map(move |k| per_node * v + k)).collect() })
+        .collect()
+}
+
+/// The candidate whose order, restricted to the indices `keep` maps (`keep[i]
+/// = Some(k)`: index i of the candidates is index k of `kept`, the pattern
+/// that is factorised), gives the smaller nnz(L) of `kept`.
+///
+/// The candidates are orders of a larger pattern (the assembled matrix, or the
+/// mesh's node graph) rather than of `kept` itself: eliminating indices never
+/// adds fill, and on the structured grids of the examples AMD orders the
+/// assembled pattern much better than the constrained one (Example 1
+/// refined, r = 32: nnz(L) of K_uu 46.6 M against 63.9 M; docs/formulation.md §2.1).
+pub fn best(candidates: &[Candidate], keep: &[Option<usize>], kept: SymbolicSparseColMatRef<'_, usize>) -> Result<Ordering, String> {
+    let n = kept.nrows();
+    if keep.iter().flatten().count() != n || keep.iter().flatten().any(|&k| k >= n) {
+        return Err(format!("the kept indices do not map onto the {n} of the factorised matrix"));
+    }
+    let mut found: Option<Ordering> = None;
+    for c in candidates {
+        if c.order.len() != keep.len() || c.order.iter().any(|&i| i >= keep.len()) {
+            return Err(format!("a candidate orders {} indices, not the {}", c.order.len(), keep.len()));
+        }
+        let fwd: Vec<usize> = c.order.iter().filter_map(|&i| keep[i]).collect();
+        if fwd.len() != n {
+            return Err("a candidate order repeats an index".into());
+        }
+        let mut inv = vec![usize::MAX; n];
+        for (new, &old) in fwd.iter().enumerate() {
+            if std::mem::replace(&mut inv[old], new) != usize::MAX {
+                return Err("a candidate order repeats an index".into());
+            }
+        }
+        let nnz_l = factor_nnz(kept, &inv);
+        if found.as_ref().is_none_or(|b| nnz_l < b.nnz_l) {
+            found = Some(Ordering { fwd, inv, rule: c.rule, nnz_l });
         }
     }
-    best.ok_or_else(|| "no candidate ordering".to_string())
+    found.ok_or_else(|| "no candidate ordering".to_string())
 }
 
 /// Indices from which the two candidates are computed on two threads.
