@@ -527,8 +527,9 @@ def main() -> None:
     files = charts(data, img, "benchmarks")
     assert all(f.parent == doc.parent / "img" for f in files.values()), "docs/benchmarks.md links img/"
     cmd = "python benchmarks/accuracy_speed.py" + (" --quick" if a.quick else "")
-    # the 'calculix' part of benchmarks.md is benchmarks/calculix.py's
-    update_doc(doc, generated(data, cmd), template=DOC, keep=("calculix",))
+    # the 'calculix', 'mortar' and 'scale' parts of benchmarks.md are benchmarks/calculix.py's,
+    # mortar_convergence.py's and scale.py's
+    update_doc(doc, generated(data, cmd), template=DOC, keep=("calculix", "mortar", "scale"))
     out_json = (QUICK if a.quick else RESULTS) / f"{stem}.json"
     out_json.parent.mkdir(parents=True, exist_ok=True)
     if not a.from_json:

@@ -40,8 +40,9 @@ pub enum Error {
     /// computed; `pair_set` names the slave and master boundaries, `node` the
     /// slave node concerned, if any.
     Mortar { pair_set: String, node: Option<usize>, reason: String },
-    /// The dense condensed matrices would exceed the memory limit.
-    MemoryLimit { needed_mb: f64, limit_mb: f64 },
+    /// An allocation would take the problem above its memory limit; `what`
+    /// names what needs the memory (checked before allocating it).
+    MemoryLimit { what: String, needed_mb: f64, limit_mb: f64 },
     /// The LCP of an increment failed.
     Lcp { increment: usize, failure: LcpFailure, pairs: Vec<usize> },
     /// No equilibrium exists for a body whose rigid-body motion is free
@@ -153,8 +154,8 @@ impl fmt::Display for Error {
                 Some(n) => write!(f, "mortar {pair_set}: slave node {n}: {reason}"),
                 None => write!(f, "mortar {pair_set}: {reason}"),
             },
-            Error::MemoryLimit { needed_mb, limit_mb } => {
-                write!(f, "the dense condensed matrices need {needed_mb:.1} MB, above the memory limit of {limit_mb:.1} MB")
+            Error::MemoryLimit { what, needed_mb, limit_mb } => {
+                write!(f, "{what} need {needed_mb:.1} MB, above the memory limit of {limit_mb:.1} MB")
             }
             Error::Lcp { increment, failure, pairs } => {
                 write!(f, "increment {increment}: {failure}")?;

@@ -6,7 +6,7 @@ mod common;
 use common::{fix, nodes, temp, STEEL};
 use faer::Mat;
 use tc_core::body::{Bc, Body, BodySpec, Load};
-use tc_core::condensation::condense;
+use tc_core::condensation::{condense, condense_threads};
 use tc_core::fe::element::{point, Shape, Q8};
 use tc_core::{ElementKind, Error, Material, Mesh, RigidMode};
 
@@ -44,7 +44,7 @@ fn patch_test_linear_displacement_and_temperature() {
         s.bcs.push(Bc::Displacement { nodes: vec![v], comp: 1, value: Load::new(uy(p), false) });
         s.bcs.push(Bc::Temperature { nodes: vec![v], value: Load::new(tt(p), false) });
     }
-    let b = Body::new(s, true, &vec![false; mesh.n_nodes()]).unwrap();
+    let b = Body::new(s, true, &[]).unwrap();
     let f = b.solve(&[1.0, 1.0], None, None);
     for (v, p) in mesh.coords().iter().enumerate() {
         assert!((f.u[2 * v] - ux(*p)).abs() < 1e-10 * 1e-3);
@@ -75,7 +75,7 @@ fn free_plate_under_uniform_temperature_rise() {
     // a roller at the bottom-right corner removes the rotation
     s.bcs.push(Bc::Displacement { nodes: vec![*nodes(&mesh, "bottom").last().unwrap()], comp: 1, value: Load::default() });
     s.bcs.push(Bc::Temperature { nodes: (0..mesh.n_nodes()).collect(), value: Load::new(dt, true) });
-    let b = Body::new(s, true, &vec![false; mesh.n_nodes()]).unwrap();
+    let b = Body::new(s, true, &[]).unwrap();
     let f = b.solve(&[1.0, 1.0], None, None);
     let e = (1.0 + STEEL.nu) * STEEL.alpha * dt;
     let st = b.recover(&f).stress;
@@ -100,7 +100,7 @@ fn conduction_with_a_convective_end() {
     fix(&mut s, "bottom", 1);
     temp(&mut s, "left", Load::new(t0, false));
     s.bcs.push(Bc::Convection { boundary: "right".into(), h, t_inf: Load::new(tinf, false) });
-    let b = Body::new(s, true, &vec![false; mesh.n_nodes()]).unwrap();
+    let b = Body::new(s, true, &[]).unwrap();
     let f = b.solve(&[1.0, 1.0], None, None);
     for (v, p) in mesh.coords().iter().enumerate() {
         let exact = t0 + (tinf - t0) * h * p[0] / (k + h * l);
@@ -123,7 +123,7 @@ fn manufactured_solution_converges_at_third_order() {
                 s.bcs.push(Bc::Displacement { nodes: vec![v], comp: c, value: Load::new(u[c], false) });
             }
         }
-        let b = Body::new(s, false, &vec![false; m.n_nodes()]).unwrap();
+        let b = Body::new(s, false, &[]).unwrap();
         let f = b.solve(&[1.0, 1.0], None, None);
         let mut e2 = 0.0;
         for e in 0..m.n_elements() {
@@ -190,15 +190,14 @@ fn condensation_matches_dense_inverse_and_superposition() {
     temp(&mut s, "bottom", Load::new(50.0, true));
     s.bcs.push(Bc::Traction { boundary: "right".into(), tx: Load::new(3.0, true), ty: Load::default() });
     let cn = nodes(&mesh, "top");
-    let mut avoid = vec![false; mesh.n_nodes()];
-    cn.iter().for_each(|&v| avoid[v] = true);
-    let b = Body::new(s, true, &avoid).unwrap();
-    let fl = condense(&b, &cn);
+    let b = Body::new(s, true, &cn).unwrap();
+    let fl = condense(&b);
     let free_u: Vec<usize> = (0..2 * mesh.n_nodes()).filter(|&d| b.mech.free[d].is_some()).collect();
     let th = b.therm.as_ref().unwrap();
     let free_t: Vec<usize> = (0..mesh.n_nodes()).filter(|&d| th.free[d].is_some()).collect();
-    let kuu_inv = inv(&restrict(&dense(&b.mech.k), &free_u, &free_u));
-    let ktt_inv = inv(&restrict(&dense(&th.k), &free_t, &free_t));
+    let g = b.assembled().unwrap();
+    let kuu_inv = inv(&restrict(&dense(&g.kuu), &free_u, &free_u));
+    let ktt_inv = inv(&restrict(&dense(&g.ktt), &free_t, &free_t));
     let kut = restrict(&dense(&b.kut), &free_u, &free_t);
     let pos = |free: &[usize], d: usize| free.iter().position(|&x| x == d);
     let cu: Vec<usize> = cn.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();
@@ -274,7 +273,7 @@ fn bad_input_is_named() {
         (Material { alpha: f64::NAN, ..STEEL }, "alpha"),
     ] {
         let s = BodySpec::new("b1", mesh.clone(), mat);
-        match Body::new(s, false, &[false; 8]) {
+        match Body::new(s, false, &[]) {
             Err(Error::Material { body, field: f, .. }) => assert_eq!((body.as_str(), f), ("b1", field)),
             other => panic!("expected a material error, got {:?}", other.err()),
         }
@@ -282,16 +281,60 @@ fn bad_input_is_named() {
     // a body held only in x: its vertical motion is free and undeclared
     let mut s = BodySpec::new("floating", mesh.clone(), STEEL);
     fix(&mut s, "left", 0);
-    let e = Body::new(s.clone(), false, &[false; 8]).err().unwrap();
+    let e = Body::new(s.clone(), false, &[]).err().unwrap();
     assert!(matches!(e, Error::FreeRigidModes { ref body, ref modes } if body == "floating" && modes == "ty"), "{e}");
     s.free_modes = vec![RigidMode::Tx];
-    let e = Body::new(s, false, &[false; 8]).err().unwrap();
+    let e = Body::new(s, false, &[]).err().unwrap();
     assert!(matches!(e, Error::ConstrainedRigidMode { mode: RigidMode::Tx, .. }));
     // an inverted element (after counter-clockwise orientation: a bow-tie)
     let c = vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]];
     let bow = Mesh::new(c, ElementKind::Q4, vec![0, 1, 2, 3], Default::default());
     if let Ok(m) = bow {
         let s = BodySpec::new("bow", m, STEEL);
-        assert!(matches!(Body::new(s, false, &[false; 4]), Err(Error::BadElement { element: 0, .. }) | Err(Error::FreeRigidModes { .. })));
+        assert!(matches!(Body::new(s, false, &[]), Err(Error::BadElement { element: 0, .. }) | Err(Error::FreeRigidModes { .. })));
+    }
+}
+
+#[test]
+fn condensation_from_supernodal_trailing_blocks_matches_unit_load_solves() {
+    // large enough for supernodal factors, several thermal column blocks, both workers
+    // and both fields factorised at once (more than 10⁴ nodes)
+    let mesh = Mesh::rectangle(0.0, 6.0, 0.0, 3.0, 100, 40, 1.0, 0.8, ElementKind::Q8).unwrap();
+    let mut s = BodySpec::new("b", mesh.clone(), STEEL);
+    fix(&mut s, "left", 0);
+    fix(&mut s, "bottom", 1);
+    temp(&mut s, "bottom", Load::new(50.0, true));
+    // contact nodes in an order that is not the mesh's, one of them prescribed in x
+    let mut cn = nodes(&mesh, "top");
+    cn.reverse();
+    let b = Body::new(s, true, &cn).unwrap();
+    assert!(b.mech.factor.is_supernodal() && b.therm.as_ref().unwrap().factor.is_supernodal());
+    let fl = condense(&b);
+    // the thermal columns shared by one, two or three threads (blocks of other widths)
+    for t in [1, 2, 3] {
+        let ft = condense_threads(&b, t);
+        assert!(ft.uu == fl.uu && ft.tt == fl.tt && rel(&ft.ut, &fl.ut) < 1e-13, "{t} thread(s)");
+    }
+    let base = b.solve(&[1.0, 0.0], None, None);
+    let cu: Vec<usize> = cn.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();
+    let (n, umax, tmax) = (mesh.n_nodes(), fl.uu.norm_max(), fl.tt.norm_max());
+    for j in (0..cn.len()).step_by(23) {
+        let mut qx = vec![0.0; n];
+        qx[cn[j]] = 1.0;
+        let f = b.solve(&[1.0, 0.0], None, Some(&qx));
+        for (i, &d) in cu.iter().enumerate() {
+            assert!((f.u[d] - base.u[d] - fl.ut[(i, j)]).abs() < 1e-10 * fl.ut.norm_max(), "B_uθ[{i},{j}]");
+        }
+        for (i, &v) in cn.iter().enumerate() {
+            assert!((f.t[v] - base.t[v] - fl.tt[(i, j)]).abs() < 1e-10 * tmax, "B_θθ[{i},{j}]");
+        }
+    }
+    for j in (0..cu.len()).step_by(41) {
+        let mut fx = vec![0.0; 2 * n];
+        fx[cu[j]] = 1.0;
+        let f = b.solve(&[1.0, 0.0], Some(&fx), None);
+        for (i, &d) in cu.iter().enumerate() {
+            assert!((f.u[d] - base.u[d] - fl.uu[(i, j)]).abs() < 1e-10 * umax, "B_uu[{i},{j}]");
+        }
     }
 }

@@ -1,23 +1,28 @@
 //! A deformable body: its definition ([`spec`]), nodal loads ([`loads`]), the
 //! assembled matrices with the prescribed DOFs eliminated and the sparse
-//! Cholesky factors of K_uu and K_θθ ([`constrained`]), computed once and
-//! reused for every right-hand side and increment, and the artificial supports
-//! of its declared rigid-body modes ([`rigid`]). The system of eq 24 is block
-//! triangular: K_θθ θ = q first, then K_uu u = f − K_uθ (θ − T_ref 1), T_ref
-//! being the body's stress-free temperature (0 °C by default).
+//! Cholesky factors of K_uu and K_θθ ([`constrained`], [`factor`]) with the
+//! body's contact DOFs ordered last ([`ordering`]), computed once and reused
+//! for every right-hand side and increment and for the condensation, and the
+//! artificial supports of its declared rigid-body modes ([`rigid`]). The
+//! system of eq 24 is block triangular: K_θθ θ = q first, then
+//! K_uu u = f − K_uθ (θ − T_ref 1), T_ref being the body's stress-free
+//! temperature (0 °C by default).
 
 pub mod constrained;
+pub mod factor;
 pub mod loads;
+pub mod ordering;
 pub mod rigid;
 pub mod spec;
 
 use std::time::Instant;
 
 use crate::error::{Error, Result};
-use crate::fe::assembly::{assemble, recover};
+use crate::fe::assembly::{assemble, recover, Global};
 use crate::fe::sparse::{self, Sparse};
+use crate::memory::{sparse_bytes, Budget};
 
-pub use constrained::{Constrained, Prescribed};
+pub use constrained::{Constrained, Pending, Prescribed};
 pub use loads::NodalLoads;
 pub use rigid::Modes;
 pub use spec::{Bc, BodySpec, Load};
@@ -40,7 +45,19 @@ pub struct Body {
     pub f_ext: Vec<Vec<f64>>,
     pub q_ext: Vec<Vec<f64>>,
     pub modes: Modes,
+    /// The contact nodes, in the order the factors put them last (and the
+    /// condensation returns them).
+    pub contact: Vec<usize>,
     pub timings: SetupTimings,
+}
+
+/// One load case of [`Body::solve_many`]: the channel amplitudes, extra
+/// nodal forces (2n) and heat inputs (n).
+#[derive(Debug, Clone, Copy)]
+pub struct Case<'a> {
+    pub amps: &'a [f64],
+    pub f_extra: Option<&'a [f64]>,
+    pub q_extra: Option<&'a [f64]>,
 }
 
 /// Result of a full solve of one body.
@@ -75,35 +92,75 @@ pub struct Standalone {
 
 impl Body {
     /// Assembles and factorises. `thermal`: whether the problem solves for
-    /// temperature; `avoid`: nodes (e.g. contact nodes) not to use as artificial supports.
-    pub fn new(spec: BodySpec, thermal: bool, avoid: &[bool]) -> Result<Self> {
+    /// temperature; `contact`: the contact nodes (distinct), in the order the
+    /// condensation wants them: their DOFs are ordered last in both factors,
+    /// and no artificial support is placed on them.
+    pub fn new(spec: BodySpec, thermal: bool, contact: &[usize]) -> Result<Self> {
+        Self::with_budget(spec, thermal, contact, &mut Budget::unlimited())
+    }
+
+    /// [`Body::new`], charging `budget` with the assembled matrices and the
+    /// factors, and checking it before each numeric factorisation.
+    pub fn with_budget(spec: BodySpec, thermal: bool, contact: &[usize], budget: &mut Budget) -> Result<Self> {
         spec.validate()?;
         let t0 = Instant::now();
         let name = spec.name.clone();
         let mesh = &spec.mesh;
         let n = mesh.n_nodes();
+        let mut avoid = vec![false; n];
+        for &v in contact {
+            if v >= n || std::mem::replace(&mut avoid[v], true) {
+                return Err(Error::Input { what: format!("body '{name}': contact node {v} is out of range ({n} nodes) or repeated") });
+            }
+        }
         let order = spec.gauss.unwrap_or(mesh.kind().default_gauss());
         let g = assemble(&name, mesh, &spec.material, &spec.formulation, order)?;
+        budget.hold(sparse_bytes(g.kut.compute_nnz(), g.kut.ncols()));
         let loads = NodalLoads::new(&spec)?;
         let assembly = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         // rigid-body modes: the declared ones get artificial supports (eq 1, 45–49)
         let constrained = rigid_constrained(&spec, &loads);
-        let supports = rigid::supports(&name, mesh.coords(), &constrained, &spec.free_modes, avoid)?;
-        let mech = Constrained::new(&name, "K_uu", g.kuu, mechanical_prescribed(&loads, &supports))?;
-        let therm = if thermal {
+        let supports = rigid::supports(&name, mesh.coords(), &constrained, &spec.free_modes, &avoid)?;
+        let udofs: Vec<usize> = contact.iter().flat_map(|&v| [2 * v, 2 * v + 1]).collect();
+        let mech_prescribed = mechanical_prescribed(&loads, &supports);
+        // one node order for both fields: candidates on the node graph (K_θθ's assembled pattern)
+        let nodes = ordering::candidates(g.ktt.symbolic(), contact).map_err(|detail| Error::Factorization {
+            body: name.clone(),
+            matrix: "K_uu",
+            detail,
+        })?;
+        let pu = Constrained::analyse(&name, "K_uu", &g.kuu, &mech_prescribed, &udofs, &ordering::expand(&nodes, 2))?;
+        drop(g.kuu);
+        let mut pending = vec![pu];
+        if thermal {
             if loads.t_prescribed.iter().all(|p| p.is_none()) && loads.convection.is_empty() {
+                // as before: the displacement factor is made (and may fail) first
+                factorize_all(pending, budget)?;
                 return Err(Error::FreeTemperature { body: name });
             }
             let ktt =
                 if loads.convection.is_empty() { g.ktt } else { sparse::add(&g.ktt, &sparse::from_triplets(n, n, &loads.convection)) };
-            Some(Constrained::new(&name, "K_θθ", ktt, prescribed(&loads.t_prescribed))?)
-        } else {
-            None
+            let chosen: Vec<ordering::Candidate> = nodes.into_iter().filter(|c| c.rule == pending[0].rule()).collect();
+            pending.push(Constrained::analyse(&name, "K_θθ", &ktt, &prescribed(&loads.t_prescribed), contact, &chosen)?);
+        }
+        let mut fields = factorize_all(pending, budget)?.into_iter();
+        let (Some(mech), therm) = (fields.next(), fields.next()) else {
+            return Err(Error::Input { what: format!("body '{name}': a factorisation did not run") });
         };
         let modes = Modes::new(mesh.coords());
         let factorization = t1.elapsed().as_secs_f64();
-        Ok(Body { spec, mech, therm, kut: g.kut, f_ext: loads.f, q_ext: loads.q, modes, timings: SetupTimings { assembly, factorization } })
+        Ok(Body {
+            spec,
+            mech,
+            therm,
+            kut: g.kut,
+            f_ext: loads.f,
+            q_ext: loads.q,
+            modes,
+            contact: contact.to_vec(),
+            timings: SetupTimings { assembly, factorization },
+        })
     }
 
     /// K_uu with the supports (and the artificial supports of the declared free
@@ -121,9 +178,8 @@ impl Body {
     /// Sets the body up alone (no contact, thermal when it carries a thermal
     /// load) and solves it at load factor λ.
     pub fn solve_standalone(spec: BodySpec, lam: f64) -> Result<Standalone> {
-        let n = spec.mesh.n_nodes();
         let thermal = spec.has_thermal_load();
-        let b = Body::new(spec, thermal, &vec![false; n])?;
+        let b = Body::new(spec, thermal, &[])?;
         let t0 = Instant::now();
         let amps = [1.0, lam];
         let fields = b.solve(&amps, None, None);
@@ -152,42 +208,86 @@ impl Body {
     /// Solves the body for the channel amplitudes `amps` with extra nodal
     /// forces (2n) and heat inputs (n).
     pub fn solve(&self, amps: &[f64], f_extra: Option<&[f64]>, q_extra: Option<&[f64]>) -> Fields {
-        let (mut f, mut q) = self.loads(amps);
-        if let Some(x) = q_extra {
-            q.iter_mut().zip(x).for_each(|(a, b)| *a += b);
-        }
-        let t = match &self.therm {
-            Some(th) => th.solve(&q, amps),
-            None => vec![0.0; self.n_nodes()],
+        self.solve_many(&[Case { amps, f_extra, q_extra }]).pop().unwrap_or(Fields { u: Vec::new(), t: Vec::new() })
+    }
+
+    /// [`Body::solve`] for several load cases at once: one multi-right-hand-side
+    /// solve per field (θ first, then u with the thermal loads −K_uθ (θ − T_ref 1)).
+    pub fn solve_many(&self, cases: &[Case<'_>]) -> Vec<Fields> {
+        let nn = self.n_nodes();
+        let loads: Vec<(Vec<f64>, Vec<f64>)> = cases.iter().map(|c| self.loads(c.amps)).collect();
+        let ts: Vec<Vec<f64>> = match &self.therm {
+            Some(th) => {
+                let qs: Vec<Vec<f64>> = cases
+                    .iter()
+                    .zip(&loads)
+                    .map(|(c, (_, q))| {
+                        let mut q = q.clone();
+                        if let Some(x) = c.q_extra {
+                            q.iter_mut().zip(x).for_each(|(a, b)| *a += b);
+                        }
+                        q
+                    })
+                    .collect();
+                let rhs: Vec<(&[f64], &[f64])> = qs.iter().zip(cases).map(|(q, c)| (q.as_slice(), c.amps)).collect();
+                th.solve_many(&rhs)
+            }
+            None => vec![vec![0.0; nn]; cases.len()],
         };
-        if let Some(x) = f_extra {
-            f.iter_mut().zip(x).for_each(|(a, b)| *a += b);
-        }
-        // f − K_uθ (θ − T_ref 1): the thermal load of eq 24
-        sparse::sub_mul(&self.kut, &self.excess(&t), &mut f);
-        let u = self.mech.solve(&f, amps);
-        Fields { u, t }
+        let fs: Vec<Vec<f64>> = cases
+            .iter()
+            .zip(loads)
+            .zip(&ts)
+            .map(|((c, (mut f, _)), t)| {
+                if let Some(x) = c.f_extra {
+                    f.iter_mut().zip(x).for_each(|(a, b)| *a += b);
+                }
+                // f − K_uθ (θ − T_ref 1): the thermal load of eq 24
+                sparse::sub_mul(&self.kut, &self.excess(t), &mut f);
+                f
+            })
+            .collect();
+        let rhs: Vec<(&[f64], &[f64])> = fs.iter().zip(cases).map(|(f, c)| (f.as_slice(), c.amps)).collect();
+        let us = self.mech.solve_many(&rhs);
+        us.into_iter().zip(ts).map(|(u, t)| Fields { u, t }).collect()
     }
 
     /// Reaction forces at the supports: (sum over real supports (x, y), max |reaction| at artificial supports).
     pub fn reactions(&self, fields: &Fields, amps: &[f64], f_extra: Option<&[f64]>) -> ([f64; 2], f64) {
         let (f, _) = self.loads(amps);
-        let mut r = sparse::mul(&self.mech.k, &fields.u);
+        let ku = self.mech.prescribed_rows(&fields.u);
         let kt = sparse::mul(&self.kut, &self.excess(&fields.t));
-        r.iter_mut().zip(&kt).zip(&f).for_each(|((a, b), c)| *a += b - c);
-        if let Some(x) = f_extra {
-            r.iter_mut().zip(x).for_each(|(a, b)| *a -= b);
-        }
         let mut tot = [0.0; 2];
         let mut art: f64 = 0.0;
-        for p in &self.mech.prescribed {
+        for (p, ku) in self.mech.prescribed.iter().zip(ku) {
+            let mut r = ku + (kt[p.dof] - f[p.dof]);
+            if let Some(x) = f_extra {
+                r -= x[p.dof];
+            }
             if p.artificial {
-                art = art.max(r[p.dof].abs());
+                art = art.max(r.abs());
             } else {
-                tot[p.dof % 2] += r[p.dof];
+                tot[p.dof % 2] += r;
             }
         }
         (tot, art)
+    }
+
+    /// K_uu, K_uθ and K_θθ (with the convection terms) assembled again: the
+    /// body keeps only the blocks it solves with (for tests and exports).
+    pub fn assembled(&self) -> Result<Global> {
+        let mesh = &self.spec.mesh;
+        let g = assemble(
+            &self.spec.name,
+            mesh,
+            &self.spec.material,
+            &self.spec.formulation,
+            self.spec.gauss.unwrap_or(mesh.kind().default_gauss()),
+        )?;
+        let loads = NodalLoads::new(&self.spec)?;
+        let n = mesh.n_nodes();
+        let ktt = if loads.convection.is_empty() { g.ktt } else { sparse::add(&g.ktt, &sparse::from_triplets(n, n, &loads.convection)) };
+        Ok(Global { ktt, ..g })
     }
 
     /// Nodal stresses and heat fluxes of a solution.
@@ -227,6 +327,50 @@ fn combine(per_channel: &[Vec<f64>], amps: &[f64]) -> Vec<f64> {
 fn rigid_constrained(spec: &BodySpec, loads: &NodalLoads) -> Vec<bool> {
     let axi = spec.formulation.is_axisymmetric();
     loads.u_prescribed.iter().enumerate().map(|(dof, p)| p.is_some() || (axi && dof % 2 == 0)).collect()
+}
+
+/// Factorises the analysed fields, checking the budget first: together (their
+/// peaks added) on two threads when faer's global parallelism has two and the
+/// body is large enough, else one after the other, each checked on its own.
+fn factorize_all(pending: Vec<Pending>, budget: &mut Budget) -> Result<Vec<Constrained>> {
+    budget.hold(pending.iter().map(|p| p.held_bytes()).sum());
+    let together: f64 = pending.iter().map(|p| p.peak_bytes()).sum();
+    let large = pending.first().is_some_and(|p| p.n_free() >= CONCURRENT_MIN_DOFS);
+    if pending.len() == 2 && large && faer::get_global_parallelism().degree() >= 2 && budget.check(together, String::new).is_ok() {
+        let mut it = pending.into_iter();
+        let (Some(a), Some(b)) = (it.next(), it.next()) else { return Ok(Vec::new()) };
+        let job = std::sync::Mutex::new(Some(b));
+        let take = || job.lock().ok().and_then(|mut p| p.take()).map(Pending::factorize);
+        let (a, b) = both(|| a.factorize(), take);
+        let a = a?;
+        let b = b.ok_or_else(|| Error::Input { what: "a factorisation did not run".into() })??;
+        budget.hold(a.factor.bytes() + b.factor.bytes());
+        return Ok(vec![a, b]);
+    }
+    let mut out = Vec::with_capacity(pending.len());
+    for p in pending {
+        budget.check(p.peak_bytes(), || p.describe())?;
+        let c = p.factorize()?;
+        budget.hold(c.factor.bytes());
+        out.push(c);
+    }
+    Ok(out)
+}
+
+/// Free displacement DOFs from which a body's two fields are factorised at once.
+pub const CONCURRENT_MIN_DOFS: usize = 20_000;
+
+/// `a()` and `b()`, `b` on a second thread (here when none can be started).
+fn both<A, B: Send>(a: impl FnOnce() -> A, b: impl Fn() -> B + Sync) -> (A, B) {
+    std::thread::scope(|s| {
+        let h = std::thread::Builder::new().spawn_scoped(s, &b);
+        let ra = a();
+        let rb = match h {
+            Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
+            Err(_) => b(),
+        };
+        (ra, rb)
+    })
 }
 
 /// The prescribed displacements and the artificial supports, in DOF order.

@@ -98,6 +98,8 @@ pub struct Problem {
     pub positions: Vec<[f64; 2]>,
     pub setup_timings: Timings,
     memory_limit_mb: f64,
+    /// Bytes the set-up holds (matrices and factors; `memory::Budget`).
+    held_bytes: f64,
 }
 
 impl Problem {
