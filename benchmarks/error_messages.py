@@ -18,6 +18,7 @@ import numpy as np
 import thermocontact as tc
 from thermocontact import _core as c
 from thermocontact.build import build_problem
+from thermocontact import catalogue
 from thermocontact.catalogue import pressed_block
 
 STEEL = dict(E=206e3, nu=0.3, k=0.052, alpha=1.7e-5)
@@ -196,6 +197,14 @@ def memory_dense():
     pb.setup()
 
 
+def memory_factor():
+    # a limit the assembly and the dense matrices fit but the factor, known after its symbolic phase, does not
+    from thermocontact.build import assembly_mb
+
+    limit = 1.02 * assembly_mb(catalogue.example("example1", r=8).bodies[0].mesh)
+    build_problem(catalogue.example("example1", r=8, values={"solver.memory_limit_mb": limit})).problem.setup()
+
+
 def memory_assembly():
     d = block_scene()
     d["bodies"]["plate"]["mesh"].update(nx=2000, ny=1000)
@@ -238,6 +247,8 @@ EXAMPLES = [
      declared_but_constrained),
     ("MemoryLimitError", "dense condensed matrices above `memory_limit_mb` (core, at setup)",
      memory_dense),
+    ("MemoryLimitError", "a Cholesky factor above the limit (core, at setup, after the symbolic phase)",
+     memory_factor),
     ("MemoryLimitError", "an assembly above the limit (Python side, in `build`)", memory_assembly),
     ("SolverError", "an LCP with non-finite entries (E = 1e-308: the flexibility overflows)",
      lcp_input),
