@@ -62,7 +62,9 @@ pub struct Increment {
     pub reactions: Vec<[f64; 2]>,
     /// Largest |reaction| at an artificial (rigid-mode) support: ~0 at equilibrium.
     pub support_residual: Vec<f64>,
-    /// Wall time of this increment's contact solve (s).
+    /// Wall time of this increment's contact solve (s): the methods tried at
+    /// its (sub-)increments, without the recoveries and verifications of
+    /// their states.
     pub lcp_seconds: f64,
 }
 

@@ -139,11 +139,16 @@ impl Problem {
         tried: &mut Vec<(String, Error)>,
         part: &str,
     ) -> Attempt {
+        // the methods' own time, the refused attempts' included: recovery and
+        // verification are the load loop's recovery stage (`Timings::recovery`)
+        let mut spent = 0.0;
         for (name, method) in chain.methods.iter_mut() {
             let t = std::time::Instant::now();
-            let out = method.solve(&Step { increment: k, lt, r, dt_prev: &carry.dt_prev, prev: carry.prev.as_ref() }).and_then(|state| {
+            let solved = method.solve(&Step { increment: k, lt, r, dt_prev: &carry.dt_prev, prev: carry.prev.as_ref() });
+            spent += t.elapsed().as_secs_f64();
+            let out = solved.and_then(|state| {
                 let mut inc = self.recover(at, state);
-                inc.lcp_seconds = t.elapsed().as_secs_f64();
+                inc.lcp_seconds = spent;
                 self.verify_state(k, at, &inc, lt, form.mu, friction, opt.method)?;
                 Ok(inc)
             });
