@@ -116,17 +116,25 @@ def test_lemke_guarantee_ends_as_mu_grows(example1):
 
 
 def test_fallback_solves_the_users_increment(example2):
-    """Example 2 at mu = 1 in 100 increments (docs/stability.md section 8): Lemke alone stops
-    on a CyclingError; the default chain solves that increment with another method at full
-    size (no cutback), and the final state is the one the staggered method alone reaches on
-    the same increments."""
-    with pytest.raises(c.CyclingError) as e:
-        example2.solve(1.0, 100, {"fallback": False})
-    k = e.value.increment
-    d = example2.solve(1.0, 100)
+    """Example 2 at mu = 1 (docs/stability.md section 8): with some numbers of increments
+    Lemke alone stops (a CyclingError or a ray termination); the default chain solves that
+    increment with another method at full size (no cutback), and the final state is the one
+    the staggered method alone reaches on the same increments. Which numbers Lemke refuses
+    depends on round-off (this LCP is degenerate and its pivoting path follows the last bits
+    of the condensed matrices: 100 increments before the contact-last factors, 60 after), so
+    the first refused count of a few is taken."""
+    for n in (100, 60, 110, 120, 150, 200):
+        try:
+            example2.solve(1.0, n, {"fallback": False})
+        except (c.CyclingError, c.LcpRayTermination) as e:
+            k = e.increment
+            break
+    else:
+        pytest.fail("Lemke alone solved every count tried: the test needs one it refuses")
+    d = example2.solve(1.0, n)
     assert d["method_used"][: k - 1] == ["lemke"] * (k - 1) and d["method_used"][k - 1] != "lemke"
     assert (d["sub_increments"] == 1).all()
-    st = example2.solve(1.0, 100, {"method": "staggered", "fallback": False})
+    st = example2.solve(1.0, n, {"method": "staggered", "fallback": False})
     scale = np.abs(d["P"][-1]).max()
     for key in ("P", "S_T", "Q"):
         np.testing.assert_allclose(d[key][-1], st[key][-1], rtol=0, atol=1e-9 * np.abs(st[key][-1]).max())

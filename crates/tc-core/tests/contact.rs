@@ -4,6 +4,7 @@
 
 mod common;
 
+use tc_core::body::Case;
 use tc_core::{ElementKind, Problem, SolveOptions};
 use tc_core::{Solution, Status};
 
@@ -174,4 +175,105 @@ fn without_pairing_example2_conducts_across_open_gaps_or_insulates_closed_pairs(
         }
         other => panic!("without pairing the insulated closed pairs must be refused: {:?}", other.map(|_| ())),
     }
+}
+
+#[test]
+fn multi_rhs_solves_equal_one_solve_per_case() {
+    // Body::solve_many (the affine loads' one solve per body for every channel)
+    // must give each case the fields of its own solve: here the cases are the
+    // increments' contact loads, whose single solves are the recovered fields
+    // (the third problem has supernodal factors)
+    for pb in [common::example1(10.0, 8, 7, ElementKind::Q8), common::example2(), common::example1(10.0, 64, 40, ElementKind::Q8)] {
+        assert!(pb.modes.is_empty(), "the recovered fields carry no rigid-mode part here");
+        let sol = pb.solve(0.3, 10, &SolveOptions::default()).unwrap();
+        for (kb, b) in pb.bodies.iter().enumerate() {
+            let nn = b.n_nodes();
+            let loads: Vec<(Vec<f64>, Vec<f64>)> = sol
+                .increments
+                .iter()
+                .map(|inc| {
+                    let (mut fx, mut qx) = (vec![0.0; 2 * nn], vec![0.0; nn]);
+                    for (i, pr) in pb.pairs.iter().enumerate() {
+                        let (nv, tv) = (pr.normal, pr.tangent());
+                        for (sd, sg) in pr.sides().filter(|(sd, _)| sd.body == kb) {
+                            for x in 0..2 {
+                                fx[2 * sd.node + x] +=
+                                    sg * (-inc.contact.normal_force[i] * nv[x] + inc.contact.tangential_force[i] * tv[x]);
+                            }
+                            qx[sd.node] += -sg * inc.contact.heat_flow[i];
+                        }
+                    }
+                    (fx, qx)
+                })
+                .collect();
+            let cases: Vec<Case<'_>> = sol
+                .history
+                .points
+                .iter()
+                .zip(&loads)
+                .map(|(at, (fx, qx))| Case { amps: &at.amps, f_extra: Some(fx), q_extra: Some(qx) })
+                .collect();
+            let many = b.solve_many(&cases);
+            for (k, (inc, m)) in sol.increments.iter().zip(&many).enumerate() {
+                let one = &inc.fields[kb];
+                let scale = |v: &[f64]| v.iter().fold(1e-300f64, |a, x| a.max(x.abs()));
+                let du = one.u.iter().zip(&m.u).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+                let dt = one.t.iter().zip(&m.t).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+                // bitwise for the simplicial factors of the paper meshes; faer's multi-column
+                // supernodal kernels may round the last bit differently
+                assert!(du <= 1e-14 * scale(&one.u) && dt <= 1e-14 * scale(&one.t), "increment {}: Δu {du:e}, Δθ {dt:e}", k + 1);
+                if !b.mech.factor.is_supernodal() {
+                    assert!(du == 0.0 && dt == 0.0, "increment {}: Δu {du:e}, Δθ {dt:e}", k + 1);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn memory_limit_is_checked_before_each_large_allocation() {
+    // raising the limit step by step, set-up fails first at the dense matrices
+    // (reserved before anything else), then at a factor (after its symbolic phase,
+    // before its values), then at the condensation's work space (its dense
+    // trailing blocks: a long strip with many contact nodes), then succeeds
+    let build = |limit_mb: f64| {
+        let mesh = tc_core::Mesh::rectangle(0.0, 40.0, 0.0, 1.0, 160, 2, 1.0, 1.0, ElementKind::Q8).unwrap();
+        let mut s = tc_core::BodySpec::new("plate", mesh, common::STEEL);
+        common::fix(&mut s, "left", 0);
+        common::fix(&mut s, "bottom", 1);
+        common::temp(&mut s, "bottom", tc_core::Load::new(100.0, true));
+        let pairs = common::nodes(&s.mesh, "top")
+            .iter()
+            .map(|&v| tc_core::Pair::rigid(tc_core::NodeRef { body: 0, node: v }, [0.0, 1.0], 0.0, Some(tc_core::Load::new(0.0, false))))
+            .collect();
+        Problem::new(vec![s], pairs, limit_mb)
+    };
+    let mut seen: Vec<&str> = Vec::new();
+    let mut limit = 0.5;
+    let ok = loop {
+        match build(limit) {
+            Ok(pb) => break pb,
+            Err(tc_core::Error::MemoryLimit { what, needed_mb, limit_mb }) => {
+                assert!(needed_mb > limit_mb && limit_mb == limit, "{what}: {needed_mb} MB against {limit_mb}");
+                let kind = if what.contains("dense condensed") {
+                    "dense"
+                } else if what.contains("Cholesky factor of K_uu") || what.contains("Cholesky factor of K_θθ") {
+                    "factor"
+                } else if what.contains("condensation") {
+                    "condensation"
+                } else {
+                    panic!("unexpected: {what}")
+                };
+                if seen.last() != Some(&kind) {
+                    seen.push(kind);
+                }
+            }
+            Err(e) => panic!("{e}"),
+        }
+        limit *= 1.1;
+    };
+    assert_eq!(seen, ["dense", "factor", "condensation"]);
+    // the solve checks its results against what the set-up holds
+    let e = ok.solve(0.3, 100_000, &SolveOptions::default()).err().unwrap();
+    assert!(matches!(e, tc_core::Error::MemoryLimit { ref what, .. } if what.contains("results of 100000 increments")), "{e}");
 }

@@ -65,7 +65,7 @@ fn plane_stress_patch_test_linear_displacement_gives_constant_stress() {
             s.bcs.push(Bc::Displacement { nodes: vec![v], comp: 0, value: Load::new(ux(p), false) });
             s.bcs.push(Bc::Displacement { nodes: vec![v], comp: 1, value: Load::new(uy(p), false) });
         }
-        let b = Body::new(s, false, &vec![false; mesh.n_nodes()]).unwrap();
+        let b = Body::new(s, false, &[]).unwrap();
         let f = b.solve(&[1.0, 1.0], None, None);
         let sig = c_plane_stress(&mat) * nalgebra::Vector3::new(2e-3, 1.5e-3, -0.5e-3 + 0.7e-3);
         let st = b.recover(&f).stress;
@@ -91,7 +91,7 @@ fn plane_stress_free_thermal_expansion() {
     s.bcs.push(Bc::Displacement { nodes: vec![o], comp: 0, value: Load::default() });
     s.bcs.push(Bc::Displacement { nodes: vec![o, r], comp: 1, value: Load::default() });
     s.bcs.push(Bc::Temperature { nodes: (0..mesh.n_nodes()).collect(), value: Load::new(dt, true) });
-    let b = Body::new(s, true, &vec![false; mesh.n_nodes()]).unwrap();
+    let b = Body::new(s, true, &[]).unwrap();
     let f = b.solve(&[1.0, 1.0], None, None);
     let e = STEEL.alpha * dt; // not (1+ν)αΔT: σ_zz = 0 lets the plate expand freely in z
     let st = b.recover(&f).stress;
@@ -147,7 +147,7 @@ fn axisymmetric_free_solid_cylinder_under_uniform_temperature_rise() {
         // only the axial translation is rigid: one u_z support; the axis nodes' u_r is left free
         s.bcs.push(Bc::Displacement { nodes: vec![corner(&mesh, 0.0, 0.0)], comp: 1, value: Load::default() });
         s.bcs.push(Bc::Temperature { nodes: (0..mesh.n_nodes()).collect(), value: Load::new(dt, true) });
-        let b = Body::new(s, true, &vec![false; mesh.n_nodes()]).unwrap();
+        let b = Body::new(s, true, &[]).unwrap();
         let f = b.solve(&[1.0, 1.0], None, None);
         let e = STEEL.alpha * dt;
         let st = b.recover(&f).stress;
@@ -297,8 +297,8 @@ fn axisymmetric_stiffness_has_only_the_axial_translation_as_kernel() {
     let mesh = Mesh::rectangle(0.0, 1.0, 0.0, 1.0, 1, 1, 1.0, 1.0, ElementKind::Q8).unwrap();
     let mut s = spec("b", mesh.clone(), STEEL, AXI);
     s.bcs.push(Bc::Displacement { nodes: vec![0], comp: 1, value: Load::default() });
-    assert!(Body::new(s, false, &[false; 8]).is_ok());
-    let e = Body::new(spec("free", mesh, STEEL, AXI), false, &[false; 8]).err().unwrap();
+    assert!(Body::new(s, false, &[]).is_ok());
+    let e = Body::new(spec("free", mesh, STEEL, AXI), false, &[]).err().unwrap();
     assert!(matches!(e, Error::FreeRigidModes { ref body, ref modes } if body == "free" && modes == "ty"), "{e}");
 }
 
@@ -403,20 +403,20 @@ fn t_ref_uniform_reference_temperature_is_stress_free_and_only_the_excess_counts
 fn bad_formulation_input_is_named() {
     let mesh = Mesh::rectangle(-1.0, 1.0, 0.0, 1.0, 2, 1, 1.0, 1.0, ElementKind::Q4).unwrap();
     for t in [0.0, -2.0, f64::NAN] {
-        let e = Body::new(spec("plate", mesh.clone(), STEEL, Formulation::PlaneStress { thickness: t }), false, &[false; 6]).err().unwrap();
+        let e = Body::new(spec("plate", mesh.clone(), STEEL, Formulation::PlaneStress { thickness: t }), false, &[]).err().unwrap();
         assert!(matches!(e, Error::Input { ref what } if what.contains("body 'plate'") && what.contains("thickness")), "{e}");
     }
-    let e = Body::new(spec("ring", mesh.clone(), STEEL, AXI), false, &[false; 6]).err().unwrap();
+    let e = Body::new(spec("ring", mesh.clone(), STEEL, AXI), false, &[]).err().unwrap();
     assert!(matches!(e, Error::NegativeRadius { ref body, node: 0, r } if body == "ring" && r == -1.0), "{e}");
     assert!(e.to_string().contains("body 'ring': node 0 has r = -1"), "{e}");
     let half = Mesh::rectangle(0.0, 1.0, 0.0, 1.0, 1, 1, 1.0, 1.0, ElementKind::Q4).unwrap();
     let mut s = spec("ring", half.clone(), STEEL, AXI);
     s.free_modes = vec![RigidMode::Ty, RigidMode::Rz];
-    let e = Body::new(s, false, &[false; 4]).err().unwrap();
+    let e = Body::new(s, false, &[]).err().unwrap();
     assert!(e.to_string().contains("'rz'") && e.to_string().contains("body 'ring'"), "{e}");
     let mut s = BodySpec::new("hot", half.clone(), STEEL);
     s.t_ref = f64::INFINITY;
-    assert!(matches!(Body::new(s, false, &[false; 4]), Err(Error::NonFinite { .. })));
+    assert!(matches!(Body::new(s, false, &[]), Err(Error::NonFinite { .. })));
     // a pair between bodies of different formulations
     let mk = |name: &str, y0: f64, form: Formulation| {
         let m = Mesh::rectangle(0.0, 1.0, y0, y0 + 1.0, 1, 1, 1.0, 1.0, ElementKind::Q4).unwrap();

@@ -3,19 +3,22 @@
 //!
 //! Every load is a sum over amplitude channels (`crate::load`), so the
 //! contact-node values ū, θ̄ of a solve with the external loads alone (eq 35)
-//! are affine in the amplitudes: one solve per body and channel serves every
-//! increment. Per increment: the load terms and r (eq 61), the equilibrium
-//! check of free rigid modes, the method's contact state, and its recovery.
+//! are affine in the amplitudes: one multi-right-hand-side solve per body (a
+//! column per channel) serves every increment. Per increment: the load terms
+//! and r (eq 61), the equilibrium check of free rigid modes, the method's
+//! contact state, and its recovery (`robust.rs`: each attempt's state is
+//! verified on its recovered fields before it is accepted).
 
 use std::time::Instant;
 
 use super::options::SolveOptions;
 use super::robust::{carry_start, Chain};
 use super::{Problem, Solution};
-use crate::body::Fields;
+use crate::body::{Case, Fields};
 use crate::contact::{lcp_rhs, load_terms, Formulation};
 use crate::error::{Error, Result};
 use crate::load::History;
+use crate::memory::Budget;
 
 /// Contact-node values of each body: the response `base` to the constant
 /// channel, and per further channel c the change `per_channel[c−1]` that a
@@ -147,16 +150,15 @@ impl Problem {
         })
     }
 
-    /// Every increment keeps its fields: the results of `n` increments are
-    /// bounded by the memory limit before anything is run.
+    /// Every increment keeps its fields: the results of `n` increments, on
+    /// top of what the set-up holds (`memory::Budget`), are bounded by the
+    /// memory limit before anything is run.
     pub fn check_result_memory(&self, n: usize) -> Result<()> {
         let nodes: usize = self.bodies.iter().map(|b| b.n_nodes()).sum();
         let per_increment = 8.0 * (3 * nodes + 12 * self.pairs.len()) as f64;
-        let needed_mb = n as f64 * per_increment / 1e6;
-        if needed_mb > self.memory_limit_mb {
-            return Err(Error::MemoryLimit { needed_mb, limit_mb: self.memory_limit_mb });
-        }
-        Ok(())
+        let mut budget = Budget::new(self.memory_limit_mb);
+        budget.hold(self.held_bytes);
+        budget.check(n as f64 * per_increment, || format!("the results of {n} increments"))
     }
 
     /// Highest amplitude channel of any load of the problem.
@@ -166,32 +168,39 @@ impl Problem {
     }
 
     /// ū, θ̄ at the contact nodes: for the constant channel alone, and the
-    /// change each further channel's unit amplitude adds (bodies whose loads
-    /// do not use a channel need no solve for it).
+    /// change each further channel's unit amplitude adds (channels above the
+    /// highest one the bodies' loads use need no solve). The amplitude vectors
+    /// (1, 0, …) and (1, …, 1 at c, …) of every used channel c are the columns
+    /// of one multi-right-hand-side solve per body.
     fn affine_loads(&self, channels: usize) -> AffineLoads {
-        let contact_values = |amps: &[f64]| -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
-            let ext: Vec<Fields> = self.bodies.iter().map(|b| b.solve(amps, None, None)).collect();
+        let used = self.bodies.iter().map(|b| b.max_channel()).max().unwrap_or(0).min(channels - 1);
+        let amps: Vec<Vec<f64>> = (0..=used)
+            .map(|c| {
+                let mut a = vec![0.0; channels];
+                a[0] = 1.0;
+                a[c] = 1.0;
+                a
+            })
+            .collect();
+        let cases: Vec<Case<'_>> = amps.iter().map(|a| Case { amps: a, f_extra: None, q_extra: None }).collect();
+        let ext: Vec<Vec<Fields>> = self.bodies.iter().map(|b| b.solve_many(&cases)).collect();
+        let contact_values = |c: usize| -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
             let u = ext
                 .iter()
                 .zip(&self.contact.nodes)
-                .map(|(f, nodes)| nodes.iter().flat_map(|&v| [f.u[2 * v], f.u[2 * v + 1]]).collect())
+                .map(|(f, nodes)| nodes.iter().flat_map(|&v| [f[c].u[2 * v], f[c].u[2 * v + 1]]).collect())
                 .collect();
-            let t = ext.iter().zip(&self.contact.nodes).map(|(f, nodes)| nodes.iter().map(|&v| f.t[v]).collect()).collect();
+            let t = ext.iter().zip(&self.contact.nodes).map(|(f, nodes)| nodes.iter().map(|&v| f[c].t[v]).collect()).collect();
             (u, t)
         };
-        let mut amps = vec![0.0; channels];
-        amps[0] = 1.0;
-        let base = contact_values(&amps);
-        let used = self.bodies.iter().map(|b| b.max_channel()).max().unwrap_or(0);
+        let base = contact_values(0);
         let per_channel = (1..channels)
             .map(|c| {
                 if c > used {
                     let zero = |v: &Vec<Vec<f64>>| v.iter().map(|x| vec![0.0; x.len()]).collect::<Vec<_>>();
                     return (zero(&base.0), zero(&base.1));
                 }
-                amps[c] = 1.0;
-                let (u, t) = contact_values(&amps);
-                amps[c] = 0.0;
+                let (u, t) = contact_values(c);
                 let diff = |a: Vec<Vec<f64>>, b: &Vec<Vec<f64>>| -> Vec<Vec<f64>> {
                     a.into_iter().zip(b).map(|(x, y)| x.iter().zip(y).map(|(p, q)| p - q).collect()).collect()
                 };
