@@ -250,7 +250,7 @@ EXAMPLES = [
     ("MemoryLimitError", "a Cholesky factor above the limit (core, at setup, after the symbolic phase)",
      memory_factor),
     ("MemoryLimitError", "an assembly above the limit (Python side, in `build`)", memory_assembly),
-    ("SolverError", "an LCP with non-finite entries (E = 1e-308: the flexibility overflows)",
+    ("InputError", "E = 1e-308: the condensed flexibility overflows (named at set-up, before any method runs)",
      lcp_input),
     ("FactorizationError", "a mesh of two disconnected parts, one of them unsupported",
      disconnected),

@@ -114,8 +114,8 @@ def make_scene(seed: int) -> tuple[dict, dict]:
     # first soak's scenes stay what they were where none of them applies
     extra = np.random.default_rng([seed, 1])
     refined = bool(extra.random() < 0.06)
-    if refined:  # 2 nx + 1 (Q8) or nx + 1 (Q4) pairs, at most 500
-        nx = int(extra.integers(60, 250)) * (1 if kind == "Q8" else 2)
+    if refined:  # at most 2 nx + 1 pairs: 121-499
+        nx = int(extra.integers(60, 250))
         ny = int(extra.integers(2, 5))
         mode = "disp" if mode == "free" else mode
         counter = "cylinder" if counter == "cylinder" else str(extra.choice(["plane", "body"]))
@@ -664,13 +664,14 @@ def main(argv=None) -> int:
         print(f"  {len(s['false_alarms'])} VerificationErrors are false alarms (typed; see the report)")
     if not args.no_write:
         mach = _machine()
-        update_doc(DOC, generated(s, args, mach))
         RESULTS.mkdir(parents=True, exist_ok=True)
         data = {"command": f"python benchmarks/soak.py --n {args.n} --seed {args.seed}",
                 "machine": mach, "n": s["n"], "outcomes": s["outcomes"],
                 "typed_errors": s["typed_errors"], "defects": s["defects"],
+                "verdicts": s["verdicts"], "families": s["families"],
                 "slowest": s["slowest"], "total_seconds": s["total_seconds"], "cases": cases}
         (RESULTS / "soak.json").write_text(json.dumps(data, indent=1, default=str) + "\n")
+        update_doc(DOC, generated(s, args, mach))
         print(f"wrote {DOC.relative_to(ROOT)} and {(RESULTS / 'soak.json').relative_to(ROOT)}")
     return 1 if oc.get("defect", 0) else 0
 

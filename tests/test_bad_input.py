@@ -518,3 +518,14 @@ def test_cli_output_folder_under_a_file(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1
     assert err.startswith(f"error: {f / 'res'}: cannot write the output folder")
+
+
+def test_overflowing_flexibility_is_named_at_setup_not_left_to_the_methods():
+    """E = 1e-308 makes the condensed flexibility overflow: an InputError naming the
+    body and the units, before Lemke or any fallback sees a non-finite LCP."""
+    import thermocontact as tc
+    from thermocontact.catalogue import pressed_block
+    d = pressed_block()
+    d["materials"][next(iter(d["materials"]))]["E"] = 1e-308
+    with pytest.raises(tc.InputError, match=r"body '.*': the condensed displacement flexibility .* not finite"):
+        tc.run_scene(tc.Scene.from_dict(d, "block.toml"), progress=False, figures=False, fields=False)

@@ -62,6 +62,20 @@ impl Problem {
         let areas = pair_areas(&pairs, &edge_areas)?;
         let t0 = Instant::now();
         let flex = bodies.iter().map(|b| condense_within(b, &budget)).collect::<Result<Vec<Flexibility>>>()?;
+        // an overflow here (E or k near the ends of the floating-point range)
+        // would reach the methods as a non-finite LCP: name the body instead
+        for (b, f) in bodies.iter().zip(&flex) {
+            for (name, m) in [("displacement", &f.uu), ("thermo-mechanical", &f.ut), ("thermal", &f.tt)] {
+                if (0..m.ncols()).any(|j| (0..m.nrows()).any(|i| !m[(i, j)].is_finite())) {
+                    return Err(Error::Input {
+                        what: format!(
+                            "body '{}': the condensed {name} flexibility at the contact nodes is not finite                              (floating-point overflow: are the material constants E, k, alpha in the units                              of docs/scene_format.md, N/mm^2, W/(mm degC), 1/degC?)",
+                            b.spec.name
+                        ),
+                    });
+                }
+            }
+        }
         let ops = operators(&bodies, &flex, &contact, &pairs, &areas, thermal);
         timings.condensation = t0.elapsed().as_secs_f64();
         let modes = free_modes(&bodies);
