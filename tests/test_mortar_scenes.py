@@ -213,3 +213,72 @@ def test_example2_nonmatching_against_the_refined_matching_mesh():
         assert r.total_normal_force[-1] == pytest.approx(q.total_normal_force[-1], rel=0.005)
         assert np.all(r.thermal_violations == 0)
         assert checks.violations(r, built) == []
+
+
+def _distorted_block_msh(path, element: str, nx: int = 7, ny: int = 3, seed: int = 3):
+    """The upper block x 0-10, y 10-20 as a gmsh file with distorted elements:
+    the bottom (contact) nodes unevenly spaced along x, interior vertices moved at
+    random, every edge straight (a Q8 midside node at its edge's midpoint), so an
+    isoparametric element still reproduces a linear field exactly."""
+    import meshio
+
+    rng = np.random.default_rng(seed)
+    xs = np.linspace(0.0, 10.0, nx + 1)
+    xs[1:-1] += rng.uniform(-0.3, 0.3, nx - 1) * (10.0 / nx)
+    ys = np.linspace(10.0, 20.0, ny + 1)
+    V = np.array([[x, y] for y in ys for x in xs])           # vertex (i, j) at j (nx + 1) + i
+    for j in range(1, ny):
+        for i in range(1, nx):
+            V[j * (nx + 1) + i] += rng.uniform(-0.25, 0.25, 2) * np.array([10.0 / nx, 10.0 / ny])
+    pts = [tuple(v) for v in V]
+    mid: dict = {}
+
+    def m(a: int, b: int) -> int:
+        key = (min(a, b), max(a, b))
+        if key not in mid:
+            mid[key] = len(pts)
+            pts.append(tuple((V[a] + V[b]) / 2))
+        return mid[key]
+
+    vid = lambda i, j: j * (nx + 1) + i  # noqa: E731
+    quads, lines = [], {"bottom": [], "top": [], "left": [], "right": []}
+    for j in range(ny):
+        for i in range(nx):
+            a, b, c, d = vid(i, j), vid(i + 1, j), vid(i + 1, j + 1), vid(i, j + 1)
+            quads.append([a, b, c, d] + ([m(a, b), m(b, c), m(c, d), m(d, a)] if element == "Q8" else []))
+    edge = lambda a, b: [a, b] + ([m(a, b)] if element == "Q8" else [])  # noqa: E731
+    for i in range(nx):
+        lines["bottom"].append(edge(vid(i, 0), vid(i + 1, 0)))
+        lines["top"].append(edge(vid(i, ny), vid(i + 1, ny)))
+    for j in range(ny):
+        lines["left"].append(edge(vid(0, j), vid(0, j + 1)))
+        lines["right"].append(edge(vid(nx, j), vid(nx, j + 1)))
+    names = list(lines)
+    qt, lt = ("quad8", "line3") if element == "Q8" else ("quad", "line")
+    blocks = [(qt, np.array(quads))] + [(lt, np.array(lines[n])) for n in names]
+    phys = [np.zeros(len(quads), int)] + [np.full(len(lines[n]), k + 1) for k, n in enumerate(names)]
+    P = np.column_stack([np.array(pts), np.zeros(len(pts))])
+    meshio.write(path, meshio.Mesh(P, blocks, cell_data={"gmsh:physical": phys, "gmsh:geometrical": phys},
+                                   field_data={n: np.array([k + 1, 1]) for k, n in enumerate(names)}),
+                 file_format="gmsh22", binary=False)
+
+
+@pytest.mark.parametrize("element", ["Q8", "Q4"])
+def test_patch_with_a_distorted_gmsh_mesh_on_one_side(tmp_path, element):
+    """The contact patch test with the upper block read from a gmsh file whose
+    elements are distorted and whose contact nodes are unevenly spaced: the mortar
+    interface still passes 100 MPa uniformly and the displacements stay linear."""
+    _distorted_block_msh(tmp_path / "upper.msh", element)
+    sc = _patch(element).with_values({"bodies.upper.mesh": {"type": "file", "path": str(tmp_path / "upper.msh")}})
+    built = build_problem(sc)
+    assert built.pairs[0].discretization == "mortar"
+    (r,) = run_scene(sc, progress=False, figures=False, fields=False)
+    assert np.all(r.status[-1] > 0)
+    np.testing.assert_allclose(r.pressure[-1], 100.0, rtol=1e-8)
+    assert r.total_normal_force[-1] == pytest.approx(1000.0, rel=1e-10)
+    eyy, exx = -100.0 * (1 - NU ** 2) / E, 100.0 * NU * (1 + NU) / E
+    for b in r.bodies:
+        X = r.meshes[b.name].coords
+        exact = np.column_stack([exx * X[:, 0], eyy * X[:, 1]])
+        np.testing.assert_allclose(b.u[-1], exact, rtol=0, atol=1e-8 * abs(eyy) * 20.0)
+    assert checks.violations(r, built) == []

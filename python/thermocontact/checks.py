@@ -75,16 +75,64 @@ def pair_tangents(normals: np.ndarray) -> np.ndarray:
     return t
 
 
+def _edge_integrals(mesh, boundary: str, axisymmetric: bool) -> tuple[np.ndarray, float]:
+    """(∫ n ds, ∫ ds) over a boundary of a core mesh with straight edges, n the
+    outward normal (away from the element the edge belongs to); axisymmetric:
+    both weighted by 2 pi r."""
+    X = np.asarray(mesh.coords)
+    E = np.asarray(mesh.elements)
+    owner: dict = {}
+    for e, conn in enumerate(E):
+        corners = conn[:4]
+        for a, b in zip(corners, np.roll(corners, -1)):
+            owner[(min(a, b), max(a, b))] = e
+    nds, length = np.zeros(2), 0.0
+    be = mesh.boundary_edges   # a core Mesh's method or a results mesh's dict
+    for edge in np.asarray(be[boundary] if isinstance(be, dict) else be(boundary)):
+        # the edge's two corners (a Q8 edge lists its midside node too, in either place)
+        ends = [(int(u), int(v)) for i, u in enumerate(edge) for v in edge[i + 1:]]
+        a, b = next(((u, v) for u, v in ends if (min(u, v), max(u, v)) in owner), ends[0])
+        d = X[b] - X[a]
+        n = np.array([d[1], -d[0]])
+        e = owner.get((min(a, b), max(a, b)))
+        if e is not None and np.dot(n, (X[a] + X[b]) / 2 - X[E[e][:4]].mean(axis=0)) < 0:
+            n = -n
+        w = 2.0 * np.pi * (X[a, 0] + X[b, 0]) / 2 if axisymmetric else 1.0
+        nds += w * n
+        length += w * float(np.hypot(*d))
+    return nds, length
+
+
 def external_force(scene: Scene, body: str, lam: float,
-                   amps: np.ndarray | None = None, terms: dict | None = None) -> np.ndarray:
-    """Resultant (x, y) in N/mm of the tractions and pressures on a rectangle body at
-    load factor ``lam`` of a single step, or at the channel amplitudes ``amps`` (a
-    row of the history's amplitudes, :mod:`thermocontact.history`); ``terms``: the
-    scene's ``plan(scene).terms`` if already at hand. Plane stress: N, over the
-    thickness; axisymmetric: N over the circumference, the axial (y) component
-    only being a resultant."""
+                   amps: np.ndarray | None = None, terms: dict | None = None,
+                   mesh=None) -> np.ndarray:
+    """Resultant (x, y) in N/mm of the tractions and pressures on a body at load
+    factor ``lam`` of a single step, or at the channel amplitudes ``amps`` (a row
+    of the history's amplitudes, :mod:`thermocontact.history`); ``terms``: the
+    scene's ``plan(scene).terms`` if already at hand. A rectangle from its corners;
+    a mesh file from ``mesh`` (the body's core mesh: its boundary edges, taken
+    straight). Plane stress: N, over the thickness; axisymmetric: N over the
+    circumference, the axial (y) component only being a resultant."""
     spec = scene.body(body)
     m = spec.mesh
+    if not hasattr(m, "x"):  # a mesh file
+        if spec.traction and mesh is None:
+            raise ValueError(f"external_force: body '{body}' is read from a file; pass its mesh")
+        if amps is None:
+            amps = np.array([1.0, lam])
+        if terms is None:
+            terms = plan(scene).terms if spec.traction else {}
+        f = np.zeros(2)
+        for i, t in enumerate(spec.traction):
+            key = f"bodies.{body}.traction[{i}]"
+            nds, length = _edge_integrals(mesh, t.boundary, spec.formulation == "axisymmetric")
+            scale = spec.thickness if spec.formulation == "plane_stress" else 1.0
+            amp = lambda k: sum(v * (amps[c] if c < len(amps) else 0.0) for c, v in terms[k])  # noqa: E731
+            if t.pressure is not None:
+                f -= amp(f"{key}.pressure") * nds * scale
+            else:
+                f += np.array([amp(f"{key}.tx"), amp(f"{key}.ty")]) * length * scale
+        return f
     if amps is None:
         amps = np.array([1.0, lam])
     if terms is None:
@@ -224,7 +272,8 @@ def _force_scale(r: Results, k: int, scene: Scene, size: float, amps: np.ndarray
     for spec, b in zip(scene.bodies, r.bodies):
         m = scene.materials[spec.material]
         fscale = max(fscale, float(np.abs(b.reaction[k]).max()),
-                     float(np.abs(external_force(scene, spec.name, 0.0, amps, terms)).max()),
+                     float(np.abs(external_force(scene, spec.name, 0.0, amps, terms,
+                                                 r.meshes.get(spec.name))).max()),
                      m.E * float(np.abs(b.u[k]).max()),
                      m.E * abs(m.alpha) * float(np.abs(b.T[k]).max()) * size)
     return fscale
@@ -345,7 +394,7 @@ def _equilibrium(r: Results, k: int, inc: str, pairs: _Pairs, scene: Scene, ftol
     fc = -r.P[k][:, None] * pairs.normals + r.S_T[k][:, None] * pairs.tangents
     for bi, (spec, b) in enumerate(zip(scene.bodies, r.bodies)):
         contact = fc[pairs.side1 == bi].sum(axis=0) - fc[pairs.side2 == bi].sum(axis=0)
-        fext = external_force(scene, spec.name, 0.0, amps, pairs.terms)
+        fext = external_force(scene, spec.name, 0.0, amps, pairs.terms, r.meshes.get(spec.name))
         tot = b.reaction[k] + fext + contact
         if spec.formulation == "axisymmetric":
             tot = np.array([0.0, tot[1]])  # radial forces balance the hoop stresses, not each other
