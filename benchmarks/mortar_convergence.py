@@ -88,6 +88,33 @@ def measure(sc, repeat: int) -> dict:
     return best
 
 
+def chart(rows: list[dict], ref: float, r_ref: int, path: Path) -> None:
+    """Accuracy against speed: the force's error against the node-to-node force at the
+    finest r, over the time of the pair operator + condensation + LCP, per variant."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    for key, label, st in (("node", "node-to-node (matching)", "o-"), ("mortar", "mortar (matching)", "s--"),
+                           ("nonmatching", "mortar (non-matching, 15r : 23r)", "^-")):
+        pts = [((x[key]["pair_ms"] + x[key]["condensation_ms"] + x[key]["lcp_ms"]) / 1e3,
+                abs(x[key]["force"] - ref) / ref, x["r"]) for x in rows]
+        pts = [q for q in pts if q[1] > 0]  # the reference itself has no error to plot
+        ax.loglog([q[0] for q in pts], [q[1] for q in pts], st, ms=6, label=label)
+        for t, e, r in pts:
+            ax.annotate(f"r={r}", (t, e), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    ax.set_xlabel("pair operator + condensation + LCP (s)")
+    ax.set_ylabel(f"|F - F_node(r = {r_ref})| / F_node(r = {r_ref})")
+    ax.set_title("Example 2, mu = 0: total normal force, accuracy against time", fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--r", type=int, nargs="+", default=[1, 2, 4, 8])
@@ -147,6 +174,7 @@ def main(argv=None) -> int:
     md = "\n".join(lines) + "\n"
     print(md)
     write_results("mortar_convergence", md, {"machine": info, "mu": a.mu, "rows": rows})
+    chart(rows, ref, a.r[-1], ROOT / "docs" / "img" / "mortar_error_vs_time.png")
     if not a.no_doc:
         doc = ROOT / "docs" / "benchmarks.md"
         others = [n for n in generated_names(doc.read_text()) if n != "mortar"]

@@ -310,6 +310,65 @@ def families(meta: dict) -> list[str]:
     return f or ["basic"]
 
 
+def with_conductance(seed: int) -> tuple[dict, dict]:
+    """The scene of ``seed`` with a conductance that vanishes with the pressure
+    instead of perfect contact: h = h0 (p/p0), h0 = k/H (the upper body's own
+    conductance per unit area through its height, so that the interface and the
+    body resist about equally at p0), p0 = 1 MPa."""
+    d, meta = make_scene(seed)
+    k = d["materials"]["m1"]["k"]
+    d["contact"]["pairs"][0]["thermal"] = {"h0": float(f"{k / meta['H']:.3g}"), "p0": 1.0, "m": 1.0}
+    meta = {**meta, "law": d["contact"]["pairs"][0]["thermal"]}
+    return d, meta
+
+
+def conductance_rerun(cases: list[dict]) -> list[dict]:
+    """Every CyclingError of a perfect-contact thermal scene, solved again with the
+    pressure-dependent conductance of :func:`with_conductance`."""
+    import thermocontact as tc
+    from thermocontact.build import build_problem
+    from thermocontact.checks import violations
+
+    rows = []
+    for c in cases:
+        if c.get("error_class") != "CyclingError" or "conductance law" in c.get("families", []):
+            continue
+        d, meta = with_conductance(c["seed"])
+        row = {"seed": c["seed"], "verdict_perfect": c.get("verdict"), "law": meta["law"]}
+        t0 = time.perf_counter()
+        try:
+            sc = tc.Scene.from_dict(d, f"soak-{c['seed']}-h")
+            built = build_problem(sc)
+            rs = tc.run_scene(sc, progress=False, figures=False, fields=False)
+            bad = violations(rs, built, scene=sc, size=meta["size"])
+            row["outcome"] = "solved" if not bad else "invariant violated"
+            if bad:
+                row["violations"] = bad[:3]
+        except tc.ThermocontactError as e:
+            row["outcome"] = type(e).__name__
+            row["message"] = " ".join(str(e).split())[:300]
+        row["seconds"] = time.perf_counter() - t0
+        rows.append(row)
+    return rows
+
+
+def rerun_table(rows: list[dict]) -> list[str]:
+    if not rows:
+        return ["No CyclingError in perfect-contact scenes."]
+    by = Counter((r["verdict_perfect"], r["outcome"]) for r in rows)
+    L = ["| perfect contact: CyclingError | scenes | solved with h = h0 (p/p0) | still refused (class) |",
+         "|---|---:|---:|---|"]
+    for v in ("proven", "unproven"):
+        sub = [r for r in rows if r["verdict_perfect"] == v]
+        if not sub:
+            continue
+        ref = Counter(r["outcome"] for r in sub if r["outcome"] != "solved")
+        L.append(f"| {v} (no state with perfect contact{'' if v == 'proven' else ' not shown'}) | {len(sub)} | "
+                 f"{sum(r['outcome'] == 'solved' for r in sub)} | "
+                 + (", ".join(f"{k} {n}" for k, n in ref.items()) or "none") + " |")
+    return L
+
+
 def refusal_verdict(e) -> str:
     """``proven`` when the error carries a proof that no state exists (the status
     enumeration, or a load on free rigid-body modes above the friction capacity),
@@ -534,6 +593,7 @@ def generated(summary: dict, args, machine: dict) -> dict[str, str]:
         "unproven_share": f"{100.0 * len(summary['unproven']) / max(n, 1):.1f}%",
         "unproven_list": "\n".join(unproven_list(summary["unproven"])),
         "families": "\n".join(family_table(summary["families"])),
+        "conductance_rerun": "\n".join(rerun_table(summary.get("conductance_rerun", []))),
         "slowest": "\n".join(slowest_table(summary["slowest"])),
     }
 
@@ -649,6 +709,9 @@ def main(argv=None) -> int:
 
     cases = soak(seeds, progress)
     s = summarize(cases)
+    s["conductance_rerun"] = conductance_rerun(cases)
+    rr = s["conductance_rerun"]
+    print(f"  conductance rerun of {len(rr)} CyclingErrors: {sum(r['outcome'] == 'solved' for r in rr)} solved")
     s["all"] = cases
     oc = s["outcomes"]
     print(f"{s['n']} scenes: {oc.get('solved', 0)} solved, {oc.get('typed error', 0)} typed errors "
@@ -669,6 +732,7 @@ def main(argv=None) -> int:
                 "machine": mach, "n": s["n"], "outcomes": s["outcomes"],
                 "typed_errors": s["typed_errors"], "defects": s["defects"],
                 "verdicts": s["verdicts"], "families": s["families"],
+                "conductance_rerun": s["conductance_rerun"],
                 "slowest": s["slowest"], "total_seconds": s["total_seconds"], "cases": cases}
         (RESULTS / "soak.json").write_text(json.dumps(data, indent=1, default=str) + "\n")
         update_doc(DOC, generated(s, args, mach))

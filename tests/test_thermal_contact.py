@@ -9,7 +9,7 @@ import copy
 import numpy as np
 import pytest
 
-from conftest import SCENES
+from conftest import ROOT, SCENES
 from history_run import solve
 from thermocontact import (ConductanceDivergence, CyclingError, Results, SceneError, build_problem, checks,
                            load_scene, run_scene)
@@ -234,3 +234,41 @@ def test_bad_thermal_input_names_the_key(mutate, key, words):
         Scene.from_dict(mutate(copy.deepcopy(BASE)), "t.toml")
     assert e.value.key == key, str(e.value)
     assert words in e.value.reason, str(e.value)
+
+
+def _example2(r: int, **thermal):
+    """Example 2 (examples/example2.toml, mu = 0) with both bodies refined r times."""
+    sc = load_scene(ROOT / "examples" / "example2.toml")
+    vals = {"bodies.body1.mesh.nx": 10 * r, "bodies.body2.mesh.nx": 15 * r,
+            "bodies.body1.mesh.ny": 5 * r, "bodies.body2.mesh.ny": 5 * r, "contact.friction.mu": 0.0}
+    if thermal:
+        vals["contact.pairs[0].thermal"] = thermal
+    return sc.with_values(vals)
+
+
+@pytest.mark.parametrize("h", [0.01, 1.0])
+def test_example2_constant_conductance_converges_under_refinement(h):
+    """Example 2 with a constant conductance h: the total heat through the interface at
+    the last increment converges under refinement (measured: r = 1 is within 3.2e-4
+    (h = 0.01) and 8e-4 (h = 1) of r = 4, r = 2 within a third of that), the law holds
+    at every pair (thermocontact.checks) and the first contact is still at increment 8."""
+    heat = {}
+    for r in (1, 2, 4):
+        sc = _example2(r, h=h)
+        built = build_problem(sc)
+        (res,) = run_scene(sc, progress=False, figures=False, fields=False)
+        assert checks.violations(res, built) == []
+        closed = (res.status > 0).any(axis=1)
+        assert int(closed.argmax()) + 1 == 8
+        heat[r] = float(res.Q[-1].sum())
+    assert abs(heat[1] - heat[4]) <= 2e-3 * heat[4]
+    assert abs(heat[2] - heat[4]) <= 0.5 * abs(heat[1] - heat[4])
+
+
+def test_example2_large_conductance_is_perfect_contact():
+    """As h grows the constant law approaches the paper's perfect contact (h = 100:
+    the heat within 1e-4, measured 2e-5)."""
+    (perfect,) = run_scene(_example2(1), progress=False, figures=False, fields=False)
+    (stiff,) = run_scene(_example2(1, h=100.0), progress=False, figures=False, fields=False)
+    q0, q1 = float(perfect.Q[-1].sum()), float(stiff.Q[-1].sum())
+    assert abs(q1 - q0) <= 1e-4 * q0
