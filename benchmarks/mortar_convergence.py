@@ -100,10 +100,12 @@ def chart(rows: list[dict], ref: float, r_ref: int, path: Path) -> None:
                            ("nonmatching", "mortar (non-matching, 15r : 23r)", "^-")):
         pts = [((x[key]["pair_ms"] + x[key]["condensation_ms"] + x[key]["lcp_ms"]) / 1e3,
                 abs(x[key]["force"] - ref) / ref, x["r"]) for x in rows]
-        pts = [q for q in pts if q[1] > 0]  # the reference itself has no error to plot
+        # the reference itself, and mortar on the reference's matching mesh, equal it to round-off
+        pts = [q for q in pts if q[1] > 1e-10]
         ax.loglog([q[0] for q in pts], [q[1] for q in pts], st, ms=6, label=label)
+        dy = {"node": -11, "mortar": 5, "nonmatching": 5}[key]
         for t, e, r in pts:
-            ax.annotate(f"r={r}", (t, e), textcoords="offset points", xytext=(4, 4), fontsize=7)
+            ax.annotate(f"r={r}", (t, e), textcoords="offset points", xytext=(4, dy), fontsize=7)
     ax.set_xlabel("pair operator + condensation + LCP (s)")
     ax.set_ylabel(f"|F - F_node(r = {r_ref})| / F_node(r = {r_ref})")
     ax.set_title("Example 2, mu = 0: total normal force, accuracy against time", fontsize=9)
