@@ -1089,7 +1089,7 @@ def fallback_numbers(data: dict) -> dict:
         ok = [x["h0"] for x in sw if x["mu"] == mu and x["outcome"] == "converged"]
         bad = [x["h0"] for x in sw if x["mu"] == mu and x["outcome"] != "converged"]
         out[f"h0_ok_mu{mu:g}"] = f"{max(ok):.0e}" if ok else "none"
-        out[f"h0_bad_mu{mu:g}"] = f"{min(bad):.0e}" if bad else "none"
+        out[f"h0_bad_mu{mu:g}"] = f"{min(bad):.0e}" if bad else f"none up to {max(ok):.0e}"
     pf2 = next((x for x in c["compare"] if x["law"] == "perfect" and x["mu"] == 2.0), None)
     top = max((x for x in sw if x["mu"] == 2.0 and x["outcome"] == "converged"), key=lambda x: x["h0"], default=None)
     if pf2 and pf2["outcome"] == "converged" and top:

@@ -250,3 +250,15 @@ def test_warm_start_predictor_on_example2(example2):
     assert w["pivots"][7] < cold["pivots"][7]
     np.testing.assert_allclose(w["P"], cold["P"], rtol=1e-8, atol=1e-8 * np.abs(cold["P"]).max())
     np.testing.assert_array_equal(w["status"], cold["status"])
+
+
+def test_fallback_time_limit_stops_the_chain_and_says_so(example2):
+    """solver.fallback_seconds bounds the fallbacks once the chosen method failed: with
+    a budget below one method's time, Lemke's refusal (a pivot limit) is the error and it
+    names the limit; with the default budget the chain solves the same increments."""
+    with pytest.raises(c.PivotLimit, match=r"stopped at their time limit \(solver.fallback_seconds = 1e-9 s\)"):
+        example2.solve(0.3, 10, {"max_pivots": 2, "fallback_seconds": 1e-9})
+    d = example2.solve(0.3, 10, {"max_pivots": 2})
+    assert set(d["method_used"]) - {"lemke"}
+    with pytest.raises(c.InputError, match="fallback_seconds"):
+        example2.solve(0.3, 10, {"fallback_seconds": 0.0})

@@ -372,7 +372,8 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
     so = v.table(d.get("solver", {}), "solver",
                  ("method", "max_pivots", "max_restarts", "warm_start", "pairing", "memory_limit_mb",
                   "verify_tol", "max_iterations", "penalty_factor", "penetration_tol",
-                  "thermal_tol", "max_thermal_iterations", "fallback", "max_cutbacks"))
+                  "thermal_tol", "max_thermal_iterations", "fallback", "max_cutbacks",
+                  "fallback_seconds"))
     solver = SolverSpec(
         method=v.str_(so["method"], "solver.method", METHODS) if "method" in so else "lemke",
         max_pivots=(v.int_(so["max_pivots"], "solver.max_pivots", ge=1, le=MAX_BUDGET)
@@ -394,6 +395,7 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
         fallback=v.bool_(so, "fallback", "solver", True),
         max_cutbacks=(v.int_(so["max_cutbacks"], "solver.max_cutbacks", ge=0, le=10)
                       if "max_cutbacks" in so else None),
+        fallback_seconds=v.opt_num(so, "fallback_seconds", "solver", gt=0.0),
     )
     _check_solver_options(v, solver)
     if solver.method == "penalty":

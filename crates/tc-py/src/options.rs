@@ -10,7 +10,7 @@ use tc_core::problem::{Method, SolveOptions};
 use crate::errors::{input, to_py};
 
 /// The option names, as Python spells them.
-pub const KEYS: [&str; 16] = [
+pub const KEYS: [&str; 17] = [
     "method",
     "max_pivots",
     "max_restarts",
@@ -27,6 +27,7 @@ pub const KEYS: [&str; 16] = [
     "max_thermal_iterations",
     "fallback",
     "max_cutbacks",
+    "fallback_seconds",
 ];
 
 /// Extracts a value of type `$t`, naming the option in the error.
@@ -58,6 +59,7 @@ pub fn set(opt: &mut SolveOptions, key: &str, v: &Bound<'_, PyAny>) -> PyResult<
         "max_thermal_iterations" => opt.conductance.max_iterations = get!(key, v, usize),
         "fallback" => opt.fallback = get!(key, v, bool),
         "max_cutbacks" => opt.max_cutbacks = get!(key, v, usize),
+        "fallback_seconds" => opt.fallback_seconds = get!(key, v, f64),
         _ => return Err(input(format!("unknown solver option '{key}' (known: {})", KEYS.join(", ")))),
     }
     Ok(())

@@ -329,12 +329,13 @@ impl Problem {
     /// iteration of pressure- or gap-dependent thermal conductances; fallback
     /// (True: when the method fails or its state is refused, Lemke from a cold
     /// start, the active-set method and the staggered method try, then the
-    /// increment is halved) and max_cutbacks (4 halvings at most).
+    /// increment is halved), max_cutbacks (4 halvings at most) and
+    /// fallback_seconds (300: their time per increment once the method failed).
     /// Unknown or invalid options raise InputError naming the option.
     /// Returns a dict: see thermocontact.results for the keys.
     #[pyo3(signature = (mu, increments, options=None, *, method=None, max_pivots=None, max_restarts=None, warm_start=None,
         pairing=None, verify_tol=None, max_iterations=None, penalty_factor=None, kn=None, kt=None, hc=None, penetration_tol=None,
-        thermal_tol=None, max_thermal_iterations=None, fallback=None, max_cutbacks=None, history=None, on_increment=None))]
+        thermal_tol=None, max_thermal_iterations=None, fallback=None, max_cutbacks=None, fallback_seconds=None, history=None, on_increment=None))]
     #[allow(clippy::too_many_arguments)]
     fn solve<'py>(
         &self,
@@ -358,6 +359,7 @@ impl Problem {
         max_thermal_iterations: Option<Bound<'py, PyAny>>,
         fallback: Option<Bound<'py, PyAny>>,
         max_cutbacks: Option<Bound<'py, PyAny>>,
+        fallback_seconds: Option<Bound<'py, PyAny>>,
         history: Option<&Bound<'py, PyDict>>,
         on_increment: Option<Py<PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
@@ -387,6 +389,7 @@ impl Problem {
             ("max_thermal_iterations", max_thermal_iterations),
             ("fallback", fallback),
             ("max_cutbacks", max_cutbacks),
+            ("fallback_seconds", fallback_seconds),
         ];
         let opt = options::parse(options, &kwargs)?;
         let pb = self.built(py)?;

@@ -67,6 +67,10 @@ pub struct SolveOptions {
     pub fallback: bool,
     /// Halvings of a failed increment at most (2^max_cutbacks sub-increments).
     pub max_cutbacks: usize,
+    /// Seconds per increment that the fallbacks, the cutbacks and the
+    /// enumeration may take once the chosen method has failed: a large scene
+    /// gets a clear refusal instead of hours of retries.
+    pub fallback_seconds: f64,
 }
 
 impl Default for SolveOptions {
@@ -81,6 +85,7 @@ impl Default for SolveOptions {
             conductance: Default::default(),
             fallback: true,
             max_cutbacks: 4,
+            fallback_seconds: 300.0,
         }
     }
 }
@@ -106,6 +111,7 @@ impl SolveOptions {
             return Err(Error::Option { key: "max_iterations", value: "0".into(), expected: ">= 1" });
         }
         positive("thermal_tol", self.conductance.tol)?;
+        positive("fallback_seconds", self.fallback_seconds)?;
         if self.conductance.max_iterations == 0 {
             return Err(Error::Option { key: "max_thermal_iterations", value: "0".into(), expected: ">= 1" });
         }

@@ -35,6 +35,11 @@ pub(super) struct Chain<'f> {
     max_cutbacks: usize,
     /// Whether the fallbacks, the cutbacks and the enumeration run.
     fallback: bool,
+    /// Their time per increment (`SolveOptions::fallback_seconds`), counted
+    /// from the chosen method's failure; `deadline` is set then.
+    budget: f64,
+    deadline: Option<std::time::Instant>,
+    timed_out: bool,
 }
 
 /// What the load loop carries from one (sub-)increment to the next.
@@ -93,7 +98,7 @@ impl<'f> Chain<'f> {
         }
         let fallback = opt.fallback && opt.pairing && opt.method != Method::Penalty;
         let max_cutbacks = if opt.fallback && opt.pairing { opt.max_cutbacks } else { 0 };
-        Ok(Chain { methods, max_cutbacks, fallback })
+        Ok(Chain { methods, max_cutbacks, fallback, budget: opt.fallback_seconds, deadline: None, timed_out: false })
     }
 }
 
@@ -146,6 +151,10 @@ impl Problem {
         // verification are the load loop's recovery stage (`Timings::recovery`)
         let mut spent = 0.0;
         for (name, method) in chain.methods.iter_mut() {
+            if chain.deadline.is_some_and(|d| std::time::Instant::now() > d) {
+                chain.timed_out = true;
+                return Attempt::Failed;
+            }
             let t = std::time::Instant::now();
             let solved = method.solve(&Step { increment: k, lt, r, dt_prev: &carry.dt_prev, prev: carry.prev.as_ref() });
             spent += t.elapsed().as_secs_f64();
@@ -162,7 +171,12 @@ impl Problem {
                 Err(e @ (Error::Input { .. } | Error::Option { .. } | Error::MemoryLimit { .. } | Error::Penetration { .. })) => {
                     return Attempt::Input(e)
                 }
-                Err(e) => tried.push((format!("{name}{part}"), e)),
+                Err(e) => {
+                    tried.push((format!("{name}{part}"), e));
+                    if chain.deadline.is_none() {
+                        chain.deadline = Some(std::time::Instant::now() + std::time::Duration::from_secs_f64(chain.budget));
+                    }
+                }
             }
         }
         Attempt::Failed
@@ -184,11 +198,14 @@ impl Problem {
     ) -> Result<Increment> {
         let mut tried = Vec::new();
         let depth = chain.max_cutbacks;
+        chain.deadline = None;
+        chain.timed_out = false;
         match self.advance(k, form, affine, chain, at, carry, friction, opt, depth, &mut tried) {
             Ok(s) => Ok(s),
             Err(Fail::Input(e)) => Err(e),
-            Err(Fail::Exhausted) if !chain.fallback || opt.method == Method::Enumeration => {
-                Err(self.unsolved(k, form.mu, None, &mut tried))
+            Err(Fail::Exhausted) if !chain.fallback || opt.method == Method::Enumeration || chain.timed_out => {
+                let e = self.unsolved(k, form.mu, None, &mut tried);
+                Err(if chain.timed_out { timed_out(e, chain.budget) } else { e })
             }
             Err(Fail::Exhausted) => {
                 // the last resort, at the user's increment: every contact status
@@ -251,7 +268,7 @@ impl Problem {
             Attempt::Input(e) => return Err(Fail::Input(e)),
             Attempt::Failed => {}
         }
-        if depth == 0 {
+        if depth == 0 || chain.timed_out {
             return Err(Fail::Exhausted);
         }
         // cut back: two halves, amplitudes interpolated linearly
@@ -291,6 +308,24 @@ impl Problem {
         let hint = advice(&first, verdict.as_ref(), !self.modes.is_empty());
         let diagnosis = verdict.map(|v| v.to_string());
         Error::Unsolved { increment: k, mu, primary: Box::new(first), tried: also, diagnosis, hint }
+    }
+}
+
+/// `e` with the note that the fallbacks stopped at their time limit.
+fn timed_out(e: Error, budget: f64) -> Error {
+    let budget = if budget >= 0.01 { format!("{budget}") } else { format!("{budget:e}") };
+    match e {
+        Error::Unsolved { increment, mu, primary, tried, diagnosis, hint } => Error::Unsolved {
+            increment,
+            mu,
+            primary,
+            tried,
+            diagnosis,
+            hint: format!(
+                "the fallbacks stopped at their time limit (solver.fallback_seconds = {budget} s) before trying everything; {hint}"
+            ),
+        },
+        e => e,
     }
 }
 
