@@ -66,6 +66,12 @@ pub enum Error {
     ActiveSet { increment: usize, iterations: usize, detail: String },
     /// The outer iteration on pressure- or gap-dependent conductances did not converge.
     ConductanceIteration { increment: usize, iterations: usize, change: f64 },
+    /// A method cannot solve this scene (the chain goes on to the next one);
+    /// `reason` says what it lacks and which methods have it.
+    Unsupported { increment: usize, method: &'static str, reason: String },
+    /// A body whose temperature only its contacts fix has no closed conducting
+    /// pair at a state: its heat balance cannot hold (its heat has nowhere to go).
+    HeatTrapped { increment: usize, body: String, heat_in: f64 },
     /// The penalty method's penetration exceeds the admissible one.
     Penetration { increment: usize, pair: usize, penetration: f64, tolerance: f64 },
 }
@@ -102,6 +108,8 @@ impl Error {
             | Error::ActiveSet { increment, .. }
             | Error::ConductanceIteration { increment, .. }
             | Error::Penetration { increment, .. }
+            | Error::Unsupported { increment, .. }
+            | Error::HeatTrapped { increment, .. }
             | Error::NoState { increment, .. } => Some(*increment),
             _ => None,
         }
@@ -199,6 +207,13 @@ impl fmt::Display for Error {
                 f,
                 "increment {increment}: the thermal contact conductances did not settle in {iterations} iterations \
                  (last change {change:.3e} W/degC); try more increments, or a conductance law that varies less steeply"
+            ),
+            Error::Unsupported { increment, method, reason } => write!(f, "increment {increment}: the {method} method: {reason}"),
+            Error::HeatTrapped { increment, body, heat_in } => write!(
+                f,
+                "increment {increment}: body '{body}' has its temperature fixed only through its contacts, and no closed \
+                 conducting pair touches it: its heat ({heat_in:.4e} W/mm in) has nowhere to go (press it onto a body \
+                 that carries the heat away, or give it a prescribed temperature or convection)"
             ),
             Error::Penetration { increment, pair, penetration, tolerance } => write!(
                 f,

@@ -14,6 +14,7 @@ pub mod loads;
 pub mod ordering;
 pub mod rigid;
 pub mod spec;
+pub mod thermal_mode;
 
 use std::time::Instant;
 
@@ -26,6 +27,7 @@ pub use constrained::{Constrained, Pending, Prescribed};
 pub use loads::NodalLoads;
 pub use rigid::Modes;
 pub use spec::{Bc, BodySpec, Load};
+pub use thermal_mode::ThermalMode;
 
 /// Stage timings of a body's setup, seconds.
 #[derive(Debug, Clone, Copy, Default)]
@@ -45,6 +47,9 @@ pub struct Body {
     pub f_ext: Vec<Vec<f64>>,
     pub q_ext: Vec<Vec<f64>>,
     pub modes: Modes,
+    /// The thermal mode of a body whose temperature only its contacts fix
+    /// ([`thermal_mode`]); `None` otherwise.
+    pub thermal_mode: Option<ThermalMode>,
     /// The contact nodes, in the order the factors put them last (and the
     /// condensation returns them).
     pub contact: Vec<usize>,
@@ -133,22 +138,33 @@ impl Body {
         let pu = Constrained::analyse(&name, "K_uu", &g.kuu, &mech_prescribed, &udofs, &ordering::expand(&nodes, 2))?;
         drop(g.kuu);
         let mut pending = vec![pu];
+        let mut support = None;
         if thermal {
-            if loads.t_prescribed.iter().all(|p| p.is_none()) && loads.convection.is_empty() {
-                // as before: the displacement factor is made (and may fail) first
-                factorize_all(pending, budget)?;
-                return Err(Error::FreeTemperature { body: name });
+            let mut t_prescribed = prescribed(&loads.t_prescribed);
+            if t_prescribed.is_empty() && loads.convection.is_empty() {
+                // nothing fixes the temperature level: an artificial support, the
+                // level c becomes an unknown of the contact problem (thermal_mode.rs)
+                let node = thermal_mode::support_node(&avoid);
+                t_prescribed.push(Prescribed { dof: node, value: Load::default(), artificial: true });
+                support = Some(node);
             }
             let ktt =
                 if loads.convection.is_empty() { g.ktt } else { sparse::add(&g.ktt, &sparse::from_triplets(n, n, &loads.convection)) };
             let chosen: Vec<ordering::Candidate> = nodes.into_iter().filter(|c| c.rule == pending[0].rule()).collect();
-            pending.push(Constrained::analyse(&name, "K_θθ", &ktt, &prescribed(&loads.t_prescribed), contact, &chosen)?);
+            pending.push(Constrained::analyse(&name, "K_θθ", &ktt, &t_prescribed, contact, &chosen)?);
         }
         let mut fields = factorize_all(pending, budget)?.into_iter();
         let (Some(mech), therm) = (fields.next(), fields.next()) else {
             return Err(Error::Input { what: format!("body '{name}': a factorisation did not run") });
         };
         let modes = Modes::new(mesh.coords());
+        // u_1 = K_uu⁻¹(−K_uθ 1), the supports at zero (all amplitudes 0)
+        let thermal_mode = support.map(|support| {
+            let mut f = vec![0.0; 2 * n];
+            sparse::sub_mul(&g.kut, &vec![1.0; n], &mut f);
+            let u1 = mech.solve(&f, &vec![0.0; spec.max_channel() + 1]);
+            ThermalMode { support, u1 }
+        });
         let factorization = t1.elapsed().as_secs_f64();
         Ok(Body {
             spec,
@@ -158,6 +174,7 @@ impl Body {
             f_ext: loads.f,
             q_ext: loads.q,
             modes,
+            thermal_mode,
             contact: contact.to_vec(),
             timings: SetupTimings { assembly, factorization },
         })

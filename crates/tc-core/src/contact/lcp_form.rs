@@ -88,6 +88,10 @@ pub struct LoadTerms {
     /// bodies' largest contact-node values and its obstacle's terms.
     pub c_abs: Vec<f64>,
     pub c_theta_abs: Vec<f64>,
+    /// The external heat input of each thermal-mode body (W/mm, the
+    /// operators' `thermal_modes` order): its heat balance's load. Empty
+    /// until the problem fills it in.
+    pub heat_in: Vec<f64>,
 }
 
 /// r of eq 61, corrected (formulation.md §6, items 1–3): D_n⁰ − c_n; c_t − δ_t,prev; 0; −h; h; c_θ.
@@ -191,5 +195,44 @@ pub fn load_terms(
         }
     }
     let gap0 = pairs.iter().map(|q| q.gap_at(amps)).collect();
-    LoadTerms { gap0, c, c_theta: ct, h, c_abs, c_theta_abs: ct_abs }
+    LoadTerms { gap0, c, c_theta: ct, h, c_abs, c_theta_abs: ct_abs, heat_in: Vec::new() }
+}
+
+/// The load terms with the thermal-mode levels `c` folded in: δ gains Ψ c and
+/// Θ gains Ψ_θ c (formulation.md §9.1), so a state of the paired layout built
+/// from them carries the levels' displacements and temperature jumps.
+pub fn with_levels(lt: &LoadTerms, ops: &Operators, c: &[f64]) -> LoadTerms {
+    let mut cc = lt.c.clone();
+    let mut ct = lt.c_theta.clone();
+    for (k, &ck) in c.iter().enumerate() {
+        cc.iter_mut().enumerate().for_each(|(r, v)| *v += ops.psi[(r, k)] * ck);
+        ct.iter_mut().enumerate().for_each(|(i, v)| *v += ops.psi_theta[(i, k)] * ck);
+    }
+    LoadTerms {
+        gap0: lt.gap0.clone(),
+        c: cc,
+        c_theta: ct,
+        h: lt.h.clone(),
+        c_abs: lt.c_abs.clone(),
+        c_theta_abs: lt.c_theta_abs.clone(),
+        heat_in: lt.heat_in.clone(),
+    }
+}
+
+/// r of [`lcp_rhs`] with the levels `c` folded in, from an r without them:
+/// D_n rows − (Ψ c)_n, friction rows + (Ψ c)_t, thermal rows + Ψ_θ c.
+pub fn rhs_with_levels(lay: &Layout, ops: &Operators, r: &[f64], c: &[f64]) -> Vec<f64> {
+    let mut out = r.to_vec();
+    for (k, &ck) in c.iter().enumerate() {
+        for i in 0..lay.p {
+            out[i] -= ops.psi[(2 * i, k)] * ck;
+        }
+        for (j, &i) in lay.fric.iter().enumerate() {
+            out[lay.p + j] += ops.psi[(2 * i + 1, k)] * ck;
+        }
+        for (j, &i) in lay.therm.iter().enumerate() {
+            out[lay.q(j)] += ops.psi_theta[(i, k)] * ck;
+        }
+    }
+    out
 }

@@ -25,7 +25,7 @@ pub mod state;
 pub mod thermal;
 
 pub use layout::Layout;
-pub use lcp_form::{lcp_matrix, lcp_rhs, load_terms, LoadTerms};
+pub use lcp_form::{lcp_matrix, lcp_rhs, load_terms, rhs_with_levels, with_levels, LoadTerms};
 pub use operators::{operators, Operators};
 pub use pair::{free_modes, ContactNodes, NodeRef, Pair, Partner, RigidMotion};
 pub use state::{ContactState, Formulation, SolveStats, Status};

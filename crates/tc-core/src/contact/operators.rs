@@ -6,7 +6,10 @@
 //!
 //! W = Σ_k G_kᵀ B_uu,k G_k (G_k maps pair forces to body k's nodal forces),
 //! C = Σ_k G_kᵀ B_uθ,k H_k, A = Σ_k G_kᵀ R_k (rigid modes at the contact
-//! nodes), T = Σ_k H_kᵀ B_θθ,k H_k (docs/formulation.md §3).
+//! nodes), T = Σ_k H_kᵀ B_θθ,k H_k (docs/formulation.md §3). A body whose
+//! temperature only its contacts fix adds a level c_k (`body::thermal_mode`):
+//! δ gains Ψ c, Θ gains Ψ_θ c, and its heat balance −Ψ_θᵀ Q + q_ext = 0 is a
+//! row of its own (formulation.md §9.1).
 
 use faer::Mat;
 
@@ -31,6 +34,22 @@ pub struct Operators {
     pub tangent_blocked: Vec<bool>,
     /// Contact resistance R = 1/(hA) of each thermal pair while closed (0: perfect contact).
     pub resistance: Vec<f64>,
+    /// The bodies with a thermal mode (a temperature level c fixed only by the contacts), in column order.
+    pub thermal_modes: Vec<usize>,
+    /// Their names (for messages).
+    pub thermal_mode_names: Vec<String>,
+    /// 2p×nψ: δ per unit level c (Gᵀ u_1 of the body).
+    pub psi: Mat<f64>,
+    /// p×nψ: Θ per unit level c (+1 where the body is side 1, −1 side 2); the
+    /// heat the body receives from pair i is −Ψ_θ[i, k] Q_i.
+    pub psi_theta: Mat<f64>,
+}
+
+impl Operators {
+    /// The number of thermal modes.
+    pub fn n_thermal_modes(&self) -> usize {
+        self.thermal_modes.len()
+    }
 }
 
 /// The operators of `pairs`; `flex[k]` is body k's flexibility at
@@ -44,6 +63,10 @@ pub fn operators(bodies: &[Body], flex: &[Flexibility], contact: &ContactNodes, 
     let mut t = Mat::<f64>::zeros(p, p);
     let frames: Vec<[[f64; 2]; 2]> = pairs.iter().map(|q| [q.normal, q.tangent()]).collect();
     let th: Vec<bool> = pairs.iter().map(|q| thermal && q.conducts()).collect();
+    let thermal_modes: Vec<usize> = (0..bodies.len()).filter(|&k| thermal && bodies[k].thermal_mode.is_some()).collect();
+    let thermal_mode_names = thermal_modes.iter().map(|&k| bodies[k].name().to_string()).collect();
+    let mut psi = Mat::<f64>::zeros(2 * p, thermal_modes.len());
+    let mut psi_theta = Mat::<f64>::zeros(p, thermal_modes.len());
     for i in 0..p {
         for (si, ssi) in pairs[i].sides() {
             let (k, li) = (si.body, contact.local(si));
@@ -75,6 +98,13 @@ pub fn operators(bodies: &[Body], flex: &[Flexibility], contact: &ContactNodes, 
                     }
                 }
             }
+            if let (Some(col), Some(tm)) = (thermal_modes.iter().position(|&b| b == k), &bodies[k].thermal_mode) {
+                let u = [tm.u1[2 * si.node], tm.u1[2 * si.node + 1]];
+                for (al, ea) in frames[i].iter().enumerate() {
+                    psi[(2 * i + al, col)] += ssi * (ea[0] * u[0] + ea[1] * u[1]);
+                }
+                psi_theta[(i, col)] += ssi;
+            }
             let x = bodies[k].spec.mesh.coords()[si.node];
             for (col, &(mk, mode)) in modes.iter().enumerate() {
                 if mk != k {
@@ -98,5 +128,5 @@ pub fn operators(bodies: &[Body], flex: &[Flexibility], contact: &ContactNodes, 
             _ => 0.0,
         })
         .collect();
-    Operators { w, c, a, t, thermal: th, tangent_blocked, resistance }
+    Operators { w, c, a, t, thermal: th, tangent_blocked, resistance, thermal_modes, thermal_mode_names, psi, psi_theta }
 }

@@ -74,6 +74,9 @@ pub struct ContactState {
     pub heat_flow: Vec<f64>,
     /// φ: amplitudes of the free rigid modes, in the problem's mode order.
     pub phi: Vec<f64>,
+    /// c: the temperature level of each thermal-mode body (°C above its
+    /// supported field; the operators' `thermal_modes` order).
+    pub thermal_modes: Vec<f64>,
     /// D_n: gap per pair (mm).
     pub gap: Vec<f64>,
     /// D_T: incremental slip of body 1 relative to body 2 along t (mm).
@@ -172,6 +175,7 @@ impl<'a> Formulation<'a> {
             tangential_force: s,
             heat_flow: q,
             phi,
+            thermal_modes: Vec::new(),
             gap,
             slip,
             delta_t,

@@ -8,10 +8,16 @@
 //!   i ∈ K:  D_T,i = 0           i ∈ L:  S_i = −μ s_i P_i
 //!   closed thermal pair:  Θ_i − R_i Q_i = 0 (R = 0: perfect)     else Q_i = 0
 //!   free modes:  Aᵀ F + h = 0
+//!   thermal modes:  −Ψ_θᵀ Q + q_ext = 0   (heat balance of a body whose
+//!                   temperature only its contacts fix)
 //! ```
 //!
-//! in the unknowns P_C, S_K, Q (closed thermal pairs) and φ — a dense system
-//! of that size, with δ = W F + C Q + A φ + c. The solution then updates the
+//! in the unknowns P_C, S_K, Q (closed thermal pairs), φ and the thermal
+//! levels c — a dense system of that size, with δ = W F + C Q + A φ + Ψ c + c
+//! and Θ = T Q + Ψ_θ c + c_θ. A thermal-mode body that no conducting pair
+//! touches has no balance to solve: its level is held at 0 while the sets
+//! change, and if the sets settle so, its heat has nowhere to go
+//! ([`Error::HeatTrapped`]). The solution then updates the
 //! sets: a closed pair with P < 0 opens, an open one with D_n < 0 closes
 //! (sticking); a sticking pair whose |S| exceeds μP slips opposite to S; a
 //! slipping pair that moves against its assumed direction sticks. When the
@@ -87,6 +93,20 @@ impl<'f> ActiveSet<'f> {
         }
     }
 
+    /// A thermal-mode body that no conducting pair of `sets` touches: its heat
+    /// balance has no unknown (the level was held at 0), so no steady state.
+    pub(super) fn trapped(&self, sets: &Sets, step: &Step<'_>) -> Option<Error> {
+        let (ops, pairs) = (self.form.ops, self.form.pairs);
+        let conducts = |i: usize| sets.closed[i] || matches!(&pairs[i].thermal, ThermalLaw::Conductance { open: Some(_), .. });
+        (0..ops.n_thermal_modes()).find(|&k| !(0..pairs.len()).any(|i| self.thermal[i] && conducts(i) && ops.psi_theta[(i, k)] != 0.0)).map(
+            |k| Error::HeatTrapped {
+                increment: step.increment,
+                body: ops.thermal_mode_names[k].clone(),
+                heat_in: step.lt.heat_in.get(k).copied().unwrap_or(0.0),
+            },
+        )
+    }
+
     /// Whether pair `i` has friction.
     pub(super) fn friction(&self, i: usize) -> bool {
         self.friction[i]
@@ -98,13 +118,15 @@ impl<'f> ActiveSet<'f> {
         let (ops, mu, pairs) = (self.form.ops, self.form.mu, self.form.pairs);
         let p = pairs.len();
         let nm = ops.a.ncols();
+        let npsi = ops.n_thermal_modes();
         let c_idx: Vec<usize> = (0..p).filter(|&i| sets.closed[i]).collect();
         let k_idx: Vec<usize> = c_idx.iter().copied().filter(|&i| self.friction[i] && sets.stick[i]).collect();
         // a gap conductance conducts across an open gap too
         let conducts = |i: usize| sets.closed[i] || matches!(&pairs[i].thermal, ThermalLaw::Conductance { open: Some(_), .. });
         let t_idx: Vec<usize> = (0..p).filter(|&i| self.thermal[i] && conducts(i)).collect();
         let (nc, nk, nt) = (c_idx.len(), k_idx.len(), t_idx.len());
-        let n = nc + nk + nt + nm;
+        let n = nc + nk + nt + nm + npsi;
+        let base = nc + nk + nt + nm;
         let slip = |i: usize| self.friction[i] && !sets.stick[i];
         // coefficient of unknown u in δ_r
         let coef = |r: usize, u: usize| -> f64 {
@@ -119,8 +141,10 @@ impl<'f> ActiveSet<'f> {
                 ops.w[(r, 2 * k_idx[u - nc] + 1)]
             } else if u < nc + nk + nt {
                 ops.c[(r, t_idx[u - nc - nk])]
-            } else {
+            } else if u < base {
                 ops.a[(r, u - nc - nk - nt)]
+            } else {
+                ops.psi[(r, u - base)]
             }
         };
         let mut a = DMatrix::<f64>::zeros(n, n);
@@ -146,6 +170,9 @@ impl<'f> ActiveSet<'f> {
                         a[(row, nc + nk + col)] = l.h[t] * ops.t[(t, t2)] - if t == t2 { 1.0 } else { 0.0 };
                     }
                     b[row] = -l.h[t] * step.lt.c_theta[t];
+                    for k in 0..npsi {
+                        a[(row, base + k)] = l.h[t] * ops.psi_theta[(t, k)];
+                    }
                     if sets.closed[t] {
                         let u = c_idx.binary_search(&t).expect("a closed pair");
                         a[(row, u)] += l.dh[t] * l.theta[t];
@@ -157,6 +184,9 @@ impl<'f> ActiveSet<'f> {
                         a[(row, nc + nk + col)] = ops.t[(t, t2)] - if t == t2 { ops.resistance[t] } else { 0.0 };
                     }
                     b[row] = -step.lt.c_theta[t];
+                    for k in 0..npsi {
+                        a[(row, base + k)] = ops.psi_theta[(t, k)];
+                    }
                 }
             }
         }
@@ -173,6 +203,21 @@ impl<'f> ActiveSet<'f> {
                 a[(row, nc + u)] = ops.a[(2 * k + 1, m)];
             }
             b[row] = -step.lt.h[m];
+        }
+        // heat balance of each thermal-mode body: Σ (−Ψ_θ[i, k] Q_i) + q_ext,k = 0;
+        // with no conducting pair on it, its level is held at 0 instead
+        for k in 0..npsi {
+            let row = base + k;
+            let touched: Vec<(usize, f64)> =
+                t_idx.iter().enumerate().filter(|(_, &t)| ops.psi_theta[(t, k)] != 0.0).map(|(u, &t)| (u, ops.psi_theta[(t, k)])).collect();
+            if touched.is_empty() {
+                a[(row, row)] = 1.0;
+            } else {
+                for (u, v) in touched {
+                    a[(row, nc + nk + u)] = -v;
+                }
+                b[row] = -step.lt.heat_in.get(k).copied().unwrap_or(0.0);
+            }
         }
         (a, b, [c_idx, k_idx, t_idx])
     }
@@ -208,6 +253,7 @@ impl<'f> ActiveSet<'f> {
         let mu = self.form.mu;
         let p = self.form.pairs.len();
         let nm = self.form.ops.a.ncols();
+        let npsi = self.form.ops.n_thermal_modes();
         let [c_idx, k_idx, t_idx] = idx;
         let (nc, nk, nt) = (c_idx.len(), k_idx.len(), t_idx.len());
         let slip = |i: usize| self.friction[i] && !sets.stick[i];
@@ -225,7 +271,8 @@ impl<'f> ActiveSet<'f> {
             q[t] = y[nc + nk + u];
         }
         let phi = (0..nm).map(|m| y[nc + nk + nt + m]).collect();
-        Forces { pv, s, q, phi }
+        let c = (0..npsi).map(|k| y[nc + nk + nt + nm + k]).collect();
+        Forces { pv, s, q, phi, c }
     }
 
     /// δ = W F + C Q + A φ + c.
@@ -240,6 +287,9 @@ impl<'f> ActiveSet<'f> {
             }
             for (m, ph) in f.phi.iter().enumerate() {
                 v += ops.a[(r, m)] * ph;
+            }
+            for (k, ck) in f.c.iter().enumerate() {
+                v += ops.psi[(r, k)] * ck;
             }
             *dr += v;
         }
@@ -294,6 +344,7 @@ impl<'f> ActiveSet<'f> {
             tangential_force: f.s,
             heat_flow: f.q,
             phi: f.phi,
+            thermal_modes: f.c,
             gap: (0..p).map(|i| if sets.closed[i] { 0.0 } else { c.gap[i] }).collect(),
             slip,
             delta_t: (0..p).map(|i| c.delta[2 * i + 1]).collect(),
@@ -325,17 +376,20 @@ pub(super) struct Linear {
 }
 
 impl ActiveSet<'_> {
-    /// Θ = T Q + c_θ of the thermal pairs (0 elsewhere).
-    fn theta(&self, q: &[f64], step: &Step<'_>) -> Vec<f64> {
+    /// Θ = T Q + Ψ_θ c + c_θ of the thermal pairs (0 elsewhere).
+    fn theta(&self, q: &[f64], c: &[f64], step: &Step<'_>) -> Vec<f64> {
         let (ops, p) = (self.form.ops, self.form.pairs.len());
-        (0..p).map(|i| if self.thermal[i] { (0..p).map(|j| ops.t[(i, j)] * q[j]).sum::<f64>() + step.lt.c_theta[i] } else { 0.0 }).collect()
+        let level = |i: usize| c.iter().enumerate().map(|(k, ck)| ops.psi_theta[(i, k)] * ck).sum::<f64>();
+        (0..p)
+            .map(|i| if self.thermal[i] { (0..p).map(|j| ops.t[(i, j)] * q[j]).sum::<f64>() + level(i) + step.lt.c_theta[i] } else { 0.0 })
+            .collect()
     }
 
     /// The laws linearised at the forces `pv`, heat flows `q` and gaps `gap`.
-    fn linearise(&self, closed: &[bool], pv: &[f64], q: &[f64], gap: &[f64], step: &Step<'_>) -> Linear {
+    fn linearise(&self, closed: &[bool], pv: &[f64], q: &[f64], c: &[f64], gap: &[f64], step: &Step<'_>) -> Linear {
         let (pairs, areas) = (self.form.pairs, self.form.areas);
         let p = pairs.len();
-        let theta = self.theta(q, step);
+        let theta = self.theta(q, c, step);
         let pmax = (0..p).map(|i| pv[i].max(0.0) / areas[i]).fold(0.0f64, f64::max);
         let mut h = vec![0.0; p];
         let mut dh = vec![0.0; p];
@@ -357,7 +411,7 @@ impl ActiveSet<'_> {
     /// The largest |Q − H(P) Θ| of the nonlinear laws, relative to the heat flows.
     fn law_residual(&self, closed: &[bool], f: &Forces, gap: &[f64], step: &Step<'_>) -> f64 {
         let (pairs, areas) = (self.form.pairs, self.form.areas);
-        let theta = self.theta(&f.q, step);
+        let theta = self.theta(&f.q, &f.c, step);
         let qs = f.q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let mut worst = 0.0f64;
         for i in (0..pairs.len()).filter(|&i| self.thermal[i] && !pairs[i].thermal.is_linear()) {
@@ -375,6 +429,8 @@ pub(super) struct Forces {
     pub s: Vec<f64>,
     pub q: Vec<f64>,
     pub phi: Vec<f64>,
+    /// The thermal-mode bodies' levels.
+    pub c: Vec<f64>,
 }
 
 /// What a set change does to pair i.
@@ -413,8 +469,8 @@ impl ActiveSet<'_> {
         // a pressure- or gap-dependent law: Newton on Q = H(P) Θ within the sets,
         // from the previous state
         let mut lin = nonlinear.then(|| match step.prev {
-            Some(s) => self.linearise(&sets.closed, &s.normal_force, &s.heat_flow, &s.gap, step),
-            None => self.linearise(&sets.closed, &vec![0.0; p], &vec![0.0; p], &step.lt.gap0, step),
+            Some(s) => self.linearise(&sets.closed, &s.normal_force, &s.heat_flow, &s.thermal_modes, &s.gap, step),
+            None => self.linearise(&sets.closed, &vec![0.0; p], &vec![0.0; p], &[], &step.lt.gap0, step),
         });
         let max_iter = if nonlinear { 4 * self.max_iter } else { self.max_iter };
         for it in 1..=max_iter {
@@ -429,10 +485,13 @@ impl ActiveSet<'_> {
             let law_ok = !nonlinear || self.law_residual(&sets.closed, &f, &check.gap, step) <= 1e-11;
             let mut changes = check.changes.clone();
             if changes.is_empty() && law_ok {
+                if let Some(e) = self.trapped(&sets, step) {
+                    return Err(e);
+                }
                 return Ok(self.state(&sets, f, &check, it));
             }
             if nonlinear {
-                lin = Some(self.linearise(&sets.closed, &f.pv, &f.q, &check.gap, step));
+                lin = Some(self.linearise(&sets.closed, &f.pv, &f.q, &f.c, &check.gap, step));
                 if changes.is_empty() {
                     continue; // Newton within the same sets
                 }

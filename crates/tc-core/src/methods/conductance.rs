@@ -213,6 +213,9 @@ impl Anderson {
 
 impl ContactMethod for ConductanceIteration<'_> {
     fn solve(&mut self, step: &Step<'_>) -> Result<ContactState> {
+        if let Some(e) = super::thermal_mode_unsupported(self.form, step.increment, "conductance iteration") {
+            return Err(e);
+        }
         let lay = &self.form.layout;
         let (p, nt) = (lay.p, lay.therm.len());
         if !self.warm_start {

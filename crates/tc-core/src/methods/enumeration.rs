@@ -94,6 +94,13 @@ impl<'f> Enumeration<'f> {
             return self.full(step, count, &mut accept);
         }
         let h = self.form.layout.therm.len();
+        if self.form.ops.n_thermal_modes() > 0 {
+            // the thermal statuses' enumeration solves the paired LCP's rows, which have no level c
+            return Err(Verdict::Unproven(format!(
+                "{} pairs have {count} status assignments, too many to enumerate with a body whose temperature only its contacts fix",
+                self.form.pairs.len()
+            )));
+        }
         if h == 0 {
             return Err(Verdict::Unproven(format!(
                 "{} pairs have {count} status assignments, too many to enumerate (at most {MAX_ASSIGNMENTS})",

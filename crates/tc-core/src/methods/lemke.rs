@@ -28,6 +28,11 @@ impl<'f> Lemke<'f> {
 
 impl ContactMethod for Lemke<'_> {
     fn solve(&mut self, step: &Step<'_>) -> Result<ContactState> {
+        // a free level c in the Θ rows would make them depend on a column that
+        // is no follower: the paired LCP (lcp/) cannot hold it
+        if let Some(e) = super::thermal_mode_unsupported(self.form, step.increment, "paired LCP (lemke)") {
+            return Err(e);
+        }
         let setup = self.setup.as_ref().map_err(|f| lcp_error(self.form, step.increment, f.clone()))?;
         let start = match (&self.basis, self.warm_start) {
             (Some(f), true) => lcp::Start::Factor(f),

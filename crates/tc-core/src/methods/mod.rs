@@ -17,7 +17,7 @@ pub mod seeded;
 pub mod staggered;
 
 use crate::contact::{ContactState, LoadTerms};
-use crate::error::Result;
+use crate::error::{Error, Result};
 
 pub use crate::contact::Formulation;
 
@@ -38,4 +38,19 @@ pub struct Step<'a> {
 pub trait ContactMethod {
     /// The contact state of one increment.
     fn solve(&mut self, step: &Step<'_>) -> Result<ContactState>;
+}
+
+/// The error of a method that cannot solve a scene with a body whose
+/// temperature only its contacts fix (`body::thermal_mode`), if it has one:
+/// a method failure, so the fallback chain goes on to the methods that can.
+pub fn thermal_mode_unsupported(form: &Formulation<'_>, increment: usize, method: &'static str) -> Option<Error> {
+    let name = form.ops.thermal_mode_names.first()?;
+    Some(Error::Unsupported {
+        increment,
+        method,
+        reason: format!(
+            "it does not support a body whose temperature is fixed only through its contacts (body '{name}'); \
+             the staggered and active-set methods do"
+        ),
+    })
 }

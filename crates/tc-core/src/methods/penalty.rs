@@ -71,6 +71,9 @@ impl<'f> Penalty<'f> {
 
 impl ContactMethod for Penalty<'_> {
     fn solve(&mut self, step: &Step<'_>) -> Result<ContactState> {
+        if let Some(e) = super::thermal_mode_unsupported(self.form, step.increment, "penalty") {
+            return Err(e);
+        }
         let zeros = vec![0.0; self.form.pairs.len()];
         let inc = Increment {
             increment: step.increment,
@@ -311,6 +314,7 @@ fn state(
         tangential_force: s,
         heat_flow: q,
         phi,
+        thermal_modes: Vec::new(),
         gap,
         slip,
         delta_t: (0..p).map(|i| delta[2 * i + 1]).collect(),

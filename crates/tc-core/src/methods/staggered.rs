@@ -4,12 +4,15 @@
 //! eq 60 without the thermal block), whose solution gives a new status; repeat
 //! until the status repeats. A status seen before that is not the current one
 //! is a cycle: reported as [`Error::StatusOscillation`], never as an answer.
+//! A body whose temperature only its contacts fix (a thermal mode) adds its
+//! level c and its heat balance to the thermal solve; the mechanical LCP is
+//! then loaded by the levels' displacements Ψ c as well (formulation.md §9.1).
 
 use std::collections::HashSet;
 
 use super::mechanical::MechanicalLcp;
 use super::{ContactMethod, Formulation, Step};
-use crate::contact::{ContactState, Status};
+use crate::contact::{rhs_with_levels, with_levels, ContactState, Status};
 use crate::error::{Error, Result};
 use crate::lcp::{LcpOptions, LcpSolution};
 
@@ -34,8 +37,14 @@ impl ContactMethod for Staggered<'_> {
         if !self.warm_start {
             self.mech.forget_basis();
         }
-        let (sol, it) = self.iterate(step.increment, step.r, closed)?;
-        let mut st = self.form.state(&sol, step.lt, step.dt_prev);
+        let (sol, it, levels) = self.iterate(step, closed)?;
+        let mut st = if levels.is_empty() {
+            self.form.state(&sol, step.lt, step.dt_prev)
+        } else {
+            let mut st = self.form.state(&sol, &with_levels(step.lt, self.form.ops, &levels), step.dt_prev);
+            st.thermal_modes = levels;
+            st
+        };
         st.stats.iterations = it;
         Ok(st)
     }
@@ -43,10 +52,13 @@ impl ContactMethod for Staggered<'_> {
 
 impl Staggered<'_> {
     /// One increment: `closed` is the starting status per pair (the previous
-    /// increment's). Returns the solution in the full layout and the number of
-    /// status iterations.
-    fn iterate(&mut self, increment: usize, r: &[f64], mut closed: Vec<bool>) -> Result<(LcpSolution, usize)> {
+    /// increment's). Returns the solution in the full layout (its r with the
+    /// levels folded in), the number of status iterations and the thermal
+    /// modes' levels.
+    fn iterate(&mut self, step: &Step<'_>, mut closed: Vec<bool>) -> Result<(LcpSolution, usize, Vec<f64>)> {
+        let (increment, r) = (step.increment, step.r);
         let (m, lay) = (&self.form.m, &self.form.layout);
+        let npsi = self.form.ops.n_thermal_modes();
         let h = lay.therm.len();
         let mut seen: HashSet<Vec<bool>> = HashSet::new();
         let mut pivots = 0;
@@ -54,7 +66,10 @@ impl Staggered<'_> {
             // thermal solve with the status fixed: closed rows Θ − RQ = 0, open Q = 0
             let c: Vec<usize> = (0..h).filter(|&j| closed[lay.therm[j]]).collect();
             let mut q = vec![0.0; h];
-            if !c.is_empty() {
+            let mut levels = Vec::new();
+            if npsi > 0 {
+                levels = self.levels_solve(step, &c, &mut q)?;
+            } else if !c.is_empty() {
                 let a = nalgebra::DMatrix::from_fn(c.len(), c.len(), |i, j| m[(lay.q(c[i]), lay.q(c[j]))]);
                 let b = nalgebra::DVector::from_fn(c.len(), |i, _| -r[lay.q(c[i])]);
                 let x = a
@@ -65,12 +80,21 @@ impl Staggered<'_> {
                     q[j] = x[i];
                 }
             }
-            let sol = self.mech.solve(increment, r, &q)?;
+            let shifted = if npsi > 0 { rhs_with_levels(lay, self.form.ops, r, &levels) } else { r.to_vec() };
+            let sol = self.mech.solve(increment, &shifted, &q)?;
             pivots += sol.pivots;
             let new: Vec<bool> = (0..lay.p).map(|i| sol.basis[i]).collect();
             if lay.therm.iter().all(|&i| new[i] == closed[i]) {
                 let conducting: Vec<bool> = lay.therm.iter().map(|&i| closed[i]).collect();
-                return Ok((self.mech.full_solution(r, &sol, &q, &conducting, pivots, true), it));
+                if let Some(k) = self.trapped(&c) {
+                    let ops = self.form.ops;
+                    return Err(Error::HeatTrapped {
+                        increment,
+                        body: ops.thermal_mode_names[k].clone(),
+                        heat_in: step.lt.heat_in.get(k).copied().unwrap_or(0.0),
+                    });
+                }
+                return Ok((self.mech.full_solution(&shifted, &sol, &q, &conducting, pivots, true), it, levels));
             }
             let key: Vec<bool> = lay.therm.iter().map(|&i| new[i]).collect();
             if !seen.insert(key) {
@@ -80,5 +104,52 @@ impl Staggered<'_> {
             closed = new;
         }
         Err(Error::StatusOscillation { increment, iterations: self.max_iter, pairs: Vec::new() })
+    }
+}
+
+impl Staggered<'_> {
+    /// The thermal-mode body (its column) that none of the conducting thermal
+    /// rows `c` touches, if any.
+    fn trapped(&self, c: &[usize]) -> Option<usize> {
+        let (ops, lay) = (self.form.ops, &self.form.layout);
+        (0..ops.n_thermal_modes()).find(|&k| !c.iter().any(|&j| ops.psi_theta[(lay.therm[j], k)] != 0.0))
+    }
+
+    /// The thermal solve with the status fixed and the thermal modes' levels as
+    /// unknowns: the closed rows Θ − R Q = (T − R) Q + Ψ_θ c + c_θ = 0 and each
+    /// body's balance −Ψ_θᵀ Q + q_ext = 0; a body no closed row touches is
+    /// held at c = 0 meanwhile. Fills `q` (per thermal row), returns c.
+    fn levels_solve(&self, step: &Step<'_>, c: &[usize], q: &mut [f64]) -> Result<Vec<f64>> {
+        let (m, lay, ops) = (&self.form.m, &self.form.layout, self.form.ops);
+        let (nc, npsi) = (c.len(), ops.n_thermal_modes());
+        let psi_t = |j: usize, k: usize| ops.psi_theta[(lay.therm[c[j]], k)];
+        let a = nalgebra::DMatrix::from_fn(nc + npsi, nc + npsi, |row, col| match (row < nc, col < nc) {
+            (true, true) => m[(lay.q(c[row]), lay.q(c[col]))],
+            (true, false) => psi_t(row, col - nc),
+            (false, true) => -psi_t(col, row - nc),
+            (false, false) => 0.0,
+        });
+        let mut a = a;
+        let mut b = nalgebra::DVector::from_fn(nc + npsi, |row, _| {
+            if row < nc {
+                -step.r[lay.q(c[row])]
+            } else {
+                -step.lt.heat_in.get(row - nc).copied().unwrap_or(0.0)
+            }
+        });
+        for k in 0..npsi {
+            if (0..nc).all(|j| psi_t(j, k) == 0.0) {
+                a[(nc + k, nc + k)] = 1.0;
+                b[nc + k] = 0.0;
+            }
+        }
+        let x = a.lu().solve(&b).ok_or_else(|| Error::Verification {
+            increment: step.increment,
+            detail: "singular thermal system in the staggered method (the levels of the bodies heated through their contacts)".into(),
+        })?;
+        for (i, &j) in c.iter().enumerate() {
+            q[j] = x[i];
+        }
+        Ok((0..npsi).map(|k| x[nc + k]).collect())
     }
 }

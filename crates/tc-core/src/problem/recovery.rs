@@ -70,6 +70,12 @@ impl Problem {
                     }
                 }
             }
+            // a thermal-mode body: θ = θ_s + c, u = u_s + c u_1 (body/thermal_mode.rs)
+            if let (Some(col), Some(tm)) = (self.ops.thermal_modes.iter().position(|&k| k == kb), &b.thermal_mode) {
+                let c = contact.thermal_modes.get(col).copied().unwrap_or(0.0);
+                fl.t.iter_mut().for_each(|t| *t += c);
+                fl.u.iter_mut().zip(&tm.u1).for_each(|(u, d)| *u += c * d);
+            }
             let (rt, art) = b.reactions(&fl, amps, Some(&fx));
             reactions.push(rt);
             support_residual.push(art);

@@ -121,7 +121,8 @@ impl Problem {
     ) -> (LoadTerms, Vec<f64>) {
         let (ubar, tbar) = affine.values(&at.amps);
         let h: Vec<f64> = self.bodies.iter().flat_map(|b| b.mode_loads(&at.amps)).collect();
-        let lt = load_terms(&self.pairs, &self.contact, &self.positions, &ubar, &tbar, h, &at.amps);
+        let mut lt = load_terms(&self.pairs, &self.contact, &self.positions, &ubar, &tbar, h, &at.amps);
+        lt.heat_in = self.heat_inputs(&at.amps);
         let r = lcp_rhs(&form.layout, &lt, &carry.dt_prev);
         (lt, r)
     }
@@ -286,7 +287,14 @@ impl Problem {
         if tried.is_empty() {
             return Error::Verification { increment: k, detail: "no method could be tried".into() };
         }
-        let (_, first) = tried.remove(0);
+        // a method that cannot take the scene says nothing about it: the first
+        // one that tried speaks (a trapped heat first: it is the scene's fault)
+        let speaks = tried
+            .iter()
+            .position(|(_, e)| matches!(e, Error::HeatTrapped { .. }))
+            .or_else(|| tried.iter().position(|(_, e)| !matches!(e, Error::Unsupported { .. })))
+            .unwrap_or(0);
+        let (_, first) = tried.remove(speaks);
         let also = summarise(tried);
         let hint = advice(&first, verdict.as_ref(), !self.modes.is_empty());
         let diagnosis = verdict.map(|v| v.to_string());
@@ -323,6 +331,9 @@ fn advice(first: &Error, verdict: Option<&Verdict>, free_modes: bool) -> String 
             .into(),
         Some(Verdict::Proven { .. }) => "check the loads and the contact geometry (the normals, the initial gaps)".into(),
         _ => match first {
+            Error::HeatTrapped { .. } => "check that the body is pressed onto its partner at this load (the initial gaps, the loads), \
+                 or fix its temperature somewhere (a prescribed temperature or convection)"
+                .into(),
             Error::Lcp { failure: F::PivotLimit { .. }, .. } => "raise solver.max_pivots, or use more increments".into(),
             Error::Lcp { failure: F::RayTermination { .. }, .. } => {
                 "check that the bodies are pushed together and not into each other (the normals' direction, the initial gaps); \

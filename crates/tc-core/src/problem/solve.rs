@@ -124,7 +124,8 @@ impl Problem {
             if observing {
                 let (ubar, tbar) = affine.values(&at.amps);
                 let h: Vec<f64> = self.bodies.iter().flat_map(|b| b.mode_loads(&at.amps)).collect();
-                let lt = load_terms(&self.pairs, &self.contact, &self.positions, &ubar, &tbar, h, &at.amps);
+                let mut lt = load_terms(&self.pairs, &self.contact, &self.positions, &ubar, &tbar, h, &at.amps);
+                lt.heat_in = self.heat_inputs(&at.amps);
                 observe(k, &form, &lcp_rhs(&form.layout, &lt, &carry.dt_prev));
             }
             let t2 = Instant::now();
@@ -159,6 +160,12 @@ impl Problem {
         let mut budget = Budget::new(self.memory_limit_mb);
         budget.hold(self.held_bytes);
         budget.check(n as f64 * per_increment, || format!("the results of {n} increments"))
+    }
+
+    /// The total external heat input (W/mm) of each thermal-mode body at the
+    /// amplitudes `amps`: the load of its heat balance.
+    pub fn heat_inputs(&self, amps: &[f64]) -> Vec<f64> {
+        self.ops.thermal_modes.iter().map(|&k| self.bodies[k].loads(amps).1.iter().sum()).collect()
     }
 
     /// Highest amplitude channel of any load of the problem.

@@ -8,7 +8,8 @@
 //!   closed:  P ≥ 0, D_n = 0, |S| ≤ μ P,
 //!            stick: D_T = 0;  slip: |S| = μ P, S·D_T ≤ 0 (friction opposes the slip)
 //!            perfect: Θ = 0;  conductance: Q = h A Θ
-//!   every body: its artificial (rigid-mode) supports carry nothing.
+//!   every body: its artificial (rigid-mode) supports carry nothing;
+//!   a body whose temperature only its contacts fix: heat in = heat out.
 //! ```
 //!
 //! Tolerances are relative to the increment's own scales (lengths: the gaps
@@ -165,6 +166,22 @@ impl Problem {
                     }
                 }
                 _ => {}
+            }
+        }
+        // a thermal-mode body's artificial temperature support carries nothing:
+        // the heat it receives through its contacts balances its external input
+        for (m, name) in self.ops.thermal_mode_names.iter().enumerate() {
+            let heat_in = lt.heat_in.get(m).copied().unwrap_or(0.0);
+            let received: f64 = (0..p).map(|i| -self.ops.psi_theta[(i, m)] * c.heat_flow[i]).sum();
+            let scale = heat_in.abs().max(q_scale);
+            if (heat_in + received).abs() > REL * scale + f64::MIN_POSITIVE {
+                return Err(Error::Verification {
+                    increment: k,
+                    detail: format!(
+                        "body '{name}' (its temperature fixed only through its contacts) is not in heat balance: \
+                         {heat_in:.6e} W/mm in from its loads, {received:.6e} through its contacts"
+                    ),
+                });
             }
         }
         let residual = inc.support_residual.iter().fold(0.0f64, |a, r| a.max(*r));
