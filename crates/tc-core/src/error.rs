@@ -30,7 +30,9 @@ pub enum Error {
     FreeRigidModes { body: String, modes: String },
     /// A declared rigid-body motion is blocked by the supports.
     ConstrainedRigidMode { body: String, mode: RigidMode },
-    /// The temperature field of a body is not determined by its boundary conditions.
+    /// The temperature field of a body is not determined: no boundary condition
+    /// fixes it and no conducting contact pair can (body alone, or only
+    /// insulated pairs and adiabatic rigid partners).
     FreeTemperature { body: String },
     /// The sparse Cholesky factorisation failed (matrix not positive definite).
     Factorization { body: String, matrix: &'static str, detail: String },
@@ -152,7 +154,11 @@ impl fmt::Display for Error {
                 write!(f, "body '{body}': rigid-body motion '{}' is declared free but the supports constrain it", mode.name())
             }
             Error::FreeTemperature { body } => {
-                write!(f, "body '{body}': the temperature is not determined (no prescribed temperature or convection on any boundary)")
+                write!(
+                    f,
+                    "body '{body}': the temperature is not determined (no prescribed temperature or convection on any boundary, \
+                     and no contact pair that conducts heat)"
+                )
             }
             Error::Factorization { body, matrix, detail } => {
                 write!(f, "body '{body}': Cholesky factorisation of {matrix} failed: {detail}")

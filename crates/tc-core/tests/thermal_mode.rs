@@ -125,3 +125,24 @@ fn every_pair_open_with_heat_in_names_the_body_whose_heat_has_nowhere_to_go() {
     }
     assert!(e.to_string().contains("nowhere to go"), "{e}");
 }
+
+#[test]
+fn a_body_no_pair_conducts_to_is_refused_at_set_up() {
+    // insulated pairs: nothing can ever fix the upper block's temperature level
+    let pb = blocks(-0.02, 0.0);
+    let specs: Vec<BodySpec> = pb.bodies.iter().map(|b| b.spec.clone()).collect();
+    let pairs: Vec<Pair> = pb
+        .pairs
+        .iter()
+        .map(|p| {
+            let mut p = p.clone();
+            p.thermal = tc_core::contact::ThermalLaw::Insulated;
+            p
+        })
+        .collect();
+    let e = Problem::new(specs.clone(), pairs, 1024.0).err().expect("refused");
+    assert!(matches!(&e, Error::FreeTemperature { body } if body == "upper"), "{e}");
+    // and alone
+    let e = tc_core::Body::solve_standalone(specs[0].clone(), 1.0).err().expect("refused");
+    assert!(matches!(&e, Error::FreeTemperature { body } if body == "upper"), "{e}");
+}

@@ -197,6 +197,10 @@ impl Body {
     pub fn solve_standalone(spec: BodySpec, lam: f64) -> Result<Standalone> {
         let thermal = spec.has_thermal_load();
         let b = Body::new(spec, thermal, &[])?;
+        if b.thermal_mode.is_some() {
+            // alone, nothing can fix its temperature level (no contact to do it)
+            return Err(Error::FreeTemperature { body: b.spec.name.clone() });
+        }
         let t0 = Instant::now();
         let amps = [1.0, lam];
         let fields = b.solve(&amps, None, None);

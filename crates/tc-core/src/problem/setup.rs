@@ -77,6 +77,13 @@ impl Problem {
             }
         }
         let ops = operators(&bodies, &flex, &contact, &pairs, &areas, thermal);
+        // a body heated only through its contacts needs a pair that can conduct:
+        // without one nothing ever fixes its temperature level
+        for (k, name) in ops.thermal_mode_names.iter().enumerate() {
+            if !(0..pairs.len()).any(|i| ops.thermal[i] && ops.psi_theta[(i, k)] != 0.0) {
+                return Err(Error::FreeTemperature { body: name.clone() });
+            }
+        }
         timings.condensation = t0.elapsed().as_secs_f64();
         let modes = free_modes(&bodies);
         let positions = pairs.iter().map(|q| bodies[q.a.body].spec.mesh.coords()[q.a.node]).collect();

@@ -1,0 +1,70 @@
+"""A body heated only through its contacts (no prescribed temperature, no
+convection): its temperature level is fixed by the pairs, not refused at
+set-up (docs/formulation.md §9.1). examples/two_slabs.toml with the steel's top
+temperature replaced by a heat flux: the heat crosses the interface in full
+and the temperatures are those of two slabs in series."""
+from __future__ import annotations
+
+import copy
+import tomllib
+
+import numpy as np
+import pytest
+
+from conftest import SCENES
+from thermocontact import NoEquilibrium, build_problem, checks, run_scene
+from thermocontact.scene import Scene
+
+FLUX, WIDTH, K1, K2 = 0.1, 10.0, 0.052, 0.237
+
+
+def heated_through_contact(law: dict | None = None, press: float = -0.02, gap: float = 0.0) -> dict:
+    d = tomllib.loads((SCENES / "two_slabs.toml").read_text())
+    d = copy.deepcopy(d)
+    d["materials"]["steel"]["alpha"] = 1.7e-5       # the level's expansion counts
+    d["materials"]["aluminium"]["alpha"] = 2.3e-5
+    steel = d["bodies"]["steel"]
+    del steel["temperature"]
+    steel["heat_flux"] = [{"boundary": "top", "q": FLUX, "ramp": True}]
+    steel["displacement"][1]["y"] = press
+    pair = d["contact"]["pairs"][0]
+    if law is None:
+        pair.pop("thermal", None)                   # perfect contact
+    else:
+        pair["thermal"] = law
+    if gap:
+        pair["gap"] = gap
+    d["load"]["increments"] = 2
+    d["output"] = {"fields": False, "figures": False}
+    return d
+
+
+def exact(y: np.ndarray, h: float | None = None) -> np.ndarray:
+    """T(y) of the 1-D series: slope q/k in each block, the jump q/h at y = 10."""
+    jump = 0.0 if h is None else FLUX / h
+    return np.where(y <= 10.0, FLUX * y / K2, FLUX * 10.0 / K2 + jump + FLUX * (y - 10.0) / K1)
+
+
+@pytest.mark.parametrize("h", [None, 0.01])
+def test_a_body_heated_through_its_contact_is_solved_and_checked(h):
+    law = None if h is None else {"law": "conductance", "h": h}
+    sc = Scene.from_dict(heated_through_contact(law), "heated")
+    (r,) = run_scene(sc, progress=False)
+    assert (r.status[-1] > 0).all()
+    assert r.Q[-1].sum() == pytest.approx(FLUX * WIDTH, rel=1e-10)
+    assert r.Q[0].sum() == pytest.approx(FLUX * WIDTH / 2, rel=1e-10)
+    if h is None:
+        np.testing.assert_allclose(r.T1[-1], r.T2[-1], rtol=0, atol=1e-10 * exact(np.array(20.0)))
+    else:
+        np.testing.assert_allclose(r.T1[-1] - r.T2[-1], FLUX / h, rtol=1e-8)
+    for b in r.bodies:
+        y = r.meshes[b.name].coords[:, 1]
+        np.testing.assert_allclose(b.T[-1], exact(y, h), rtol=0, atol=1e-8 * exact(np.array(20.0), h))
+    built = build_problem(sc)
+    assert checks.violations(r, built) == []
+
+
+def test_a_body_heated_through_open_pairs_names_it():
+    sc = Scene.from_dict(heated_through_contact(press=0.0, gap=0.1), "trapped")
+    with pytest.raises(NoEquilibrium, match="body 'steel'.*nowhere to go"):
+        run_scene(sc, progress=False)
