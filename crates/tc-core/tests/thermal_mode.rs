@@ -146,3 +146,36 @@ fn a_body_no_pair_conducts_to_is_refused_at_set_up() {
     let e = tc_core::Body::solve_standalone(specs[0].clone(), 1.0).err().expect("refused");
     assert!(matches!(&e, Error::FreeTemperature { body } if body == "upper"), "{e}");
 }
+
+#[test]
+fn a_pressure_dependent_conductance_carries_the_heat_of_a_body_heated_through_it() {
+    use tc_core::contact::{Conductance, ThermalLaw};
+    let law = ThermalLaw::Conductance { closed: Conductance::Power { h0: 0.01, x0: 100.0, m: 0.5 }, open: None };
+    let pb = blocks(-0.02, 0.0);
+    let specs: Vec<BodySpec> = pb.bodies.iter().map(|b| b.spec.clone()).collect();
+    let pairs: Vec<Pair> = pb
+        .pairs
+        .iter()
+        .map(|p| {
+            let mut p = p.clone();
+            p.thermal = law.clone();
+            p
+        })
+        .collect();
+    let pb = Problem::new(specs, pairs, 1024.0).unwrap();
+    // the outer iteration (the chosen method for this law) and the active set alone
+    for method in [Method::Lemke, Method::ActiveSet] {
+        let opt = SolveOptions { method, fallback: false, ..SolveOptions::default() };
+        let sol = pb.solve(0.0, 2, &opt).unwrap_or_else(|e| panic!("{method:?}: {e}"));
+        let inc = sol.increments.last().unwrap();
+        let c = &inc.contact;
+        let q: f64 = c.heat_flow.iter().sum();
+        assert!((q - FLUX * WIDTH).abs() <= 1e-9 * FLUX * WIDTH, "{method:?}: contact heat {q}");
+        let qmax = c.heat_flow.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for i in 0..pb.pairs.len() {
+            let a = pb.areas[i];
+            let h = law.conductance(c.status[i] != Status::Open, c.normal_force[i] / a, c.gap[i], a);
+            assert!((c.heat_flow[i] - h * (inc.t1[i] - inc.t2[i])).abs() <= 1e-8 * qmax, "{method:?}: pair {i}");
+        }
+    }
+}

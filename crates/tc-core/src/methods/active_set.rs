@@ -114,7 +114,8 @@ impl<'f> ActiveSet<'f> {
 
     /// The linear system of `sets` in its unknowns (P_C, S_K, Q of closed
     /// thermal pairs, φ): the matrix, the right-hand side and the index lists.
-    fn system(&self, sets: &Sets, step: &Step<'_>, lin: Option<&Linear>) -> (DMatrix<f64>, DVector<f64>, [Vec<usize>; 3]) {
+    /// `hold`: every thermal mode's level held at 0 instead of its balance.
+    fn system(&self, sets: &Sets, step: &Step<'_>, lin: Option<&Linear>, hold: bool) -> (DMatrix<f64>, DVector<f64>, [Vec<usize>; 3]) {
         let (ops, mu, pairs) = (self.form.ops, self.form.mu, self.form.pairs);
         let p = pairs.len();
         let nm = ops.a.ncols();
@@ -210,7 +211,7 @@ impl<'f> ActiveSet<'f> {
             let row = base + k;
             let touched: Vec<(usize, f64)> =
                 t_idx.iter().enumerate().filter(|(_, &t)| ops.psi_theta[(t, k)] != 0.0).map(|(u, &t)| (u, ops.psi_theta[(t, k)])).collect();
-            if touched.is_empty() {
+            if touched.is_empty() || hold {
                 a[(row, row)] = 1.0;
             } else {
                 for (u, v) in touched {
@@ -225,22 +226,36 @@ impl<'f> ActiveSet<'f> {
     /// Solves the linear system of `sets`: (P, S, Q, φ) per pair/mode; `None`
     /// when it is singular.
     pub(super) fn solve_sets(&self, sets: &Sets, step: &Step<'_>) -> Option<Forces> {
-        self.solve_linearised(sets, step, None)
+        self.solve_linearised(sets, step, None).map(|(f, _)| f)
     }
 
     /// [`Self::solve_sets`] with the conductance laws linearised by `lin`.
-    fn solve_linearised(&self, sets: &Sets, step: &Step<'_>, lin: Option<&Linear>) -> Option<Forces> {
-        let (a, b, idx) = self.system(sets, step, lin);
+    /// With thermal modes whose balance the linearised laws cannot meet yet
+    /// (h(p) = 0 at a zero pressure: every heat flow of the body held at 0),
+    /// the levels are held at 0 for this step; the bool says so, and such a
+    /// solution is never the answer.
+    fn solve_linearised(&self, sets: &Sets, step: &Step<'_>, lin: Option<&Linear>) -> Option<(Forces, bool)> {
+        let (a, b, idx) = self.system(sets, step, lin, false);
         // nothing closed and no free mode: every unknown is zero
-        let y = if b.is_empty() { DVector::zeros(0) } else { a.lu().solve(&b)? };
-        Some(self.unpack(sets, &y, &idx))
+        if b.is_empty() {
+            return Some((self.unpack(sets, &DVector::zeros(0), &idx), false));
+        }
+        if let Some(y) = a.lu().solve(&b) {
+            return Some((self.unpack(sets, &y, &idx), false));
+        }
+        if lin.is_none() || self.form.ops.n_thermal_modes() == 0 {
+            return None;
+        }
+        let (a, b, idx) = self.system(sets, step, lin, true);
+        let y = a.lu().solve(&b)?;
+        Some((self.unpack(sets, &y, &idx), true))
     }
 
     /// The solution of a singular system of `sets` of least norm, and whether
     /// the system is consistent at all (its least-squares residual at the
     /// round-off of its terms).
     pub(super) fn solve_singular(&self, sets: &Sets, step: &Step<'_>) -> (Forces, bool) {
-        let (a, b, idx) = self.system(sets, step, None);
+        let (a, b, idx) = self.system(sets, step, None, false);
         let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
         let svd = a.clone().svd(true, true);
         let y = svd.solve(&b, 1e-12 * scale).unwrap_or_else(|_| DVector::zeros(b.len()));
@@ -474,7 +489,7 @@ impl ActiveSet<'_> {
         });
         let max_iter = if nonlinear { 4 * self.max_iter } else { self.max_iter };
         for it in 1..=max_iter {
-            let Some(f) = self.solve_linearised(&sets, step, lin.as_ref()) else {
+            let Some((f, held)) = self.solve_linearised(&sets, step, lin.as_ref()) else {
                 return Err(Error::ActiveSet {
                     increment: step.increment,
                     iterations: it,
@@ -482,7 +497,7 @@ impl ActiveSet<'_> {
                 });
             };
             let check = self.check(&sets, &f, step, 1e-12);
-            let law_ok = !nonlinear || self.law_residual(&sets.closed, &f, &check.gap, step) <= 1e-11;
+            let law_ok = !nonlinear || (!held && self.law_residual(&sets.closed, &f, &check.gap, step) <= 1e-11);
             let mut changes = check.changes.clone();
             if changes.is_empty() && law_ok {
                 if let Some(e) = self.trapped(&sets, step) {

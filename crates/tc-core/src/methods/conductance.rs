@@ -22,12 +22,13 @@
 //! crawl); it has converged when the statuses repeat and H changes by less
 //! than `tol`·max H, and the state returned is that of the converged H
 //! itself. Each increment starts from the conductances of the previous
-//! state. With a conductance that vanishes continuously as the
+//! state. A body whose temperature only its contacts fix adds its level c and
+//! its heat balance to the thermal solve (formulation.md §9.1). With a conductance that vanishes continuously as the
 //! pressure goes to zero a steady state exists where the perfect law has none.
 
 use super::mechanical::MechanicalLcp;
 use super::{ContactMethod, Formulation, Step};
-use crate::contact::{ContactState, Status, ThermalLaw};
+use crate::contact::{rhs_with_levels, with_levels, ContactState, Status, ThermalLaw};
 use crate::error::{Error, Result};
 use crate::lcp::LcpOptions;
 
@@ -80,8 +81,11 @@ impl<'f> ConductanceIteration<'f> {
         }
     }
 
-    /// Heat flows of the frozen relations.
-    fn thermal_solve(&self, increment: usize, r: &[f64], closed: &[bool], h: &[f64]) -> Result<Vec<f64>> {
+    /// Heat flows of the frozen relations, and the thermal modes' levels: each
+    /// level's balance −Ψ_θᵀ Q + q_ext = 0 joins the live rows (a body that no
+    /// live row touches is held at c = 0; [`Self::trapped`] says so).
+    fn thermal_solve(&self, step: &Step<'_>, closed: &[bool], h: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
+        let (increment, r) = (step.increment, step.r);
         let (m, lay, ops) = (&self.form.m, &self.form.layout, self.form.ops);
         let nt = lay.therm.len();
         let rel: Vec<(f64, f64)> = (0..nt).map(|j| self.relation(j, closed[lay.therm[j]], h[j])).collect();
@@ -90,14 +94,33 @@ impl<'f> ConductanceIteration<'f> {
         // a row with a = 0 says Q = 0: left out of the solve, so that an open
         // pair's heat flow is exactly 0 and not the round-off of an LU
         let live: Vec<usize> = (0..nt).filter(|&j| rel[j].0 != 0.0).collect();
-        let a = nalgebra::DMatrix::from_fn(live.len(), live.len(), |i, j| {
-            let (i, j) = (live[i], live[j]);
-            rel[i].0 * t(i, j) - if i == j { rel[i].1 } else { 0.0 }
+        let (nl, npsi) = (live.len(), ops.n_thermal_modes());
+        let psi_t = |j: usize, k: usize| ops.psi_theta[(lay.therm[j], k)];
+        let mut a = nalgebra::DMatrix::from_fn(nl + npsi, nl + npsi, |row, col| match (row < nl, col < nl) {
+            (true, true) => {
+                let (i, j) = (live[row], live[col]);
+                rel[i].0 * t(i, j) - if i == j { rel[i].1 } else { 0.0 }
+            }
+            (true, false) => rel[live[row]].0 * psi_t(live[row], col - nl),
+            (false, true) => -psi_t(live[col], row - nl),
+            (false, false) => 0.0,
         });
-        let b = nalgebra::DVector::from_fn(live.len(), |i, _| -rel[live[i]].0 * r[lay.q(live[i])]);
+        let mut b = nalgebra::DVector::from_fn(nl + npsi, |row, _| {
+            if row < nl {
+                -rel[live[row]].0 * r[lay.q(live[row])]
+            } else {
+                -step.lt.heat_in.get(row - nl).copied().unwrap_or(0.0)
+            }
+        });
+        for k in 0..npsi {
+            if live.iter().all(|&j| psi_t(j, k) == 0.0) {
+                a[(nl + k, nl + k)] = 1.0;
+                b[nl + k] = 0.0;
+            }
+        }
         let mut q = vec![0.0; nt];
-        if live.is_empty() {
-            return Ok(q); // every pair insulated or open: no heat crosses
+        if nl + npsi == 0 {
+            return Ok((q, Vec::new())); // every pair insulated or open: no heat crosses
         }
         let x = a.lu().solve(&b).ok_or_else(|| Error::Verification {
             increment,
@@ -106,7 +129,17 @@ impl<'f> ConductanceIteration<'f> {
         for (k, &j) in live.iter().enumerate() {
             q[j] = x[k];
         }
-        Ok(q)
+        Ok((q, (0..npsi).map(|k| x[nl + k]).collect()))
+    }
+
+    /// A thermal-mode body that no live relation (a ≠ 0) of the statuses
+    /// `closed` and conductances `h` touches: its heat has nowhere to go.
+    fn trapped(&self, increment: usize, lt: &crate::contact::LoadTerms, closed: &[bool], h: &[f64]) -> Option<Error> {
+        let (ops, lay) = (self.form.ops, &self.form.layout);
+        let live = |j: usize| self.relation(j, closed[lay.therm[j]], h[j]).0 != 0.0;
+        (0..ops.n_thermal_modes()).find(|&k| !(0..lay.therm.len()).any(|j| live(j) && ops.psi_theta[(lay.therm[j], k)] != 0.0)).map(|k| {
+            Error::HeatTrapped { increment, body: ops.thermal_mode_names[k].clone(), heat_in: lt.heat_in.get(k).copied().unwrap_or(0.0) }
+        })
     }
 
     /// The conductances a state calls for (NaN-free; 0 where no law applies).
@@ -133,12 +166,19 @@ impl ConductanceIteration<'_> {
     /// the pivots so far.
     fn evaluate(&mut self, step: &Step<'_>, closed: &[bool], h: &[f64], pivots: usize) -> Result<(ContactState, Vec<bool>, usize)> {
         let nt = self.form.layout.therm.len();
-        let q = self.thermal_solve(step.increment, step.r, closed, h)?;
-        let sol = self.mech.solve(step.increment, step.r, &q)?;
+        let (q, levels) = self.thermal_solve(step, closed, h)?;
+        let r = if levels.is_empty() { step.r.to_vec() } else { rhs_with_levels(&self.form.layout, self.form.ops, step.r, &levels) };
+        let sol = self.mech.solve(step.increment, &r, &q)?;
         let pivots = pivots + sol.pivots;
         let conducting: Vec<bool> = (0..nt).map(|j| q[j] != 0.0).collect();
-        let full = self.mech.full_solution(step.r, &sol, &q, &conducting, pivots, false);
-        let st = self.form.state(&full, step.lt, step.dt_prev);
+        let full = self.mech.full_solution(&r, &sol, &q, &conducting, pivots, false);
+        let st = if levels.is_empty() {
+            self.form.state(&full, step.lt, step.dt_prev)
+        } else {
+            let mut st = self.form.state(&full, &with_levels(step.lt, self.form.ops, &levels), step.dt_prev);
+            st.thermal_modes = levels;
+            st
+        };
         let new_closed = st.status.iter().map(|x| *x != Status::Open).collect();
         Ok((st, new_closed, pivots))
     }
@@ -213,9 +253,6 @@ impl Anderson {
 
 impl ContactMethod for ConductanceIteration<'_> {
     fn solve(&mut self, step: &Step<'_>) -> Result<ContactState> {
-        if let Some(e) = super::thermal_mode_unsupported(self.form, step.increment, "conductance iteration") {
-            return Err(e);
-        }
         let lay = &self.form.layout;
         let (p, nt) = (lay.p, lay.therm.len());
         if !self.warm_start {
@@ -247,6 +284,9 @@ impl ContactMethod for ConductanceIteration<'_> {
                 if again == closed {
                     st = polished;
                     pivots = p_it;
+                }
+                if let Some(e) = self.trapped(step.increment, step.lt, &closed, &h_new) {
+                    return Err(e);
                 }
                 st.stats.pivots = pivots;
                 st.stats.iterations = it;
