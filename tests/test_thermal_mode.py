@@ -39,10 +39,13 @@ def heated_through_contact(law: dict | None = None, press: float = -0.02, gap: f
     return d
 
 
-def exact(y: np.ndarray, h: float | None = None) -> np.ndarray:
-    """T(y) of the 1-D series: slope q/k in each block, the jump q/h at y = 10."""
+def exact(y: np.ndarray, h: float | None = None, upper: bool = True) -> np.ndarray:
+    """T(y) of the 1-D series: slope q/k in each block, the jump q/h at y = 10
+    (the steel, `upper`, is the hot side)."""
     jump = 0.0 if h is None else FLUX / h
-    return np.where(y <= 10.0, FLUX * y / K2, FLUX * 10.0 / K2 + jump + FLUX * (y - 10.0) / K1)
+    if not upper:
+        return FLUX * y / K2
+    return FLUX * 10.0 / K2 + jump + FLUX * (y - 10.0) / K1
 
 
 @pytest.mark.parametrize("h", [None, 0.01])
@@ -59,7 +62,8 @@ def test_a_body_heated_through_its_contact_is_solved_and_checked(h):
         np.testing.assert_allclose(r.T1[-1] - r.T2[-1], FLUX / h, rtol=1e-8)
     for b in r.bodies:
         y = r.meshes[b.name].coords[:, 1]
-        np.testing.assert_allclose(b.T[-1], exact(y, h), rtol=0, atol=1e-8 * exact(np.array(20.0), h))
+        np.testing.assert_allclose(b.T[-1], exact(y, h, b.name == "steel"), rtol=0,
+                                   atol=1e-8 * exact(np.array(20.0), h))
     built = build_problem(sc)
     assert checks.violations(r, built) == []
 
