@@ -262,7 +262,9 @@ def run_case(seed: int, write_every: int = 29) -> dict:
                             info["outcome"] = "defect"
                             info["defect"] = f"refused, but {info['solved_by']} alone solves it (verified)"
                 elif isinstance(e, tc.InputError) and "temperature is not determined" in str(e):
-                    info["verdict"] = "unproven"   # a scene heated through its contacts only
+                    # no pair can conduct to the body (formulation.md §9.1): its level is
+                    # undetermined whatever the statuses, so no state exists
+                    info["verdict"] = "proven"
             return info
         info["seconds"] = time.perf_counter() - t0
         info["pairs"] = int(built.n_pairs)

@@ -68,7 +68,24 @@ def test_a_body_heated_through_its_contact_is_solved_and_checked(h):
     assert checks.violations(r, built) == []
 
 
+def test_a_body_heated_across_a_gap_its_expansion_closes_is_not_called_trapped():
+    """Its top held, the heated steel would grow downward onto the aluminium (a
+    Barber-type scene with perfect contact): whatever the chain concludes, it
+    does not claim the heat has nowhere to go."""
+    sc = Scene.from_dict(heated_through_contact(press=0.0, gap=0.1), "gap")
+    try:
+        (r,) = run_scene(sc, progress=False)
+    except NoEquilibrium:
+        pytest.fail("expansion can close the gap: not a trapped heat")
+    except Exception:
+        return
+    assert r.Q[-1].sum() == pytest.approx(FLUX * WIDTH, rel=1e-9)
+    assert checks.violations(r, build_problem(sc)) == []
+
+
 def test_a_body_heated_through_open_pairs_names_it():
-    sc = Scene.from_dict(heated_through_contact(press=0.0, gap=0.1), "trapped")
+    d = heated_through_contact(press=0.0, gap=0.1)
+    d["materials"]["steel"]["alpha"] = 0.0          # no expansion can close the gap
+    sc = Scene.from_dict(d, "trapped")
     with pytest.raises(NoEquilibrium, match="body 'steel'.*nowhere to go"):
         run_scene(sc, progress=False)

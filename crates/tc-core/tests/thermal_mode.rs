@@ -20,11 +20,12 @@ const WIDTH: f64 = 10.0;
 
 /// The upper block (x 0–10, y 10–20, 10×5 Q8) heated by FLUX on its top and
 /// pushed down by `press` there; the lower block (y 0–10) with its bottom at
-/// 0 °C; perfect thermal contact across the initial gap `gap`, frictionless.
-fn blocks(press: f64, gap: f64) -> Problem {
+/// 0 °C; perfect thermal contact across the initial gap `gap`, frictionless;
+/// the upper block's expansion coefficient `alpha`.
+fn blocks_with(press: f64, gap: f64, alpha: f64) -> Problem {
     let m1 = Mesh::rectangle(0.0, WIDTH, 10.0, 20.0, 10, 5, 1.0, 1.0, ElementKind::Q8).unwrap();
     let m2 = Mesh::rectangle(0.0, WIDTH, 0.0, 10.0, 10, 5, 1.0, 1.0, ElementKind::Q8).unwrap();
-    let mut s1 = BodySpec::new("upper", m1, STEEL);
+    let mut s1 = BodySpec::new("upper", m1, Material { alpha, ..STEEL });
     let mut s2 = BodySpec::new("lower", m2, ALU);
     common::fix(&mut s1, "left", 0);
     common::fix(&mut s2, "left", 0);
@@ -41,6 +42,10 @@ fn blocks(press: f64, gap: f64) -> Problem {
         .map(|(&a, &b)| Pair::node_to_node(NodeRef { body: 0, node: a }, NodeRef { body: 1, node: b }, [0.0, -1.0], gap))
         .collect();
     Problem::new(vec![s1, s2], pairs, 1024.0).unwrap()
+}
+
+fn blocks(press: f64, gap: f64) -> Problem {
+    blocks_with(press, gap, STEEL.alpha)
 }
 
 /// The 1-D answer of a fully closed flat interface at load factor `lam`:
@@ -112,9 +117,46 @@ fn the_paired_lcp_declines_a_thermal_mode_without_ending_the_chain() {
     assert!(msg.contains("body 'upper'") && msg.contains("staggered and active-set"), "{msg}");
 }
 
+/// `pb` with the thermal law `law` on every pair.
+fn with_law(pb: &Problem, law: &tc_core::contact::ThermalLaw) -> Problem {
+    let specs: Vec<BodySpec> = pb.bodies.iter().map(|b| b.spec.clone()).collect();
+    let pairs: Vec<Pair> = pb
+        .pairs
+        .iter()
+        .map(|p| {
+            let mut p = p.clone();
+            p.thermal = law.clone();
+            p
+        })
+        .collect();
+    Problem::new(specs, pairs, 1024.0).unwrap()
+}
+
+#[test]
+fn a_body_heated_across_a_gap_its_expansion_closes_is_not_called_trapped() {
+    // its top held, the block can only grow downward: its level rises until the
+    // 0.1 mm gap closes (about 0.1 / (alpha · 10 mm) = 590 degC above its field).
+    // Perfect contact: Barber's heated block again (a closing pair conducts and
+    // cools the body, which opens it), so no heat-trapped verdict, whatever happens
+    let pb = blocks(0.0, 0.1);
+    if let Err(e) = pb.solve(0.0, 1, &SolveOptions::default()) {
+        assert!(!matches!(e.root(), Error::HeatTrapped { .. }), "expansion can close the gap: {e}");
+    }
+    // nor with a conductance that vanishes with the pressure (which would have a
+    // steady state, formulation.md §9: not found yet, see docs/methods.md)
+    let law = tc_core::contact::ThermalLaw::Conductance {
+        closed: tc_core::contact::Conductance::Power { h0: 0.01, x0: 100.0, m: 1.0 },
+        open: None,
+    };
+    if let Err(e) = with_law(&pb, &law).solve(0.0, 1, &SolveOptions::default()) {
+        assert!(!matches!(e.root(), Error::HeatTrapped { .. }), "expansion can close the gap: {e}");
+    }
+}
+
 #[test]
 fn every_pair_open_with_heat_in_names_the_body_whose_heat_has_nowhere_to_go() {
-    let pb = blocks(0.0, 0.1);
+    // no expansion: no level closes the gap, the heat has no way out
+    let pb = blocks_with(0.0, 0.1, 0.0);
     let e = pb.solve(0.0, 1, &SolveOptions::default()).unwrap_err();
     match e.root() {
         Error::HeatTrapped { increment, body, heat_in } => {

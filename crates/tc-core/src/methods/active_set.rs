@@ -95,16 +95,39 @@ impl<'f> ActiveSet<'f> {
 
     /// A thermal-mode body that no conducting pair of `sets` touches: its heat
     /// balance has no unknown (the level was held at 0), so no steady state.
-    pub(super) fn trapped(&self, sets: &Sets, step: &Step<'_>) -> Option<Error> {
+    pub(super) fn trapped(&self, sets: &Sets) -> Option<usize> {
         let (ops, pairs) = (self.form.ops, self.form.pairs);
         let conducts = |i: usize| sets.closed[i] || matches!(&pairs[i].thermal, ThermalLaw::Conductance { open: Some(_), .. });
-        (0..ops.n_thermal_modes()).find(|&k| !(0..pairs.len()).any(|i| self.thermal[i] && conducts(i) && ops.psi_theta[(i, k)] != 0.0)).map(
-            |k| Error::HeatTrapped {
-                increment: step.increment,
-                body: ops.thermal_mode_names[k].clone(),
-                heat_in: step.lt.heat_in.get(k).copied().unwrap_or(0.0),
-            },
-        )
+        (0..ops.n_thermal_modes()).find(|&k| !(0..pairs.len()).any(|i| self.thermal[i] && conducts(i) && ops.psi_theta[(i, k)] != 0.0))
+    }
+
+    /// The error of thermal mode `k` trapped at the increment of `step`.
+    fn heat_trapped(&self, k: usize, step: &Step<'_>) -> Error {
+        Error::HeatTrapped {
+            increment: step.increment,
+            body: self.form.ops.thermal_mode_names[k].clone(),
+            heat_in: step.lt.heat_in.get(k).copied().unwrap_or(0.0),
+        }
+    }
+
+    /// The open conducting pair of thermal mode `k` whose gap `gap` closes
+    /// first as the level moves the way the body's net heat input drives it
+    /// (D_n changes by −Ψ_n per unit level); `None` when no gap closes so.
+    fn closing_pair(&self, sets: &Sets, k: usize, gap: &[f64], step: &Step<'_>) -> Option<usize> {
+        let ops = self.form.ops;
+        let heat = step.lt.heat_in.get(k).copied().unwrap_or(0.0);
+        if heat == 0.0 {
+            return None;
+        }
+        let scale = (0..ops.psi.nrows()).fold(0.0f64, |m, r| m.max(ops.psi[(r, k)].abs()));
+        (0..self.form.pairs.len())
+            .filter(|&i| self.thermal[i] && !sets.closed[i] && ops.psi_theta[(i, k)] != 0.0)
+            .filter_map(|i| {
+                let closing = heat.signum() * ops.psi[(2 * i, k)];
+                (closing > 1e-12 * scale).then(|| (gap[i].max(0.0) / closing, i))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, i)| i)
     }
 
     /// Whether pair `i` has friction.
@@ -500,10 +523,15 @@ impl ActiveSet<'_> {
             let law_ok = !nonlinear || (!held && self.law_residual(&sets.closed, &f, &check.gap, step) <= 1e-11);
             let mut changes = check.changes.clone();
             if changes.is_empty() && law_ok {
-                if let Some(e) = self.trapped(&sets, step) {
-                    return Err(e);
+                let Some(k) = self.trapped(&sets) else {
+                    return Ok(self.state(&sets, f, &check, it));
+                };
+                // a heated body with no way out warms (or cools) without bound, so
+                // its expansion closes the pair whose gap its level closes first
+                match self.closing_pair(&sets, k, &check.gap, step) {
+                    Some(i) => changes = vec![(1.0, i, Change::Close)],
+                    None => return Err(self.heat_trapped(k, step)),
                 }
-                return Ok(self.state(&sets, f, &check, it));
             }
             if nonlinear {
                 lin = Some(self.linearise(&sets.closed, &f.pv, &f.q, &f.c, &check.gap, step));

@@ -137,8 +137,23 @@ impl<'f> ConductanceIteration<'f> {
     fn trapped(&self, increment: usize, lt: &crate::contact::LoadTerms, closed: &[bool], h: &[f64]) -> Option<Error> {
         let (ops, lay) = (self.form.ops, &self.form.layout);
         let live = |j: usize| self.relation(j, closed[lay.therm[j]], h[j]).0 != 0.0;
-        (0..ops.n_thermal_modes()).find(|&k| !(0..lay.therm.len()).any(|j| live(j) && ops.psi_theta[(lay.therm[j], k)] != 0.0)).map(|k| {
-            Error::HeatTrapped { increment, body: ops.thermal_mode_names[k].clone(), heat_in: lt.heat_in.get(k).copied().unwrap_or(0.0) }
+        let k = (0..ops.n_thermal_modes()).find(|&k| !(0..lay.therm.len()).any(|j| live(j) && ops.psi_theta[(lay.therm[j], k)] != 0.0))?;
+        let (body, heat_in) = (ops.thermal_mode_names[k].clone(), lt.heat_in.get(k).copied().unwrap_or(0.0));
+        // an open pair whose gap the level closes as the heat drives it: the body
+        // would expand onto it, a step this iteration does not take (the active set does)
+        let closes = (0..lay.therm.len())
+            .map(|j| lay.therm[j])
+            .any(|i| ops.psi_theta[(i, k)] != 0.0 && !closed[i] && heat_in.signum() * ops.psi[(2 * i, k)] > 0.0 && heat_in != 0.0);
+        Some(if closes {
+            Error::Unsupported {
+                increment,
+                method: "conductance iteration",
+                reason: format!(
+                    "body '{body}' is heated across open gaps that its own expansion would close; the iteration cannot close them"
+                ),
+            }
+        } else {
+            Error::HeatTrapped { increment, body, heat_in }
         })
     }
 

@@ -87,6 +87,12 @@ impl Staggered<'_> {
             if lay.therm.iter().all(|&i| new[i] == closed[i]) {
                 let conducting: Vec<bool> = lay.therm.iter().map(|&i| closed[i]).collect();
                 if let Some(k) = self.trapped(&c) {
+                    // a heated body with no way out warms without bound: its expansion
+                    // closes first the pair its level closes first (active_set.rs too)
+                    if let Some(i) = self.closing_pair(k, &c, &sol.z, step) {
+                        closed[i] = true;
+                        continue;
+                    }
                     let ops = self.form.ops;
                     return Err(Error::HeatTrapped {
                         increment,
@@ -113,6 +119,28 @@ impl Staggered<'_> {
     fn trapped(&self, c: &[usize]) -> Option<usize> {
         let (ops, lay) = (self.form.ops, &self.form.layout);
         (0..ops.n_thermal_modes()).find(|&k| !c.iter().any(|&j| ops.psi_theta[(lay.therm[j], k)] != 0.0))
+    }
+
+    /// The open thermal pair of mode `k` (not among the conducting rows `c`)
+    /// whose gap (`z[i]` = D_n) closes first as the level moves the way the
+    /// body's heat input drives it; `None` when none closes so.
+    fn closing_pair(&self, k: usize, c: &[usize], z: &[f64], step: &Step<'_>) -> Option<usize> {
+        let (ops, lay) = (self.form.ops, &self.form.layout);
+        let heat = step.lt.heat_in.get(k).copied().unwrap_or(0.0);
+        if heat == 0.0 {
+            return None;
+        }
+        let scale = (0..ops.psi.nrows()).fold(0.0f64, |m, r| m.max(ops.psi[(r, k)].abs()));
+        (0..lay.therm.len())
+            .filter(|j| !c.contains(j))
+            .map(|j| lay.therm[j])
+            .filter(|&i| ops.psi_theta[(i, k)] != 0.0)
+            .filter_map(|i| {
+                let closing = heat.signum() * ops.psi[(2 * i, k)];
+                (closing > 1e-12 * scale).then(|| (z[i].max(0.0) / closing, i))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, i)| i)
     }
 
     /// The thermal solve with the status fixed and the thermal modes' levels as
