@@ -687,11 +687,11 @@ def conductance_chart(c: dict, path: Path) -> Path:
     ax.set_ylabel("heat flow into the floor \u03a3 Q (W/mm)", fontsize=9)
     ax.grid(True, which="both", lw=0.3, alpha=0.5)
     ax.legend(fontsize=7, loc="upper left")
-    ax.text(0.98, 0.03, "a curve ends where the outer iteration\nno longer converges", ha="right",
+    ax.text(0.98, 0.03, "a curve ends where the default chain\n(outer iteration, active set, cutbacks)\nfinds no state", ha="right",
             transform=ax.transAxes, fontsize=7)
     ax2.set_xlabel("h0 (W/(mm$^2$ \u00b0C))")
-    ax2.set_ylabel("outer iterations per increment", fontsize=9)
-    ax2.text(0.98, 0.52, "\u00d7: not converged in %d iterations\n(ConductanceDivergence)"
+    ax2.set_ylabel("iterations of the method that solved it", fontsize=9)
+    ax2.text(0.98, 0.52, "\u00d7: refused by the default chain\n(ConductanceDivergence; the outer iteration\nstops at %d, the active set after Newton)"
              % c["options"].get("max_thermal_iterations", 200), ha="right", transform=ax2.transAxes, fontsize=7)
     ax2.legend(fontsize=7, loc="lower right", bbox_to_anchor=(1.0, 0.07))
     ax2.grid(True, which="both", lw=0.3, alpha=0.5)
