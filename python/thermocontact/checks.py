@@ -114,25 +114,8 @@ def external_force(scene: Scene, body: str, lam: float,
     straight). Plane stress: N, over the thickness; axisymmetric: N over the
     circumference, the axial (y) component only being a resultant."""
     spec = scene.body(body)
-    m = spec.mesh
-    if not hasattr(m, "x"):  # a mesh file
-        if spec.traction and mesh is None:
-            raise ValueError(f"external_force: body '{body}' is read from a file; pass its mesh")
-        if amps is None:
-            amps = np.array([1.0, lam])
-        if terms is None:
-            terms = plan(scene).terms if spec.traction else {}
-        f = np.zeros(2)
-        for i, t in enumerate(spec.traction):
-            key = f"bodies.{body}.traction[{i}]"
-            nds, length = _edge_integrals(mesh, t.boundary, spec.formulation == "axisymmetric")
-            scale = spec.thickness if spec.formulation == "plane_stress" else 1.0
-            amp = lambda k: sum(v * (amps[c] if c < len(amps) else 0.0) for c, v in terms[k])  # noqa: E731
-            if t.pressure is not None:
-                f -= amp(f"{key}.pressure") * nds * scale
-            else:
-                f += np.array([amp(f"{key}.tx"), amp(f"{key}.ty")]) * length * scale
-        return f
+    if spec.traction and not hasattr(spec.mesh, "x") and mesh is None:
+        raise ValueError(f"external_force: body '{body}' is read from a file; pass its mesh")
     if amps is None:
         amps = np.array([1.0, lam])
     if terms is None:
@@ -144,20 +127,31 @@ def external_force(scene: Scene, body: str, lam: float,
     f = np.zeros(2)
     for i, t in enumerate(spec.traction):
         key = f"bodies.{body}.traction[{i}]"
-        L = (m.x[1] - m.x[0]) if t.boundary in ("top", "bottom") else (m.y[1] - m.y[0])
-        if spec.formulation == "plane_stress":
-            L *= spec.thickness                    # a total over the thickness
-        elif spec.formulation == "axisymmetric":
-            # over the circumference: a face z = const is a disc ring, a face r = const a
-            # cylinder (its radial resultant has no meaning: only the axial one is checked)
-            r = m.x[0] if t.boundary == "left" else m.x[1]
-            L = (np.pi * (m.x[1] ** 2 - m.x[0] ** 2) if t.boundary in ("top", "bottom")
-                 else 2.0 * np.pi * r * L)
+        nds, length = _boundary_integrals(spec, t.boundary, mesh)
         if t.pressure is not None:
-            f -= at(f"{key}.pressure") * np.asarray(_SIDES[t.boundary]) * L
+            f -= at(f"{key}.pressure") * nds
         else:
-            f += np.array([at(f"{key}.tx"), at(f"{key}.ty")]) * L
+            f += np.array([at(f"{key}.tx"), at(f"{key}.ty")]) * length
     return f
+
+
+def _boundary_integrals(spec, boundary: str, mesh) -> tuple[np.ndarray, float]:
+    """(∫ n ds, ∫ ds) over one boundary of a body: a rectangle's side from its
+    corners, a mesh file's boundary from ``mesh``; plane stress times the
+    thickness, axisymmetric over the circumference (a face z = const is a disc
+    ring, a face r = const a cylinder, whose radial resultant has no meaning)."""
+    m = spec.mesh
+    axi = spec.formulation == "axisymmetric"
+    if hasattr(m, "x"):
+        L = (m.x[1] - m.x[0]) if boundary in ("top", "bottom") else (m.y[1] - m.y[0])
+        if axi:
+            r = m.x[0] if boundary == "left" else m.x[1]
+            L = np.pi * (m.x[1] ** 2 - m.x[0] ** 2) if boundary in ("top", "bottom") else 2.0 * np.pi * r * L
+        nds, length = np.asarray(_SIDES[boundary], float) * L, L
+    else:
+        nds, length = _edge_integrals(mesh, boundary, axi)
+    scale = spec.thickness if spec.formulation == "plane_stress" else 1.0
+    return nds * scale, length * scale
 
 
 def _amplitudes(r: Results, scene: Scene) -> np.ndarray:

@@ -263,7 +263,8 @@ def _body_calls(source: str, b: BodySpec, channel, ch: Channels,
         if key not in groups:
             groups[key] = []
             order.append(key)
-            calls.append(("prescribed", key, {}))  # placeholder, filled below
+            # its place in the call order; the value is the group's sum, known at the end
+            calls.append(("prescribed", key, {}))
         for p0, _, id0 in groups[key]:
             if id0 == ident and ident[0] != 0.0:
                 raise SceneError(source, path, f"repeats {p0}: entries on one boundary add up, so "

@@ -51,6 +51,16 @@ pub(super) struct Carry {
     pub time: f64,
 }
 
+impl Carry {
+    /// The carry after `inc`, solved at `at`.
+    fn move_to(&mut self, inc: &Increment, at: &HistoryPoint) {
+        self.dt_prev.clone_from(&inc.contact.delta_t);
+        self.prev = Some(inc.contact.clone());
+        self.amps.clone_from(&at.amps);
+        self.time = at.time;
+    }
+}
+
 impl<'f> Chain<'f> {
     /// The methods for `opt`, the chosen one first.
     pub fn new(form: &'f Formulation<'f>, opt: &SolveOptions) -> Result<Self> {
@@ -221,10 +231,7 @@ impl Problem {
                 match found {
                     Ok(mut inc) => {
                         inc.contact.stats.method = "enumeration";
-                        carry.dt_prev.clone_from(&inc.contact.delta_t);
-                        carry.prev = Some(inc.contact.clone());
-                        carry.amps.clone_from(&at.amps);
-                        carry.time = at.time;
+                        carry.move_to(&inc, at);
                         Ok(inc)
                     }
                     Err(verdict) => Err(self.unsolved(k, form.mu, Some(verdict), &mut tried)),
@@ -260,10 +267,7 @@ impl Problem {
         match self.try_chain(k, form, chain, at, &lt, &r, carry, friction, opt, tried, &part) {
             Attempt::Solved(mut inc, name) => {
                 inc.contact.stats.method = name;
-                carry.dt_prev.clone_from(&inc.contact.delta_t);
-                carry.prev = Some(inc.contact.clone());
-                carry.amps.clone_from(&at.amps);
-                carry.time = at.time;
+                carry.move_to(&inc, at);
                 return Ok(inc);
             }
             Attempt::Input(e) => return Err(Fail::Input(e)),
