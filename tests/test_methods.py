@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from thermocontact import Results, catalogue
+from thermocontact import Results, SceneError, catalogue
 from thermocontact import _core as c
 from thermocontact.build import build_problem
 from thermocontact.catalogue import barber_block_problem
@@ -262,3 +262,45 @@ def test_fallback_time_limit_stops_the_chain_and_says_so(example2):
     assert set(d["method_used"]) - {"lemke"}
     with pytest.raises(c.InputError, match="fallback_seconds"):
         example2.solve(0.3, 10, {"fallback_seconds": 0.0})
+
+
+def test_default_chain_starts_with_the_active_set_from_active_set_pairs(example1):
+    """solver.active_set_pairs: from that many pairs the default chain (lemke with the
+    fallback on) solves with the exact active set first; on the paper's Example 1 it
+    returns Lemke's state (forces to 1e-9 of the largest, the same statuses). Without
+    the fallback the method is the one asked for, alone; 0 is refused naming the key."""
+    ref = example1.solve(0.3, 10)
+    assert ref["method_used"] == ["lemke"] * 10
+    d = example1.solve(0.3, 10, {"active_set_pairs": 1})
+    assert d["method_used"] == ["active set"] * 10
+    np.testing.assert_allclose(d["P"], ref["P"], rtol=0, atol=1e-9 * np.abs(ref["P"]).max())
+    np.testing.assert_allclose(d["S_T"], ref["S_T"], rtol=0, atol=1e-9 * np.abs(ref["P"]).max())
+    np.testing.assert_array_equal(d["status"], ref["status"])
+    alone = example1.solve(0.3, 10, {"active_set_pairs": 1, "fallback": False})
+    assert alone["method_used"] == ["lemke"] * 10
+    with pytest.raises(c.InputError, match="active_set_pairs"):
+        example1.solve(0.3, 10, {"active_set_pairs": 0})
+    with pytest.raises(SceneError, match=r"solver\.active_set_pairs"):
+        catalogue.example("example1", values={"solver.active_set_pairs": 0})
+
+
+def test_active_set_updates_of_its_factors_give_lemkes_state():
+    """Example 1 refined to 201 pairs (nx = 100): the active set's systems are large
+    enough (over 64 unknowns) for its low-rank updates of kept factors and for the
+    thermal/mechanical block split; its states equal Lemke's (an independent algorithm)
+    at every increment — forces to 1e-9 of the largest, statuses identical — its warm
+    increments take one iteration, and every invariant of thermocontact.checks holds."""
+    built = build_problem(catalogue.example("example1", values={
+        "bodies.plate.mesh.nx": 100, "bodies.plate.mesh.ny": 4, "bodies.plate.mesh.grading_y": 0.5}))
+    pb = built.problem
+    pb.setup()
+    lk = pb.solve(0.3, 10, {"method": "lemke", "fallback": False})
+    a = pb.solve(0.3, 10, {"method": "active_set", "fallback": False})
+    assert a["P"].shape == (10, 201)
+    scale = np.abs(lk["P"]).max()
+    np.testing.assert_allclose(a["P"], lk["P"], rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(a["S_T"], lk["S_T"], rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(a["Q"], lk["Q"], rtol=0, atol=1e-9 * np.abs(lk["Q"]).max())
+    np.testing.assert_array_equal(a["status"], lk["status"])
+    assert a["iterations"][0] > 1 and (a["iterations"][2:] == 1).all()
+    check_results(Results(a, "example1", {}), built)

@@ -239,6 +239,7 @@ class Problem:
         thermal_tol: float | None = None, max_thermal_iterations: int | None = None,
         fallback: bool | None = None, max_cutbacks: int | None = None,
         fallback_seconds: float | None = None,
+        active_set_pairs: int | None = None,
         history: dict[str, Any] | None = None,
         on_increment: Any | None = None,
     ) -> dict[str, Any]:

@@ -471,6 +471,7 @@ class SolverSpec:
     fallback: bool = True
     max_cutbacks: int | None = None
     fallback_seconds: float | None = None
+    active_set_pairs: int | None = None
 
     def options(self) -> dict[str, Any]:
         """The ``options`` dict for ``Problem.solve`` (unset limits left to the core).
@@ -479,7 +480,8 @@ class SolverSpec:
         if not self.fallback:
             o["fallback"] = False
         for k in ("max_pivots", "max_restarts", "verify_tol", "max_iterations", "penalty_factor", "penetration_tol",
-                  "thermal_tol", "max_thermal_iterations", "max_cutbacks", "fallback_seconds"):
+                  "thermal_tol", "max_thermal_iterations", "max_cutbacks", "fallback_seconds",
+                  "active_set_pairs"):
             if getattr(self, k) is not None:
                 o[k] = getattr(self, k)
         return o

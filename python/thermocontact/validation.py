@@ -373,7 +373,7 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
                  ("method", "max_pivots", "max_restarts", "warm_start", "pairing", "memory_limit_mb",
                   "verify_tol", "max_iterations", "penalty_factor", "penetration_tol",
                   "thermal_tol", "max_thermal_iterations", "fallback", "max_cutbacks",
-                  "fallback_seconds"))
+                  "fallback_seconds", "active_set_pairs"))
     solver = SolverSpec(
         method=v.str_(so["method"], "solver.method", METHODS) if "method" in so else "lemke",
         max_pivots=(v.int_(so["max_pivots"], "solver.max_pivots", ge=1, le=MAX_BUDGET)
@@ -396,6 +396,8 @@ def scene_fields(d: Any, source: str, base: Path, mu_literals: list[str] | None)
         max_cutbacks=(v.int_(so["max_cutbacks"], "solver.max_cutbacks", ge=0, le=10)
                       if "max_cutbacks" in so else None),
         fallback_seconds=v.opt_num(so, "fallback_seconds", "solver", gt=0.0),
+        active_set_pairs=(v.int_(so["active_set_pairs"], "solver.active_set_pairs", ge=1, le=MAX_BUDGET)
+                          if "active_set_pairs" in so else None),
     )
     _check_solver_options(v, solver)
     if solver.method == "penalty":

@@ -68,7 +68,7 @@ fn lcp_of(pb: &Problem, mu: f64, n: usize, k: usize) -> (Mat<f64>, Vec<f64>, Vec
     let mut got = None;
     let _ = pb.solve_observed(mu, &tc_core::History::ramp(n), &SolveOptions::default(), &mut |i, form, r| {
         if i == k {
-            got = Some((form.m.clone(), r.to_vec(), form.layout.groups()));
+            got = Some((form.m().clone(), r.to_vec(), form.layout.groups()));
         }
     });
     got.expect("the solve reached the increment")

@@ -10,7 +10,7 @@ use tc_core::problem::{Method, SolveOptions};
 use crate::errors::{input, to_py};
 
 /// The option names, as Python spells them.
-pub const KEYS: [&str; 17] = [
+pub const KEYS: [&str; 18] = [
     "method",
     "max_pivots",
     "max_restarts",
@@ -28,6 +28,7 @@ pub const KEYS: [&str; 17] = [
     "fallback",
     "max_cutbacks",
     "fallback_seconds",
+    "active_set_pairs",
 ];
 
 /// Extracts a value of type `$t`, naming the option in the error.
@@ -60,6 +61,7 @@ pub fn set(opt: &mut SolveOptions, key: &str, v: &Bound<'_, PyAny>) -> PyResult<
         "fallback" => opt.fallback = get!(key, v, bool),
         "max_cutbacks" => opt.max_cutbacks = get!(key, v, usize),
         "fallback_seconds" => opt.fallback_seconds = get!(key, v, f64),
+        "active_set_pairs" => opt.active_set_pairs = get!(key, v, usize),
         _ => return Err(input(format!("unknown solver option '{key}' (known: {})", KEYS.join(", ")))),
     }
     Ok(())

@@ -329,13 +329,15 @@ impl Problem {
     /// iteration of pressure- or gap-dependent thermal conductances; fallback
     /// (True: when the method fails or its state is refused, Lemke from a cold
     /// start, the active-set method and the staggered method try, then the
-    /// increment is halved), max_cutbacks (4 halvings at most) and
-    /// fallback_seconds (300: their time per increment once the method failed).
+    /// increment is halved), max_cutbacks (4 halvings at most),
+    /// fallback_seconds (300: their time per increment once the method failed)
+    /// and active_set_pairs (500: from this many pairs the default chain
+    /// starts with the active-set method, Lemke next).
     /// Unknown or invalid options raise InputError naming the option.
     /// Returns a dict: see thermocontact.results for the keys.
     #[pyo3(signature = (mu, increments, options=None, *, method=None, max_pivots=None, max_restarts=None, warm_start=None,
         pairing=None, verify_tol=None, max_iterations=None, penalty_factor=None, kn=None, kt=None, hc=None, penetration_tol=None,
-        thermal_tol=None, max_thermal_iterations=None, fallback=None, max_cutbacks=None, fallback_seconds=None, history=None, on_increment=None))]
+        thermal_tol=None, max_thermal_iterations=None, fallback=None, max_cutbacks=None, fallback_seconds=None, active_set_pairs=None, history=None, on_increment=None))]
     #[allow(clippy::too_many_arguments)]
     fn solve<'py>(
         &self,
@@ -360,6 +362,7 @@ impl Problem {
         fallback: Option<Bound<'py, PyAny>>,
         max_cutbacks: Option<Bound<'py, PyAny>>,
         fallback_seconds: Option<Bound<'py, PyAny>>,
+        active_set_pairs: Option<Bound<'py, PyAny>>,
         history: Option<&Bound<'py, PyDict>>,
         on_increment: Option<Py<PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
@@ -390,6 +393,7 @@ impl Problem {
             ("fallback", fallback),
             ("max_cutbacks", max_cutbacks),
             ("fallback_seconds", fallback_seconds),
+            ("active_set_pairs", active_set_pairs),
         ];
         let opt = options::parse(options, &kwargs)?;
         let pb = self.built(py)?;

@@ -97,15 +97,21 @@ pub struct Formulation<'a> {
     /// Tributary area of each pair (for conductances and lumped pressures).
     pub areas: &'a [f64],
     pub layout: Layout,
-    pub m: Mat<f64>,
+    /// The LCP matrix of eqs 55–62, built at its first use: the active-set
+    /// and penalty methods never need it (4·p² … 16·p² numbers).
+    m: std::cell::OnceCell<Mat<f64>>,
     pub mu: f64,
 }
 
 impl<'a> Formulation<'a> {
     pub fn new(pairs: &'a [Pair], ops: &'a Operators, areas: &'a [f64], mu: f64, n_modes: usize) -> Self {
         let layout = Layout::new(ops, mu, n_modes);
-        let m = lcp_matrix(ops, &layout, mu);
-        Formulation { pairs, ops, areas, layout, m, mu }
+        Formulation { pairs, ops, areas, layout, m: std::cell::OnceCell::new(), mu }
+    }
+
+    /// The LCP matrix M (n×n, n = `layout.n()`), built on the first call.
+    pub fn m(&self) -> &Mat<f64> {
+        self.m.get_or_init(|| lcp_matrix(self.ops, &self.layout, self.mu))
     }
 
     /// True when some pair's thermal law is not linear (pressure- or

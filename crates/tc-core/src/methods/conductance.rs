@@ -86,7 +86,7 @@ impl<'f> ConductanceIteration<'f> {
     /// live row touches is held at c = 0; [`Self::trapped`] says so).
     fn thermal_solve(&self, step: &Step<'_>, closed: &[bool], h: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
         let (increment, r) = (step.increment, step.r);
-        let (m, lay, ops) = (&self.form.m, &self.form.layout, self.form.ops);
+        let (m, lay, ops) = (self.form.m(), &self.form.layout, self.form.ops);
         let nt = lay.therm.len();
         let rel: Vec<(f64, f64)> = (0..nt).map(|j| self.relation(j, closed[lay.therm[j]], h[j])).collect();
         // T from M's thermal block (which carries −R on the diagonal of constant-h pairs)
@@ -122,7 +122,7 @@ impl<'f> ConductanceIteration<'f> {
         if nl + npsi == 0 {
             return Ok((q, Vec::new())); // every pair insulated or open: no heat crosses
         }
-        let x = a.lu().solve(&b).ok_or_else(|| Error::Verification {
+        let x = super::dense::solve(&a, &b).ok_or_else(|| Error::Verification {
             increment,
             detail: "singular thermal system in the conductance iteration (a body thermally held by nothing?)".into(),
         })?;

@@ -137,9 +137,11 @@ impl<'f> Enumeration<'f> {
             }
             let (f, exact) = match self.sets.solve_sets(&sets, step) {
                 Some(f) => (f, true),
-                None => match self.sets.solve_singular(&sets, step) {
-                    (_, false) => continue, // no solution of the equations: no state here
-                    (f, true) => (f, false),
+                // a family of solutions: decided by the member it returns when
+                // the conditions along its null space can be solved for
+                None => match self.sets.solve_singular_family(&sets, step, REL) {
+                    (_, false, _) => continue, // no solution of the equations: no state here
+                    (f, true, invariant) => (f, invariant),
                 },
             };
             let check = self.sets.check(&sets, &f, step, REL);
@@ -167,7 +169,7 @@ impl<'f> Enumeration<'f> {
 
     /// Every status of the conducting pairs, the mechanical state by Lemke.
     fn thermal<T>(&mut self, step: &Step<'_>, accept: &mut impl FnMut(ContactState) -> Option<T>) -> std::result::Result<T, Verdict> {
-        let (m, lay, r) = (&self.form.m, &self.form.layout, step.r);
+        let (m, lay, r) = (self.form.m(), &self.form.layout, step.r);
         let h = lay.therm.len();
         let (mut inconclusive, mut refused) = (0usize, 0usize);
         for mask in 0u32..(1u32 << h) {

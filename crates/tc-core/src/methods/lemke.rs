@@ -22,7 +22,7 @@ impl<'f> Lemke<'f> {
     /// what goes wrong without it.
     pub fn new(form: &'f Formulation<'f>, options: &LcpOptions, warm_start: bool, pairing: bool) -> Self {
         let groups = if pairing { form.layout.groups() } else { Vec::new() };
-        Lemke { form, setup: lcp::Setup::new(&form.m, &groups), options: options.clone(), warm_start, basis: None }
+        Lemke { form, setup: lcp::Setup::new(form.m(), &groups), options: options.clone(), warm_start, basis: None }
     }
 }
 

@@ -29,7 +29,7 @@ impl<'f> MechanicalLcp<'f> {
     pub fn new(form: &'f Formulation<'f>, options: &LcpOptions) -> Self {
         let lay = &form.layout;
         let n_mech = lay.n() - lay.therm.len();
-        let setup = lcp::Setup::owned(Mat::from_fn(n_mech, n_mech, |i, j| form.m[(i, j)]), &[]);
+        let setup = lcp::Setup::owned(Mat::from_fn(n_mech, n_mech, |i, j| form.m()[(i, j)]), &[]);
         MechanicalLcp { form, n_mech, setup, options: options.clone(), basis: None }
     }
 
@@ -41,7 +41,7 @@ impl<'f> MechanicalLcp<'f> {
     /// The mechanical LCP of `r` (full layout) loaded by the heat flows `q`
     /// (one per thermal row).
     pub fn solve(&mut self, increment: usize, r: &[f64], q: &[f64]) -> Result<LcpSolution> {
-        let (m, lay) = (&self.form.m, &self.form.layout);
+        let (m, lay) = (self.form.m(), &self.form.layout);
         let setup = self.setup.as_ref().map_err(|f| lcp_error(self.form, increment, f.clone()))?;
         let mut rm = r[..self.n_mech].to_vec();
         for (j, &qj) in q.iter().enumerate() {
@@ -64,7 +64,7 @@ impl<'f> MechanicalLcp<'f> {
     /// rows obey the pairing), else the mechanical LCP's (the caller checks its
     /// own thermal law).
     pub fn full_solution(&self, r: &[f64], mech: &LcpSolution, q: &[f64], conducting: &[bool], pivots: usize, paired: bool) -> LcpSolution {
-        let (m, lay) = (&self.form.m, &self.form.layout);
+        let (m, lay) = (self.form.m(), &self.form.layout);
         let nm = self.n_mech;
         let mut w = vec![0.0; lay.n()];
         w[..nm].copy_from_slice(&mech.w);

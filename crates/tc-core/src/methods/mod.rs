@@ -9,6 +9,7 @@
 
 pub mod active_set;
 pub mod conductance;
+pub mod dense;
 pub mod enumeration;
 pub mod lemke;
 pub mod mechanical;

@@ -257,7 +257,7 @@ fn solve(st: &Increment<'_>, opt: &PenaltyOptions) -> Result<ContactState> {
     let mut seen = HashSet::new();
     for it in 1..=st.max_iter {
         let (a, b) = sys.assemble(&set);
-        let y = a.clone().lu().solve(&b).ok_or_else(|| Error::NewtonDivergence {
+        let y = super::dense::solve(&a, &b).ok_or_else(|| Error::NewtonDivergence {
             increment: st.increment,
             iterations: it,
             detail: "singular penalty system (a free rigid mode with no closed pair?)".into(),

@@ -57,7 +57,7 @@ impl Staggered<'_> {
     /// modes' levels.
     fn iterate(&mut self, step: &Step<'_>, mut closed: Vec<bool>) -> Result<(LcpSolution, usize, Vec<f64>)> {
         let (increment, r) = (step.increment, step.r);
-        let (m, lay) = (&self.form.m, &self.form.layout);
+        let (m, lay) = (self.form.m(), &self.form.layout);
         let npsi = self.form.ops.n_thermal_modes();
         let h = lay.therm.len();
         let mut seen: HashSet<Vec<bool>> = HashSet::new();
@@ -72,9 +72,7 @@ impl Staggered<'_> {
             } else if !c.is_empty() {
                 let a = nalgebra::DMatrix::from_fn(c.len(), c.len(), |i, j| m[(lay.q(c[i]), lay.q(c[j]))]);
                 let b = nalgebra::DVector::from_fn(c.len(), |i, _| -r[lay.q(c[i])]);
-                let x = a
-                    .lu()
-                    .solve(&b)
+                let x = super::dense::solve(&a, &b)
                     .ok_or_else(|| Error::Verification { increment, detail: "singular thermal block in the staggered method".into() })?;
                 for (i, &j) in c.iter().enumerate() {
                     q[j] = x[i];
@@ -148,7 +146,7 @@ impl Staggered<'_> {
     /// body's balance −Ψ_θᵀ Q + q_ext = 0; a body no closed row touches is
     /// held at c = 0 meanwhile. Fills `q` (per thermal row), returns c.
     fn levels_solve(&self, step: &Step<'_>, c: &[usize], q: &mut [f64]) -> Result<Vec<f64>> {
-        let (m, lay, ops) = (&self.form.m, &self.form.layout, self.form.ops);
+        let (m, lay, ops) = (self.form.m(), &self.form.layout, self.form.ops);
         let (nc, npsi) = (c.len(), ops.n_thermal_modes());
         let psi_t = |j: usize, k: usize| ops.psi_theta[(lay.therm[c[j]], k)];
         let a = nalgebra::DMatrix::from_fn(nc + npsi, nc + npsi, |row, col| match (row < nc, col < nc) {
@@ -171,7 +169,7 @@ impl Staggered<'_> {
                 b[nc + k] = 0.0;
             }
         }
-        let x = a.lu().solve(&b).ok_or_else(|| Error::Verification {
+        let x = super::dense::solve(&a, &b).ok_or_else(|| Error::Verification {
             increment: step.increment,
             detail: "singular thermal system in the staggered method (the levels of the bodies heated through their contacts)".into(),
         })?;

@@ -57,7 +57,8 @@ pub struct SolveOptions {
     /// Enforce the pairing constraint (P with Q, D_n with Θ). Off only to
     /// demonstrate what goes wrong without it.
     pub pairing: bool,
-    /// Iteration limit of the staggered and penalty methods.
+    /// Iteration limit of the staggered, penalty and active-set methods (the
+    /// active set's: at least pairs/16, its late iterations are cheap updates).
     pub max_iterations: usize,
     pub penalty: PenaltyOptions,
     /// The outer iteration of pressure- or gap-dependent thermal laws.
@@ -71,6 +72,13 @@ pub struct SolveOptions {
     /// enumeration may take once the chosen method has failed: a large scene
     /// gets a clear refusal instead of hours of retries.
     pub fallback_seconds: f64,
+    /// With the default method (Lemke) and the fallback on, a problem with at
+    /// least this many contact pairs is solved by the active-set method first
+    /// and Lemke after it: from there Lemke is the slower (its warm
+    /// increments 5× the active set's at 501 pairs, its cold ones ∝ pairs³)
+    /// and its explicit basis inverse drifts past ~1750 pairs
+    /// (docs/benchmarks.md, "Large contact problems").
+    pub active_set_pairs: usize,
 }
 
 impl Default for SolveOptions {
@@ -86,6 +94,7 @@ impl Default for SolveOptions {
             fallback: true,
             max_cutbacks: 4,
             fallback_seconds: 300.0,
+            active_set_pairs: 500,
         }
     }
 }
@@ -117,6 +126,9 @@ impl SolveOptions {
         }
         if self.max_cutbacks > 10 {
             return Err(Error::Option { key: "max_cutbacks", value: format!("{}", self.max_cutbacks), expected: "<= 10" });
+        }
+        if self.active_set_pairs == 0 {
+            return Err(Error::Option { key: "active_set_pairs", value: "0".into(), expected: ">= 1" });
         }
         if self.lcp.refactor_every == 0 {
             return Err(Error::Option { key: "refactor_every", value: "0".into(), expected: ">= 1" });

@@ -5,7 +5,11 @@
 //! or its state is refused, the fallbacks try in turn — Lemke from a cold
 //! start (no basis carried from the previous increment), the exact
 //! active-set method, the staggered iteration — each verified like any
-//! answer. When every method fails, the increment is cut back: split in two
+//! answer. With the default method and at least `active_set_pairs` contact
+//! pairs the active set solves first and Lemke follows (measured: from ~500
+//! pairs it is the faster, and past ~1750 Lemke's basis drifts). The
+//! fallbacks are built at their first use, each checked against the memory
+//! limit then. When every method fails, the increment is cut back: split in two
 //! halves (amplitudes interpolated linearly between the increments' ends),
 //! each half solved the same way, down to `max_cutbacks` halvings; only the
 //! user's increments are reported, with the number of sub-increments they
@@ -20,6 +24,7 @@ use super::{Increment, Problem};
 use crate::contact::{lcp_rhs, load_terms, ContactState, Formulation, LoadTerms};
 use crate::error::{Error, Result};
 use crate::load::HistoryPoint;
+use crate::memory::Budget;
 use crate::methods::active_set::ActiveSet;
 use crate::methods::conductance::ConductanceIteration;
 use crate::methods::enumeration::{Enumeration, Verdict};
@@ -61,52 +66,136 @@ impl Carry {
     }
 }
 
+/// A method of the chain built at its first call: most increments never
+/// reach the fallbacks, and their dense matrices (an LCP matrix and its
+/// basis inverse, n² each) are checked against the memory limit only then.
+struct Deferred<'f> {
+    make: Option<Box<dyn FnOnce() -> Box<dyn ContactMethod + 'f> + 'f>>,
+    bytes: f64,
+    budget: Budget,
+    what: &'static str,
+    built: Option<Box<dyn ContactMethod + 'f>>,
+}
+
+impl ContactMethod for Deferred<'_> {
+    fn solve(&mut self, step: &Step<'_>) -> Result<ContactState> {
+        if self.built.is_none() {
+            self.budget.check(self.bytes, || format!("the dense matrices of the {} method", self.what))?;
+            self.built = self.make.take().map(|make| make());
+        }
+        self.built.as_mut().expect("built above").solve(step)
+    }
+}
+
+/// Which method a chain entry is, for its memory estimate.
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    /// Lemke, the conductance iteration, the staggered method: the LCP
+    /// matrix (or its mechanical block), its scaled copy and a basis inverse.
+    Lcp,
+    /// The dense set system, its reference copies and factors.
+    ActiveSet,
+    /// The penalty's dense Newton system and its factors.
+    Penalty,
+}
+
+/// Bytes a method's dense matrices take (its own, beyond the set-up's).
+fn method_bytes(kind: Kind, form: &Formulation<'_>) -> f64 {
+    let p = form.pairs.len();
+    let extra = form.ops.a.ncols() + form.ops.n_thermal_modes();
+    let sq = |n: usize| 8.0 * (n as f64) * (n as f64);
+    match kind {
+        Kind::Lcp => 3.0 * sq(form.layout.n()),
+        // the system, its two blocks' references and LU factors, one update's work
+        Kind::ActiveSet => 4.0 * sq(3 * p + extra),
+        Kind::Penalty => 3.0 * sq(3 * p + extra),
+    }
+}
+
 impl<'f> Chain<'f> {
-    /// The methods for `opt`, the chosen one first.
-    pub fn new(form: &'f Formulation<'f>, opt: &SolveOptions) -> Result<Self> {
+    /// The methods for `opt`, the chosen one first (built now, within the
+    /// memory left by the set-up: `budget`); the fallbacks are built when
+    /// first needed. With the default method and the fallback on, a problem
+    /// of at least `opt.active_set_pairs` pairs starts with the active set.
+    pub fn new(form: &'f Formulation<'f>, opt: &SolveOptions, budget: &Budget) -> Result<Self> {
         let nonlinear = form.nonlinear_thermal();
-        let lemke = |warm: bool| -> Box<dyn ContactMethod + 'f> {
-            if nonlinear {
-                Box::new(ConductanceIteration::new(form, &opt.lcp, &opt.conductance, warm))
-            } else {
-                Box::new(Lemke::new(form, &opt.lcp, warm, opt.pairing))
-            }
-        };
         let unsupported = |what: &str| Error::Input {
             what: format!(
                 "the {what} method supports perfect and constant-conductance thermal contact only; \
                  use lemke or staggered for pressure- or gap-dependent conductances"
             ),
         };
-        let mut methods: Vec<(&'static str, Box<dyn ContactMethod + 'f>)> = match opt.method {
-            Method::Lemke => vec![("lemke", lemke(opt.warm_start))],
-            Method::Staggered if nonlinear => vec![("staggered", lemke(opt.warm_start))],
-            Method::Staggered => vec![("staggered", Box::new(Staggered::new(form, &opt.lcp, opt.warm_start, opt.max_iterations)))],
+        let (lcp, max_iter) = (opt.lcp.clone(), opt.max_iterations);
+        type Make<'f> = Box<dyn FnOnce() -> Box<dyn ContactMethod + 'f> + 'f>;
+        let lemke = |warm: bool| -> Make<'f> {
+            let (lcp, cond, pairing) = (lcp.clone(), opt.conductance.clone(), opt.pairing);
+            if nonlinear {
+                Box::new(move || Box::new(ConductanceIteration::new(form, &lcp, &cond, warm)))
+            } else {
+                Box::new(move || Box::new(Lemke::new(form, &lcp, warm, pairing)))
+            }
+        };
+        let active_set = || -> Make<'f> { Box::new(move || Box::new(ActiveSet::new(form, max_iter))) };
+        let staggered = |warm: bool| -> Make<'f> {
+            let lcp = lcp.clone();
+            Box::new(move || Box::new(Staggered::new(form, &lcp, warm, max_iter)))
+        };
+        let fallback = opt.fallback && opt.pairing && opt.method != Method::Penalty;
+        let large = fallback && opt.method == Method::Lemke && form.pairs.len() >= opt.active_set_pairs;
+        let mut entries: Vec<(&'static str, Kind, Make<'f>)> = match opt.method {
+            Method::Lemke if large => vec![("active set", Kind::ActiveSet, active_set()), ("lemke", Kind::Lcp, lemke(opt.warm_start))],
+            Method::Lemke => vec![("lemke", Kind::Lcp, lemke(opt.warm_start))],
+            Method::Staggered if nonlinear => vec![("staggered", Kind::Lcp, lemke(opt.warm_start))],
+            Method::Staggered => vec![("staggered", Kind::Lcp, staggered(opt.warm_start))],
             Method::Penalty if nonlinear => return Err(unsupported("penalty")),
-            Method::Penalty => vec![("penalty", Box::new(Penalty::new(form, &opt.penalty, opt.max_iterations)))],
-            Method::ActiveSet => vec![("active set", Box::new(ActiveSet::new(form, opt.max_iterations)))],
+            Method::Penalty => {
+                let pen = opt.penalty.clone();
+                vec![(
+                    "penalty",
+                    Kind::Penalty,
+                    Box::new(move || Box::new(Penalty::new(form, &pen, max_iter)) as Box<dyn ContactMethod + 'f>),
+                )]
+            }
+            Method::ActiveSet => vec![("active set", Kind::ActiveSet, active_set())],
             Method::Enumeration if nonlinear => return Err(unsupported("enumeration")),
-            Method::Enumeration => vec![("enumeration", Box::new(Enumeration::new(form)))],
+            Method::Enumeration => {
+                vec![("enumeration", Kind::Lcp, Box::new(move || Box::new(Enumeration::new(form)) as Box<dyn ContactMethod + 'f>))]
+            }
         };
         // the penalty method is an approximation of its own: no exact fallback
         // replaces its answers; without the pairing the answer is meant to show
         // what goes wrong
-        if opt.fallback && opt.method != Method::Penalty && opt.pairing {
-            if opt.method != Method::Lemke || opt.warm_start {
-                methods.push(("lemke from a cold start", lemke(false)));
+        if fallback {
+            if opt.method != Method::Lemke || opt.warm_start || large {
+                entries.push(("lemke from a cold start", Kind::Lcp, lemke(false)));
             }
-            if opt.method != Method::ActiveSet {
-                methods.push(("active set", Box::new(ActiveSet::new(form, opt.max_iterations))));
+            if opt.method != Method::ActiveSet && !large {
+                entries.push(("active set", Kind::ActiveSet, active_set()));
             }
             if !nonlinear {
                 if opt.method != Method::Staggered {
-                    methods.push(("staggered", Box::new(Staggered::new(form, &opt.lcp, false, opt.max_iterations))));
+                    entries.push(("staggered", Kind::Lcp, staggered(false)));
                 }
-                methods
-                    .push(("active set from the penalty's statuses", Box::new(PenaltySeeded::new(form, &opt.penalty, opt.max_iterations))));
+                let pen = opt.penalty.clone();
+                entries.push((
+                    "active set from the penalty's statuses",
+                    Kind::Penalty,
+                    Box::new(move || Box::new(PenaltySeeded::new(form, &pen, max_iter)) as Box<dyn ContactMethod + 'f>),
+                ));
             }
         }
-        let fallback = opt.fallback && opt.pairing && opt.method != Method::Penalty;
+        let mut methods: Vec<(&'static str, Box<dyn ContactMethod + 'f>)> = Vec::with_capacity(entries.len());
+        for (k, (name, kind, make)) in entries.into_iter().enumerate() {
+            let bytes = method_bytes(kind, form);
+            if k == 0 {
+                // the chosen method: it must fit, or the solve stops here
+                budget.check(bytes, || format!("the dense matrices of the {name} method"))?;
+                methods.push((name, make()));
+            } else {
+                let d = Deferred { make: Some(make), bytes, budget: budget.clone(), what: name, built: None };
+                methods.push((name, Box::new(d)));
+            }
+        }
         let max_cutbacks = if opt.fallback && opt.pairing { opt.max_cutbacks } else { 0 };
         Ok(Chain { methods, max_cutbacks, fallback, budget: opt.fallback_seconds, deadline: None, timed_out: false })
     }
@@ -179,9 +268,10 @@ impl Problem {
                 Ok(inc) => return Attempt::Solved(inc, name),
                 // input errors are the caller's, not the method's; a penalty's
                 // penetration is its own at this load, whatever the path
-                Err(e @ (Error::Input { .. } | Error::Option { .. } | Error::MemoryLimit { .. } | Error::Penetration { .. })) => {
-                    return Attempt::Input(e)
-                }
+                Err(e @ (Error::Input { .. } | Error::Option { .. } | Error::Penetration { .. })) => return Attempt::Input(e),
+                // a fallback too large for the memory limit (`Deferred`) is an
+                // attempt that failed: the chosen method was checked before the
+                // first increment
                 Err(e) => {
                     tried.push((format!("{name}{part}"), e));
                     if chain.deadline.is_none() {

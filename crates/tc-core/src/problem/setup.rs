@@ -45,9 +45,10 @@ impl Problem {
         geometry::check_pairs(&specs, &pairs, thermal)?;
         let n_modes: usize = specs.iter().map(|s| s.free_modes.len()).sum();
         let p = pairs.len();
+        // the methods' own matrices (the LCP's, the active set's) are checked
+        // when a solve builds them (`robust::Chain`)
         let dense: f64 = contact.nodes.iter().map(|n| bytes_needed(n.len(), thermal)).sum::<f64>()
-            + 8.0 * ((4 * p * p + 3 * p * p + 2 * p * n_modes) as f64)
-            + 8.0 * 3.0 * ((4 * p + 2 * n_modes).pow(2) as f64);
+            + 8.0 * ((4 * p * p + 3 * p * p + 2 * p * n_modes) as f64);
         let mut budget = Budget::new(memory_limit_mb);
         budget.reserve(dense, || "the dense condensed matrices".into())?;
         let mut timings = Timings::default();

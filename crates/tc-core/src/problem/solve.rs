@@ -110,7 +110,9 @@ impl Problem {
         let mut timings = self.setup_timings.clone();
         let t0 = Instant::now();
         let form = Formulation::new(&self.pairs, &self.ops, &self.areas, mu, self.modes.len());
-        let mut chain = Chain::new(&form, opt)?;
+        let mut budget = Budget::new(self.memory_limit_mb);
+        budget.hold(self.held_bytes);
+        let mut chain = Chain::new(&form, opt, &budget)?;
         timings.lcp_build += t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let affine = self.affine_loads(history.channels());
