@@ -86,7 +86,7 @@ impl Staggered<'_> {
                 let conducting: Vec<bool> = lay.therm.iter().map(|&i| closed[i]).collect();
                 if let Some(k) = self.trapped(&c) {
                     // a heated body with no way out warms without bound: its expansion
-                    // closes first the pair its level closes first (active_set.rs too)
+                    // closes first the pair its level closes first (active_set/ too)
                     if let Some(i) = self.closing_pair(k, &c, &sol.z, step) {
                         closed[i] = true;
                         continue;

@@ -187,11 +187,14 @@ impl<'f> Chain<'f> {
         let mut methods: Vec<(&'static str, Box<dyn ContactMethod + 'f>)> = Vec::with_capacity(entries.len());
         for (k, (name, kind, make)) in entries.into_iter().enumerate() {
             let bytes = method_bytes(kind, form);
-            if k == 0 {
-                // the chosen method: it must fit, or the solve stops here
-                budget.check(bytes, || format!("the dense matrices of the {name} method"))?;
+            let fits = budget.check(bytes, || format!("the dense matrices of the {name} method"));
+            if k == 0 && (fits.is_ok() || !fallback) {
+                // the chosen method, built now; alone, it must fit or the solve stops here
+                fits?;
                 methods.push((name, make()));
             } else {
+                // a fallback, or a chosen method too large for the limit: built when
+                // reached, and then a failed attempt if it still does not fit
                 let d = Deferred { make: Some(make), bytes, budget: budget.clone(), what: name, built: None };
                 methods.push((name, Box::new(d)));
             }
