@@ -336,6 +336,13 @@ def update_doc(doc: Path, values: Mapping[str, Any], template: Path | None = Non
     return doc
 
 
+def update_doc_part(doc: Path, name: str, text: str) -> Path:
+    """Rewrite the one generated part ``name`` of ``doc``; the other parts are other
+    scripts' and stay as they are."""
+    others = [n for n in generated_names(doc.read_text()) if n != name]
+    return update_doc(doc, {name: text}, keep=others)
+
+
 def generated_names(text: str) -> list[str]:
     """Names of the generated parts of ``text``, in order, each once."""
     return list(dict.fromkeys(m.group("name") for m in GENERATED.finditer(text)))

@@ -30,7 +30,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import ROOT, fmt, generated_names, header_lines, machine, peak_rss_mb, run_guarded, update_doc, write_results  # noqa: E402
+from _common import ROOT, fmt, header_lines, machine, peak_rss_mb, run_guarded, update_doc_part, write_results  # noqa: E402
 
 MU = 0.3
 INCREMENTS = 10
@@ -195,8 +195,7 @@ def main(argv=None) -> int:
     if args.write_doc:
         figure(rows, FIG)
         doc = [f"- {info['cpu']}, {info['cores']} cores; {info['date']}; git {info['git']}; `{cmd} --write-doc`, {total:.0f} s", ""] + body
-        others = [n for n in generated_names(DOC.read_text()) if n != "lcp_methods"]
-        update_doc(DOC, {"lcp_methods": "\n".join(doc)}, keep=others)
+        update_doc_part(DOC, "lcp_methods", "\n".join(doc))
         print(f"updated {DOC} and {FIG}")
     return 0
 

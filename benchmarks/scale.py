@@ -39,7 +39,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _common  # noqa: E402
-from _common import ROOT, fmt, generated_names, header_lines, machine, run_guarded, update_doc, write_results  # noqa: E402
+from _common import ROOT, fmt, header_lines, machine, run_guarded, update_doc_part, write_results  # noqa: E402
 
 MU = 0.3
 INCREMENTS = 10
@@ -327,9 +327,9 @@ def main(argv=None) -> int:
     if args.write_doc:
         doc_md = [f"- {info['cpu']}, {info['cores']} cores, {info['memory_gb']} GB; {info['date']}; "
                   f"git {info['git']}; `{cmd}`", ""] + body
-        # the other parts of benchmarks.md are accuracy_speed.py's, calculix.py's and mortar_convergence.py's
-        others = [n for n in generated_names(DOC.read_text()) if n != "scale"]
-        update_doc(DOC, {"scale": "\n".join(doc_md)}, keep=others)
+        # the other parts of benchmarks.md are accuracy_speed.py's, calculix.py's, mortar_convergence.py's
+        # and lcp_methods.py's
+        update_doc_part(DOC, "scale", "\n".join(doc_md))
         print(f"updated {DOC}")
     return 0
 

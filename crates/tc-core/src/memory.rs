@@ -7,7 +7,7 @@
 //!
 //! `held` counts what the set-up has allocated and keeps (assembled matrices,
 //! Cholesky factors); `reserved`, what it will keep later and can bound from the
-//! start (the dense condensed and LCP matrices); `peak` is the next step's own
+//! start (the dense condensed and operator matrices); `peak` is the next step's own
 //! allocation plus its transient work space (a numeric factorisation: the
 //! factor's values, its input and faer's scratch; condensation: the dense
 //! trailing blocks and the right-hand-side columns). The sizes are those of

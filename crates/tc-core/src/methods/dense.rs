@@ -85,7 +85,6 @@ mod tests {
         let b0 = DVector::from_fn(200, |i, _| i as f64);
         let x0 = reference.solve_updated(&rk, &over(&rk, &[]), &b0, 0).unwrap();
         assert!((&x0 - reference.solve(&b0).unwrap()).amax() < 1e-12 * x0.amax());
-        assert!(reference.same_unknowns(&rk) && !reference.same_unknowns(&nk));
     }
 
     #[test]
@@ -135,11 +134,6 @@ impl Reference {
         let lu = Lu::new(&a)?;
         let pos = keys.iter().enumerate().map(|(j, &k)| (k, j)).collect();
         Some(Reference { keys, pos, a, lu })
-    }
-
-    /// Whether the reference's unknowns are exactly `keys`, in that order.
-    pub fn same_unknowns(&self, keys: &[u64]) -> bool {
-        self.keys == keys
     }
 
     /// x with A_R x = b (the reference's own system).

@@ -3,8 +3,10 @@
 //! each body, condensation onto the contact nodes, the contact operators and
 //! the traction recovery.
 //!
-//! Memory ([`Budget`]): the dense condensed, operator and LCP matrices are
-//! reserved first (checked before anything is allocated); each body's
+//! Memory ([`Budget`]): the dense condensed and operator matrices are
+//! reserved first (checked before anything is allocated; the methods' own
+//! matrices — the LCP's, the active set's — when a solve builds them,
+//! `robust::Chain`); each body's
 //! assembled matrices are then held, each factor is checked after its
 //! symbolic phase (nnz(L) known) and before its numeric one, and each
 //! condensation's dense blocks and right-hand-side columns before they are

@@ -24,9 +24,11 @@ impl ActiveSet<'_> {
         if b.is_empty() {
             return Some((self.unpack(sets, &DVector::zeros(0), &idx), false));
         }
-        let coupled = lin.is_some() && self.form.nonlinear_thermal();
-        let y =
-            if coupled { super::dense::solve(&self.matrix(sets, lin, false, &idx), &b) } else { self.solve_cached(sets, false, &idx, &b) };
+        // a linearisation (only nonlinear laws have one) couples P into the thermal rows
+        let y = match lin {
+            Some(_) => dense::solve(&self.matrix(sets, lin, false, &idx), &b),
+            None => self.solve_cached(sets, false, &idx, &b),
+        };
         if let Some(y) = y {
             return Some((self.unpack(sets, &y, &idx), false));
         }
@@ -34,7 +36,7 @@ impl ActiveSet<'_> {
             return None;
         }
         let (a, b, idx) = self.system(sets, step, lin, true);
-        let y = super::dense::solve(&a, &b)?;
+        let y = dense::solve(&a, &b)?;
         Some((self.unpack(sets, &y, &idx), true))
     }
 
