@@ -161,9 +161,10 @@ def test_case_folder_contract(tmp_path):
     s = json.loads((folder / "summary.json").read_text())
     assert set(s) == OLD_SUMMARY | {"step", "time", "thermal_change", "resultant_tangential_force",
                                     "total_heat_flow", "status_counts", "peak_pressure_lumped",
-                                    "initial_overclosure", "method_used", "sub_increments",
+                                    "initial_overclosure", "method_used", "sub_increments", "thermal_modes",
                                     "scene_fingerprint",
                                     "formulations", "force_unit", "contact_sets"}
+    assert s["thermal_modes"] is None  # a hand-made dict without the key
     assert s["formulations"] == {"slab": "plane_strain"} and s["force_unit"] == "N/mm"
     assert s["scene"] == "fab" and s["mu"] == 0.1 and s["increments"] == 3
     assert s["total_normal_force"] == pytest.approx(r.total_normal_force.tolist())

@@ -13,6 +13,7 @@ import pytest
 
 from conftest import SCENES
 from thermocontact import NoEquilibrium, build_problem, checks, run_scene
+from thermocontact.output import summary as summary_of
 from thermocontact.scene import Scene
 
 FLUX, WIDTH, K1, K2 = 0.1, 10.0, 0.052, 0.237
@@ -66,6 +67,16 @@ def test_a_body_heated_through_its_contact_is_solved_and_checked(h):
                                    atol=1e-8 * exact(np.array(20.0), h))
     built = build_problem(sc)
     assert checks.violations(r, built) == []
+    # the level: the steel's temperature at its support node, in the summary too
+    assert r.extra["thermal_mode_bodies"] == ["steel"]
+    node = r.extra["thermal_mode_nodes"][0]
+    steel = r.body("steel")
+    np.testing.assert_allclose(r.extra["thermal_modes"][:, 0], steel.T[:, node], rtol=0, atol=1e-12)
+    y = r.meshes["steel"].coords[node, 1]
+    assert r.extra["thermal_modes"][-1, 0] == pytest.approx(exact(np.array(y), h), rel=1e-8)
+    modes = summary_of(r)["thermal_modes"]
+    assert modes["steel"]["node"] == node
+    assert modes["steel"]["level"] == pytest.approx(list(steel.T[:, node]), rel=1e-12)
 
 
 def test_a_body_heated_across_a_gap_its_expansion_closes_is_not_called_trapped():
@@ -89,3 +100,11 @@ def test_a_body_heated_through_open_pairs_names_it():
     sc = Scene.from_dict(d, "trapped")
     with pytest.raises(NoEquilibrium, match="body 'steel'.*nowhere to go"):
         run_scene(sc, progress=False)
+
+
+def test_a_scene_without_thermal_modes_reports_none():
+    d = tomllib.loads((SCENES / "two_slabs.toml").read_text())
+    d["output"] = {"fields": False, "figures": False}
+    (r,) = run_scene(Scene.from_dict(d, "slabs"), progress=False)
+    assert r.extra["thermal_mode_bodies"] == [] and r.extra["thermal_modes"].shape == (r.increments, 0)
+    assert summary_of(r)["thermal_modes"] == {}

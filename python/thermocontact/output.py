@@ -151,6 +151,8 @@ def summary(res: Results) -> dict:
         # which method of the fallback chain solved each increment, in how many pieces
         "method_used": _str_list(res.extra.get("method_used")),
         "sub_increments": _int_list(res.extra.get("sub_increments")),
+        # each body whose temperature only its contacts fix: its level per increment
+        "thermal_modes": _thermal_modes(res),
         # which scene: `thermocontact plot` combines only case folders of one scene
         "scene_fingerprint": res.scene_fingerprint,
         # the bodies' formulations, the unit of the forces, and how each contact set is paired
@@ -160,6 +162,19 @@ def summary(res: Results) -> dict:
                           "discretization": cs.discretization, "pairs": int(len(cs.pairs))}
                          for cs in (res.layout.sets if res.layout is not None else ())],
     }
+
+
+def _thermal_modes(res: Results) -> dict | None:
+    """{body: {"node", "level"}} of the bodies with a thermal mode ({} when no
+    body has one, None for results older than the key): the level (degC per
+    increment) is the body's temperature at its artificial-support node, the
+    uniform rise its contacts set (docs/formulation.md §9.1)."""
+    names = res.extra.get("thermal_mode_bodies")
+    if names is None:
+        return None
+    levels = np.asarray(res.extra.get("thermal_modes"), dtype=float).reshape(res.increments, len(names))
+    nodes = list(res.extra.get("thermal_mode_nodes") or [-1] * len(names))
+    return {str(n): {"node": int(nodes[i]), "level": _float_list(levels[:, i])} for i, n in enumerate(names)}
 
 
 def _str_list(v) -> list | None:

@@ -26,6 +26,10 @@ warm                   (K,) bool   increment started from the previous basis
 residual               (K,)        complementarity residual of the solution
 thermal_violations     (K,) int    pairs with Q < 0 (heat from body 2 into body 1: legitimate)
 thermal_change         (K,)        last relative change of the conductances (outer iteration)
+thermal_modes          (K,m)       degC, level of each body whose temperature only its
+                                   contacts fix (its temperature at its
+                                   thermal_mode_nodes node; m = 0 without)
+thermal_mode_bodies    list (m)    their names
 bodies                 list        {name, u (K,n,2) mm, T (K,n) degC,
                                    stress (K,n,4) MPa [sxx, syy, sxy, s_out],
                                    flux (K,n,2) W/mm^2, reaction (K,2) N/mm}

@@ -59,6 +59,14 @@ pub fn solution_dict<'py>(py: Python<'py>, pb: &CoreProblem, sol: &Solution) -> 
     )?;
     let nm = pb.modes.len();
     d.set_item("rigid", Array2::from_shape_fn((k, nm), |(a, b)| sol.increments[a].contact.phi[b]).into_pyarray(py))?;
+    // the thermal modes' levels c (°C): each such body's uniform temperature
+    // above its artificial support (formulation.md §9.1); 0 columns without
+    let names = pb.thermal_mode_bodies();
+    let level = |a: usize, b: usize| sol.increments[a].contact.thermal_modes.get(b).copied().unwrap_or(0.0);
+    d.set_item("thermal_modes", Array2::from_shape_fn((k, names.len()), |(a, b)| level(a, b)).into_pyarray(py))?;
+    d.set_item("thermal_mode_bodies", names.to_vec())?;
+    let support = |n: &String| pb.bodies.iter().find(|b| b.name() == n).and_then(|b| b.thermal_mode.as_ref()).map(|m| m.support as i64);
+    d.set_item("thermal_mode_nodes", names.iter().map(|n| support(n).unwrap_or(-1)).collect::<Vec<_>>())?;
     d.set_item("lcp_size", sol.lcp_size)?;
     d.set_item("friction_rows", sol.friction_rows)?;
     d.set_item("thermal_rows", sol.thermal_rows)?;

@@ -109,4 +109,10 @@ impl Problem {
     pub fn flexibility(&self, k: usize) -> &Flexibility {
         &self.flex[k]
     }
+
+    /// The bodies whose temperature only their contacts fix (a thermal mode
+    /// each), in the order of `ContactState::thermal_modes`: their names.
+    pub fn thermal_mode_bodies(&self) -> &[String] {
+        &self.ops.thermal_mode_names
+    }
 }
