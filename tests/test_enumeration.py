@@ -105,8 +105,19 @@ def test_errors_outside_the_solve_have_no_increment():
     assert info.value.increment is None and info.value.mu is None
 
 
-def test_the_enumeration_refuses_nonlinear_conductances():
+def test_the_enumeration_searches_nonlinear_conductances_where_it_can():
+    """With a pressure-dependent law each assignment is solved by Newton's method:
+    the state is the outer iteration's; beyond 4096 assignments the search is
+    refused as unproven, naming the limit."""
     d = barber_block(2)
     d["contact"]["pairs"][0]["thermal"] = {"law": "conductance", "h0": 0.01, "p0": 5.0, "m": 1.0}
-    with pytest.raises(tc.InputError, match="enumeration method supports perfect and constant-conductance"):
-        built(d).solve(0.0, 1, method="enumeration")
+    pb = built(d)
+    ref = pb.solve(0.0, 1)
+    e = pb.solve(0.0, 1, method="enumeration", fallback=False)
+    assert e["method_used"] == ["enumeration"]
+    np.testing.assert_allclose(e["Q"], ref["Q"], rtol=0, atol=1e-9 * np.abs(ref["Q"]).max())
+    d = barber_block(8)                             # 17 pairs with friction: 4^17 assignments
+    d["contact"]["pairs"][0]["thermal"] = {"law": "conductance", "h0": 0.01, "p0": 5.0, "m": 1.0}
+    with pytest.raises(tc.NoContactState, match=r"unproven: 17 pairs have \d+ status assignments, too many "
+                                               r"to search with a pressure- or gap-dependent conductance"):
+        built(d).solve(0.5, 1, method="enumeration", fallback=False)

@@ -11,7 +11,7 @@ import pytest
 
 from conftest import ROOT, SCENES
 from history_run import solve
-from thermocontact import (ConductanceDivergence, CyclingError, Results, SceneError, build_problem, checks,
+from thermocontact import (ConductanceDivergence, CyclingError, Results, SceneError, ThermocontactError, build_problem, checks,
                            load_scene, run_scene)
 from thermocontact.scene import Scene
 
@@ -85,6 +85,78 @@ def test_barber_conductance_state_is_verified_where_perfect_contact_has_none():
         assert np.abs(r.Q[-1][open_]).max(initial=0.0) <= 10 * opts["thermal_tol"] * np.abs(r.Q[-1]).max()
         with pytest.raises(CyclingError, match=r"proven: none of the .*\(Barber's paradox\)"):
             perfect.solve(mu, 1)
+
+
+def test_enumeration_with_a_pressure_dependent_law_finds_the_outer_iterations_state():
+    """The enumeration searches the statuses with a pressure-dependent law too: each
+    assignment's equations solved by Newton's method on Q = h(p) A (T1 - T2). On the
+    Barber block without friction (9 pairs, 512 assignments) it finds the state of the
+    outer iteration (which is unique there: docs/stability.md section 7)."""
+    sc = load_scene(SCENES / "barber_conductance.toml")
+    built = build_problem(sc)
+    opts = sc.solver.options()
+    ref = built.problem.solve(0.0, 1, opts)
+    d = built.problem.solve(0.0, 1, {**opts, "method": "enumeration", "fallback": False})
+    assert d["method_used"] == ["enumeration"]
+    np.testing.assert_array_equal(d["status"], ref["status"])
+    for k in ("P", "Q", "T1"):
+        np.testing.assert_allclose(d[k], ref[k], rtol=0, atol=1e-8 * np.abs(ref[k]).max())
+    r = Results(d, sc.name, {})
+    assert checks.violations(r, built) == []
+
+
+def _soak_817() -> dict:
+    """benchmarks/soak.py seed 817 with h = h0 (p/p0): a 1-element-wide Q4 column
+    (E 7191.5, k 0.0118) with its top at 109.58 degC (ramped) and under 0.288 MPa,
+    free in y, on a Q8 slab held at 148.75 degC below: heat flows up into the
+    column, whose bottom's expansion lifts it off one corner (3 pairs, mu 0.338)."""
+    return {
+        "scene": {"name": "soak-817"},
+        "materials": {"m1": {"E": 7191.5, "nu": 0.143, "k": 0.0118, "alpha": 2.31e-05},
+                      "m2": {"E": 94043.9, "nu": 0.35, "k": 0.0162, "alpha": 1.52e-05}},
+        "bodies": {
+            "upper": {"material": "m1",
+                      "mesh": {"type": "rectangle", "x": [1.256, 21.20705240701049],
+                               "y": [0.037450480572677414, 11.2879485139947], "nx": 1, "ny": 7,
+                               "element": "Q4"},
+                      "traction": [{"boundary": "top", "pressure": 0.28771561044817967}],
+                      "free_modes": ["ty"], "displacement": [{"boundary": "left", "x": 0.0}],
+                      "temperature": [{"boundary": "top", "value": 109.58}]},
+            "lower": {"material": "m2",
+                      "mesh": {"type": "rectangle", "x": [1.256, 41.15810481402098],
+                               "y": [-3.1421565369274966, 0.0], "nx": 2, "ny": 4, "element": "Q8"},
+                      "displacement": [{"boundary": "bottom", "x": 0.0, "y": 0.0}],
+                      "temperature": [{"boundary": "bottom", "value": 148.75, "ramp": False}]}},
+        "contact": {"pairs": [{"body1": "upper", "boundary1": "bottom", "body2": "lower", "boundary2": "top",
+                               "thermal": {"h0": 0.00105, "p0": 1.0, "m": 1.0}}],
+                    "friction": {"mu": 0.338}},
+        "load": {"increments": 4},
+        "output": {"fields": False, "figures": False},
+    }
+
+
+def test_a_barber_scene_the_iterations_miss_is_found_by_the_status_search():
+    """The soak's last Barber case (perfect contact: proven to have no state) that the
+    conductance law did not rescue: the outer iteration and the active-set method both
+    stop at increment 1; the chain's last resort, the status search with Newton per
+    assignment, finds a state, and it meets every invariant."""
+    sc = Scene.from_dict(_soak_817(), "soak-817")
+    built = build_problem(sc)
+    opts = sc.solver.options()
+    for method in ("lemke", "active_set"):
+        with pytest.raises(ThermocontactError):
+            built.problem.solve(0.338, 4, {**opts, "method": method, "fallback": False})
+    (r,) = run_scene(sc, progress=False)
+    assert r.extra["method_used"][0] == "enumeration"
+    assert (r.status[-1] > 0).any() and (r.status[-1] == 0).any()
+    assert checks.violations(r, built, scene=sc) == []
+    A = r.area
+    closed = r.status[-1] > 0
+    h = 0.00105 * np.maximum(r.P[-1], 0.0) / A
+    np.testing.assert_allclose(r.Q[-1], np.where(closed, h, 0.0) * A * (r.T1[-1] - r.T2[-1]),
+                               rtol=0, atol=1e-8 * np.abs(r.Q[-1]).max())
+    # the slave side (body 1 of the pairs) is the finer slab: the heat flows from it up
+    assert (r.Q[-1] >= 0.0).all() and r.Q[-1].sum() > 0.0
 
 
 def test_cut_back_increments_reach_the_finer_paths_state():

@@ -157,6 +157,12 @@ impl<'f> ConductanceIteration<'f> {
         })
     }
 
+    /// Whether the thermal solve reads pair i's status: a thermal pair of a
+    /// linear law (perfect, insulated, constant conductance).
+    fn reads_status(&self, i: usize) -> bool {
+        self.form.layout.therm.contains(&i) && self.form.pairs[i].thermal.is_linear()
+    }
+
     /// The conductances a state calls for (NaN-free; 0 where no law applies).
     fn conductances(&self, st: &ContactState) -> Vec<f64> {
         let (lay, pairs, areas) = (&self.form.layout, self.form.pairs, self.form.areas);
@@ -198,6 +204,11 @@ impl ConductanceIteration<'_> {
         Ok((st, new_closed, pivots))
     }
 }
+
+/// Iterations with settled statuses and no progress after which the change is
+/// taken for the round-off floor of the pressures — if it is below STALL_MAX.
+const STALL: usize = 10;
+const STALL_MAX: f64 = 1e-6;
 
 /// Depth of the Anderson acceleration (the last DEPTH differences).
 const DEPTH: usize = 5;
@@ -285,6 +296,7 @@ impl ContactMethod for ConductanceIteration<'_> {
         let mut acc = Anderson::new(DEPTH);
         let mut last_change = f64::INFINITY;
         let mut pivots = 0;
+        let mut calm: Vec<f64> = Vec::new();
         for it in 1..=self.options.max_iterations {
             let (mut st, new_closed, p_it) = self.evaluate(step, &closed, &h, pivots)?;
             pivots = p_it;
@@ -292,11 +304,29 @@ impl ContactMethod for ConductanceIteration<'_> {
             let hmax = h_new.iter().chain(&h).fold(0.0f64, |a, v| a.max(v.abs()));
             let change = h_new.iter().zip(&h).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
             let rel = if hmax > 0.0 { change / hmax } else { 0.0 };
-            if new_closed == closed && rel <= self.options.tol {
+            // a status counts only where the thermal solve reads it (a linear law's
+            // relation): a nonlinear law's pair enters by its conductance alone, so
+            // one at P ≈ 0 = g that flips status with h(0) ≈ h_g(0) has settled too
+            let reads: Vec<bool> = (0..p).map(|i| self.reads_status(i)).collect();
+            let same = |a: &[bool], b: &[bool]| (0..p).all(|i| a[i] == b[i] || !reads[i]);
+            // the statuses settled and the change at the round-off floor of the
+            // pressures (it stopped falling, far below any physical effect): as
+            // converged as this state can be; its change is reported and verified
+            if same(&new_closed, &closed) {
+                calm.push(rel);
+            } else {
+                calm.clear();
+            }
+            let floor = calm.len() >= STALL && {
+                let (old, recent) = calm.split_at(calm.len() - STALL);
+                let best_old = old.iter().copied().fold(f64::INFINITY, f64::min);
+                recent.iter().all(|&r| r <= STALL_MAX && r >= 0.5 * best_old)
+            };
+            if same(&new_closed, &closed) && (rel <= self.options.tol || floor) {
                 // the state of the converged conductances themselves (an open pair
                 // of a law that vanishes at p = 0 then carries exactly no heat)
                 let (polished, again, p_it) = self.evaluate(step, &closed, &h_new, pivots)?;
-                if again == closed {
+                if same(&again, &closed) {
                     st = polished;
                     pivots = p_it;
                 }

@@ -23,7 +23,7 @@
 //! friction that LCP has one solution, so no consistent status is again a
 //! proof; with friction it may have several, and the verdict is unproven.
 
-use super::active_set::{ActiveSet, Sets};
+use super::active_set::{ActiveSet, Sets, PICARD};
 use super::mechanical::MechanicalLcp;
 use super::{ContactMethod, Formulation, Step};
 use crate::contact::ContactState;
@@ -33,6 +33,9 @@ use crate::lcp::LcpOptions;
 /// The full enumeration stops being tried above this many assignments (each
 /// one dense solve of at most 2p + modes unknowns).
 pub const MAX_ASSIGNMENTS: u64 = 1 << 18;
+/// With a pressure- or gap-dependent conductance each assignment is a
+/// nonlinear system (Newton, up to 60 dense solves): at most this many.
+pub const MAX_NONLINEAR: u64 = 1 << 12;
 /// The thermal statuses are enumerated for at most this many conducting pairs.
 pub const MAX_THERMAL: usize = 12;
 /// The inequalities' tolerance, relative to the length and force scales:
@@ -86,10 +89,16 @@ impl<'f> Enumeration<'f> {
     /// Searches the statuses for a state `accept` takes (it verifies the
     /// state on the model); the first accepted is returned, else the verdict.
     pub fn search<T>(&mut self, step: &Step<'_>, mut accept: impl FnMut(ContactState) -> Option<T>) -> std::result::Result<T, Verdict> {
-        if self.form.nonlinear_thermal() {
-            return Err(Verdict::Unproven("the statuses are not enumerated for pressure- or gap-dependent conductances".into()));
-        }
         let count = self.assignments();
+        if self.form.nonlinear_thermal() {
+            if count > MAX_NONLINEAR {
+                return Err(Verdict::Unproven(format!(
+                    "{} pairs have {count} status assignments, too many to search with a pressure- or gap-dependent conductance (at most {MAX_NONLINEAR})",
+                    self.form.pairs.len()
+                )));
+            }
+            return self.full_nonlinear(step, count, &mut accept);
+        }
         if count <= MAX_ASSIGNMENTS {
             return self.full(step, count, &mut accept);
         }
@@ -126,15 +135,7 @@ impl<'f> Enumeration<'f> {
         let radix: Vec<u64> = (0..p).map(|i| if self.sets.friction(i) { 4 } else { 2 }).collect();
         let (mut undecided, mut refused) = (0u64, 0u64);
         for code in 0..count {
-            let mut sets = Sets { closed: vec![false; p], stick: vec![true; p], dir: vec![1.0; p] };
-            let mut c = code;
-            for i in 0..p {
-                let d = c % radix[i];
-                c /= radix[i];
-                sets.closed[i] = d > 0;
-                sets.stick[i] = d <= 1;
-                sets.dir[i] = if d == 3 { -1.0 } else { 1.0 };
-            }
+            let sets = assignment(code, &radix);
             let (f, exact) = match self.sets.solve_sets(&sets, step) {
                 Some(f) => (f, true),
                 // a family of solutions: decided by the member it returns when
@@ -165,6 +166,56 @@ impl<'f> Enumeration<'f> {
                 "{r} of the {count} status assignments satisfy the contact conditions to {REL:.0e} but fail the verification on the model"
             ))),
         }
+    }
+
+    /// Every assignment as in [`Self::full`], each solved by Newton's method
+    /// on the conductance laws within its fixed statuses (from the previous
+    /// state and from zero, after fixed-point steps; from zero without). A search, not a proof: a fixed assignment's
+    /// equations are nonlinear and may have roots Newton does not reach.
+    fn full_nonlinear<T>(
+        &mut self,
+        step: &Step<'_>,
+        count: u64,
+        accept: &mut impl FnMut(ContactState) -> Option<T>,
+    ) -> std::result::Result<T, Verdict> {
+        let p = self.form.pairs.len();
+        let radix: Vec<u64> = (0..p).map(|i| if self.sets.friction(i) { 4 } else { 2 }).collect();
+        let (mut unsolved, mut refused) = (0u64, 0u64);
+        for code in 0..count {
+            let sets = assignment(code, &radix);
+            // starts: the previous state and zero, each first by fixed-point steps;
+            // then zero by Newton alone (the roots they reach can differ)
+            let starts = [(step.prev, PICARD), (None, PICARD), (None, 0)];
+            let mut converged = false;
+            let mut found = None;
+            for (k, &(start, picard)) in starts.iter().enumerate() {
+                if k == 1 && step.prev.is_none() {
+                    continue;
+                }
+                let Some(f) = self.sets.solve_fixed_nonlinear(&sets, step, start, picard) else { continue };
+                converged = true;
+                let check = self.sets.check(&sets, &f, step, REL);
+                if check.changes.is_empty() {
+                    found = Some((f, check));
+                    break;
+                }
+            }
+            unsolved += u64::from(!converged);
+            let Some((f, check)) = found else { continue };
+            match accept(self.sets.state(&sets, f, &check, 1)) {
+                Some(t) => return Ok(t),
+                None => refused += 1,
+            }
+        }
+        Err(Verdict::Unproven(if refused > 0 {
+            format!("{refused} of the {count} status assignments satisfy the contact conditions to {REL:.0e} but fail the verification on the model")
+        } else {
+            format!(
+                "no root of the {count} status assignments' equations that Newton's method found satisfies the contact conditions \
+                 ({unsolved} did not converge); with a pressure- or gap-dependent conductance an assignment's equations are \
+                 nonlinear and may have other roots, so this is no proof"
+            )
+        }))
     }
 
     /// Every status of the conducting pairs, the mechanical state by Lemke.
@@ -228,6 +279,22 @@ impl<'f> Enumeration<'f> {
             )
         }))
     }
+}
+
+/// Assignment number `code`: per pair, in mixed radix (2 without friction,
+/// 4 with), 0 open, 1 stick, 2 slip forward, 3 slip backward.
+fn assignment(code: u64, radix: &[u64]) -> Sets {
+    let p = radix.len();
+    let mut sets = Sets { closed: vec![false; p], stick: vec![true; p], dir: vec![1.0; p] };
+    let mut c = code;
+    for i in 0..p {
+        let d = c % radix[i];
+        c /= radix[i];
+        sets.closed[i] = d > 0;
+        sets.stick[i] = d <= 1;
+        sets.dir[i] = if d == 3 { -1.0 } else { 1.0 };
+    }
+    sets
 }
 
 /// As a method of its own (`solver.method = "enumeration"`): the first

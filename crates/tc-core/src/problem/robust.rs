@@ -157,7 +157,6 @@ impl<'f> Chain<'f> {
                 )]
             }
             Method::ActiveSet => vec![("active set", Kind::ActiveSet, active_set())],
-            Method::Enumeration if nonlinear => return Err(unsupported("enumeration")),
             Method::Enumeration => {
                 vec![("enumeration", Kind::Lcp, Box::new(move || Box::new(Enumeration::new(form)) as Box<dyn ContactMethod + 'f>))]
             }
@@ -463,6 +462,10 @@ fn advice(first: &Error, verdict: Option<&Verdict>, free_modes: bool) -> String 
             .into(),
         Some(Verdict::Proven { .. }) => "check the loads and the contact geometry (the normals, the initial gaps)".into(),
         _ => match first {
+            // the scene has a pressure- or gap-dependent law already
+            Error::ConductanceIteration { .. } => "use more increments (load.increments), a larger solver.max_thermal_iterations, \
+                 or a conductance law that varies less steeply with the pressure (contact.pairs.thermal)"
+                .into(),
             Error::HeatTrapped { .. } => "check that the body is pressed onto its partner at this load (the initial gaps, the loads), \
                  or fix its temperature somewhere (a prescribed temperature or convection)"
                 .into(),

@@ -43,6 +43,7 @@ mod solve;
 mod system;
 
 use laws::Linear;
+pub(super) use laws::PICARD;
 use solve::Factored;
 
 pub struct ActiveSet<'f> {
