@@ -94,6 +94,33 @@ def test_a_body_heated_across_a_gap_its_expansion_closes_is_not_called_trapped()
     assert checks.violations(r, build_problem(sc)) == []
 
 
+@pytest.mark.parametrize("gap", [0.01, 0.1, 0.3])
+def test_a_body_its_expansion_presses_on_with_a_pressure_dependent_law(gap):
+    """Its top held, the heated steel hangs above the aluminium by `gap`: at first no
+    pair conducts, so it warms until its expansion closes the gap and presses hard
+    enough that h(p) = h0 p/p0 carries its heat away. The steady state exists (the
+    law vanishes continuously at p = 0); the chain finds it: all the heat crosses,
+    the law holds at every pair, every invariant of thermocontact.checks, and the
+    level rises with the gap it has to close (about gap / (alpha H) of uniform rise)."""
+    h0 = 0.01
+    law = {"law": "conductance", "h0": h0, "p0": 1.0, "m": 1.0}
+    sc = Scene.from_dict(heated_through_contact(law, press=0.0, gap=gap), "gap")
+    (r,) = run_scene(sc, progress=False)
+    for k in range(r.increments):
+        assert r.Q[k].sum() == pytest.approx(FLUX * WIDTH * (k + 1) / r.increments, rel=1e-9)
+    closed = r.status[-1] > 0
+    assert closed.any()
+    h = h0 * np.maximum(r.P[-1], 0.0) / r.area
+    np.testing.assert_allclose(r.Q[-1], np.where(closed, h, 0.0) * r.area * (r.T1[-1] - r.T2[-1]),
+                               rtol=0, atol=1e-8 * np.abs(r.Q[-1]).max())
+    assert checks.violations(r, build_problem(sc)) == []
+    # the steel's mean rise above the aluminium closes the gap by plane-strain
+    # expansion, (1 + nu) alpha H per degree (less what the pressure and the
+    # aluminium's own expansion take: 0.79 of it at 0.01 mm, 0.97 at 0.1 and 0.3)
+    rise = r.body("steel").T[-1].mean() - r.body("aluminium").T[-1].max()
+    assert 0.7 < rise / (gap / (1.3 * 1.7e-5 * 10.0)) < 1.05
+
+
 def test_a_body_heated_through_open_pairs_names_it():
     d = heated_through_contact(press=0.0, gap=0.1)
     d["materials"]["steel"]["alpha"] = 0.0          # no expansion can close the gap

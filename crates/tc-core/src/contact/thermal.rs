@@ -49,6 +49,17 @@ impl Conductance {
         }
     }
 
+    /// A value of x at which the law conducts, as a scale: x0 of a power
+    /// law, the first x of a table with h > 0 (the table's last x if none),
+    /// 1 for the others (whose h does not vanish).
+    pub fn nominal(&self) -> f64 {
+        match self {
+            Conductance::Power { x0, .. } => *x0,
+            Conductance::Table(t) => t.iter().find(|r| r.1 > 0.0).or(t.last()).map_or(1.0, |r| r.0.max(f64::MIN_POSITIVE)),
+            Conductance::Constant(_) | Conductance::Gas { .. } => 1.0,
+        }
+    }
+
     /// True for a constant law.
     pub fn is_constant(&self) -> bool {
         matches!(self, Conductance::Constant(_))

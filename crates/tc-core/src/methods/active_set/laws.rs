@@ -75,6 +75,38 @@ impl ActiveSet<'_> {
         Linear { h, dh, theta, p: pv.to_vec() }
     }
 
+    /// The pairs [`Self::frozen_at_nominal`] freezes: closed, at P ≤ 0, of a
+    /// law that conducts nothing there.
+    fn frozen_pairs<'a>(&'a self, closed: &'a [bool], lin: &'a Linear) -> impl Iterator<Item = usize> + 'a {
+        (0..self.form.pairs.len()).filter(move |&i| self.thermal[i] && closed[i] && lin.p[i] <= 0.0 && lin.h[i] <= 0.0)
+    }
+
+    /// `lin` with each closed pair at P ≤ 0 of a law that conducts nothing
+    /// there given the constant H = σ·h(nominal pressure)·A instead.
+    pub(super) fn frozen_at_nominal(&self, closed: &[bool], lin: &Linear, sigma: f64) -> Linear {
+        let (pairs, areas) = (self.form.pairs, self.form.areas);
+        let mut out = Linear { h: lin.h.clone(), dh: lin.dh.clone(), theta: lin.theta.clone(), p: lin.p.clone() };
+        for i in self.frozen_pairs(closed, lin) {
+            if let ThermalLaw::Conductance { closed: law, .. } = &pairs[i].thermal {
+                out.h[i] = sigma * law.at(law.nominal()) * areas[i];
+                out.dh[i] = 0.0;
+            }
+        }
+        out
+    }
+
+    /// Σ H_law(P) − Σ H_frozen over the frozen pairs of the state `f` solved
+    /// with σ: > 0 when the pressures call for more conductance than frozen.
+    pub(super) fn frozen_mismatch(&self, closed: &[bool], lin: &Linear, f: &Forces, sigma: f64) -> f64 {
+        let (pairs, areas) = (self.form.pairs, self.form.areas);
+        self.frozen_pairs(closed, lin)
+            .map(|i| {
+                let ThermalLaw::Conductance { closed: law, .. } = &pairs[i].thermal else { return 0.0 };
+                law.at(f.pv[i].max(0.0) / areas[i]) * areas[i] - sigma * law.at(law.nominal()) * areas[i]
+            })
+            .sum()
+    }
+
     /// The largest |Q − H(P) Θ| of the nonlinear laws, relative to the heat flows.
     pub(super) fn law_residual(&self, closed: &[bool], f: &Forces, gap: &[f64], step: &Step<'_>) -> f64 {
         let pairs = self.form.pairs;

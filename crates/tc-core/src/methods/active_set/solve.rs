@@ -32,10 +32,44 @@ impl ActiveSet<'_> {
         if let Some(y) = y {
             return Some((self.unpack(sets, &y, &idx), false));
         }
-        if lin.is_none() || self.form.ops.n_thermal_modes() == 0 {
+        let Some(lin) = lin.filter(|_| self.form.ops.n_thermal_modes() > 0) else {
             return None;
+        };
+        // at P = 0 a law that vanishes there conducts nothing, and its
+        // linearisation at Θ = 0 neither: a heated body pressed by nothing
+        // but its own expansion would be held at c = 0 forever. Those pairs'
+        // conductances are frozen instead, at σ times the law's value at its
+        // nominal pressure, σ chosen (bisection in log σ) so that the
+        // pressures the frozen state makes call for the same total
+        // conductance; Newton goes on from that state (a step, never an
+        // answer: the law is checked after it)
+        let frozen = |sigma: f64| {
+            let lin = self.frozen_at_nominal(&sets.closed, lin, sigma);
+            let a = self.matrix(sets, Some(&lin), false, &idx);
+            let y = dense::solve(&a, &self.rhs(sets, step, Some(&lin), false, &idx))?;
+            Some(self.unpack(sets, &y, &idx))
+        };
+        let mismatch = |f: &Forces, sigma: f64| self.frozen_mismatch(&sets.closed, lin, f, sigma);
+        let (mut lo, mut hi) = (-30.0f64, 30.0f64); // log10 σ
+        let mut best = None;
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            let Some(f) = frozen(10f64.powf(mid)) else { break };
+            // too large a σ: too little expansion, the law asks for less
+            if mismatch(&f, 10f64.powf(mid)) < 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+            best = Some(f);
+            if hi - lo < 1e-3 {
+                break;
+            }
         }
-        let (a, b, idx) = self.system(sets, step, lin, true);
+        if let Some(f) = best {
+            return Some((f, false));
+        }
+        let (a, b, idx) = self.system(sets, step, Some(lin), true);
         let y = dense::solve(&a, &b)?;
         Some((self.unpack(sets, &y, &idx), true))
     }
