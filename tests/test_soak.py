@@ -61,3 +61,30 @@ def test_short_soak_has_no_false_verification_alarms(cases):
     out, _ = cases
     fa = [c["seed"] for c in out if c.get("false_alarm")]
     assert not fa, f"VerificationError rejected a valid solution at seeds {fa}"
+
+
+#: soak scenes (benchmarks/soak.py seeds) that the default chain once refused and
+#: that have a verified state: 1, 273, 299 and 592 have increments only the status
+#: search finds (the assignments nearest the previous statuses, or Newton per
+#: assignment with a conductance law); 226 the active set's Newton with the law
+#: continued below P = 0; 316, 429, 515 and 949 the conductance iteration, its
+#: statuses read only where a linear law uses them and its change at the
+#: pressures' round-off floor (949 also the thermal forces' round-off at a free
+#: body's supports)
+SOLVED_SINCE = (1, 226, 273, 299, 316, 429, 515, 592, 949)
+
+
+@pytest.mark.parametrize("seed", SOLVED_SINCE)
+def test_once_refused_soak_scenes_solve_and_pass_every_check(seed):
+    c = _load_soak().run_case(seed)
+    assert c["outcome"] == "solved", (c.get("error_class"), c.get("message"), c.get("violations"))
+
+
+def test_the_last_barber_case_solves_with_a_pressure_dependent_conductance():
+    """docs/robustness.md's conductance rerun: every CyclingError proven to be Barber's
+    paradox with perfect contact solves with h = h0 (p/p0); seed 817 was the last one
+    (found by the status search with Newton per assignment)."""
+    soak = _load_soak()
+    (row,) = soak.conductance_rerun([{"seed": 817, "error_class": "CyclingError", "verdict": "proven",
+                                      "families": []}])
+    assert row["outcome"] == "solved", row.get("message")

@@ -36,6 +36,11 @@ pub const MAX_ASSIGNMENTS: u64 = 1 << 18;
 /// With a pressure- or gap-dependent conductance each assignment is a
 /// nonlinear system (Newton, up to 60 dense solves): at most this many.
 pub const MAX_NONLINEAR: u64 = 1 << 12;
+/// Assignments the local search around the previous statuses tries (linear
+/// laws: one dense solve each) where the full enumeration is too large.
+pub const MAX_LOCAL: usize = 1 << 14;
+/// The local search's work limit (flops of its dense solves, a few seconds).
+const LOCAL_FLOPS: f64 = 2e10;
 /// The thermal statuses are enumerated for at most this many conducting pairs.
 pub const MAX_THERMAL: usize = 12;
 /// The inequalities' tolerance, relative to the length and force scales:
@@ -92,10 +97,11 @@ impl<'f> Enumeration<'f> {
         let count = self.assignments();
         if self.form.nonlinear_thermal() {
             if count > MAX_NONLINEAR {
-                return Err(Verdict::Unproven(format!(
+                let why = format!(
                     "{} pairs have {count} status assignments, too many to search with a pressure- or gap-dependent conductance (at most {MAX_NONLINEAR})",
                     self.form.pairs.len()
-                )));
+                );
+                return self.near(step, MAX_NONLINEAR as usize, why, &mut accept);
             }
             return self.full_nonlinear(step, count, &mut accept);
         }
@@ -103,25 +109,125 @@ impl<'f> Enumeration<'f> {
             return self.full(step, count, &mut accept);
         }
         let h = self.form.layout.therm.len();
-        if self.form.ops.n_thermal_modes() > 0 {
+        let p = self.form.pairs.len();
+        let why = if self.form.ops.n_thermal_modes() > 0 {
             // the thermal statuses' enumeration solves the paired LCP's rows, which have no level c
-            return Err(Verdict::Unproven(format!(
-                "{} pairs have {count} status assignments, too many to enumerate with a body whose temperature only its contacts fix",
-                self.form.pairs.len()
-            )));
+            format!("{p} pairs have {count} status assignments, too many to enumerate with a body whose temperature only its contacts fix")
+        } else if h == 0 {
+            format!("{p} pairs have {count} status assignments, too many to enumerate (at most {MAX_ASSIGNMENTS})")
+        } else if h > MAX_THERMAL {
+            format!("{h} conducting pairs are too many to check every contact status (at most {MAX_THERMAL})")
+        } else {
+            match self.thermal(step, &mut accept) {
+                Err(Verdict::Unproven(why)) => why,
+                done => return done,
+            }
+        };
+        self.near(step, MAX_LOCAL, why, &mut accept)
+    }
+
+    /// The assignments nearest the previous state's statuses (at the first
+    /// increment: the pairs the load alone closes, sticking) — those that
+    /// differ in one pair, then in two, … — up to `budget` of them: where a
+    /// problem is too large to enumerate, the state of a small increment
+    /// usually lies within a few status changes of the last one. A search,
+    /// not a proof: `why` (the reason the full enumeration was not made)
+    /// stays the verdict when nothing is found.
+    fn near<T>(
+        &mut self,
+        step: &Step<'_>,
+        budget: usize,
+        why: String,
+        accept: &mut impl FnMut(ContactState) -> Option<T>,
+    ) -> std::result::Result<T, Verdict> {
+        let p = self.form.pairs.len();
+        let nonlinear = self.form.nonlinear_thermal();
+        // each assignment one dense solve of up to 3p + modes unknowns (Newton:
+        // some twenty): no more of them than LOCAL_FLOPS buys
+        let n = (3 * p + self.form.ops.a.ncols() + self.form.ops.n_thermal_modes()) as f64;
+        let per = n.powi(3) / 3.0 * if nonlinear { 20.0 } else { 1.0 };
+        let budget = budget.min((LOCAL_FLOPS / per).max(1.0) as usize);
+        let radix: Vec<u64> = (0..p).map(|i| if self.sets.friction(i) { 4 } else { 2 }).collect();
+        let reference = match step.prev {
+            Some(s) => Sets::of(s),
+            None => Sets {
+                closed: (0..p).map(|i| step.lt.gap0[i] - step.lt.c[2 * i] <= 0.0).collect(),
+                stick: vec![true; p],
+                dir: vec![1.0; p],
+            },
+        };
+        let digits: Vec<u64> = (0..p)
+            .map(|i| match (reference.closed[i], reference.stick[i] || radix[i] == 2, reference.dir[i] > 0.0) {
+                (false, _, _) => 0,
+                (true, true, _) => 1,
+                (true, false, true) => 2,
+                (true, false, false) => 3,
+            })
+            .collect();
+        let (mut visited, mut refused, mut found) = (0usize, 0usize, None);
+        let mut digit = digits.clone();
+        'outer: for dist in 0..=p {
+            let mut stop = false;
+            for_each_change(&digits, &radix, dist, &mut digit, &mut |d: &[u64]| {
+                visited += 1;
+                let sets = from_digits(d);
+                if let Some((f, check)) = self.solve_assignment(&sets, step, nonlinear) {
+                    match accept(self.sets.state(&sets, f, &check, 1)) {
+                        Some(t) => {
+                            found = Some(t);
+                            stop = true;
+                        }
+                        None => refused += 1,
+                    }
+                }
+                stop = stop || visited >= budget;
+                stop
+            });
+            if stop {
+                break 'outer;
+            }
         }
-        if h == 0 {
-            return Err(Verdict::Unproven(format!(
-                "{} pairs have {count} status assignments, too many to enumerate (at most {MAX_ASSIGNMENTS})",
-                self.form.pairs.len()
-            )));
+        if let Some(t) = found {
+            return Ok(t);
         }
-        if h > MAX_THERMAL {
-            return Err(Verdict::Unproven(format!(
-                "{h} conducting pairs are too many to check every contact status (at most {MAX_THERMAL})"
-            )));
+        let also = if refused > 0 { format!(", {refused} of them fail the verification on the model") } else { String::new() };
+        Err(Verdict::Unproven(format!(
+            "{why}; none of the {visited} assignments nearest the previous statuses satisfies the contact conditions{also}"
+        )))
+    }
+
+    /// One assignment's state if its equations' solution meets every
+    /// inequality (to [`REL`]): linear laws by one solve (a singular system by
+    /// its family's member that meets them), nonlinear ones by Newton's method.
+    fn solve_assignment(
+        &self,
+        sets: &Sets,
+        step: &Step<'_>,
+        nonlinear: bool,
+    ) -> Option<(super::active_set::Forces, super::active_set::Check)> {
+        if nonlinear {
+            let starts = [(step.prev, PICARD), (None, PICARD), (None, 0)];
+            for (k, &(start, picard)) in starts.iter().enumerate() {
+                if k == 1 && step.prev.is_none() {
+                    continue;
+                }
+                let Some(f) = self.sets.solve_fixed_nonlinear(sets, step, start, picard) else { continue };
+                let check = self.sets.check(sets, &f, step, REL);
+                if check.changes.is_empty() {
+                    return Some((f, check));
+                }
+            }
+            return None;
         }
-        self.thermal(step, &mut accept)
+        let f = match self.sets.solve_sets(sets, step) {
+            Some(f) => f,
+            None => match self.sets.solve_singular_family(sets, step, REL) {
+                (f, true, _) => f,
+                (_, false, _) => return None,
+            },
+        };
+        let check = self.sets.check(sets, &f, step, REL);
+        check.changes.is_empty().then_some((f, check))
     }
 
     /// Every assignment of open / stick / slip± to every pair.
@@ -180,28 +286,10 @@ impl<'f> Enumeration<'f> {
     ) -> std::result::Result<T, Verdict> {
         let p = self.form.pairs.len();
         let radix: Vec<u64> = (0..p).map(|i| if self.sets.friction(i) { 4 } else { 2 }).collect();
-        let (mut unsolved, mut refused) = (0u64, 0u64);
+        let mut refused = 0u64;
         for code in 0..count {
             let sets = assignment(code, &radix);
-            // starts: the previous state and zero, each first by fixed-point steps;
-            // then zero by Newton alone (the roots they reach can differ)
-            let starts = [(step.prev, PICARD), (None, PICARD), (None, 0)];
-            let mut converged = false;
-            let mut found = None;
-            for (k, &(start, picard)) in starts.iter().enumerate() {
-                if k == 1 && step.prev.is_none() {
-                    continue;
-                }
-                let Some(f) = self.sets.solve_fixed_nonlinear(&sets, step, start, picard) else { continue };
-                converged = true;
-                let check = self.sets.check(&sets, &f, step, REL);
-                if check.changes.is_empty() {
-                    found = Some((f, check));
-                    break;
-                }
-            }
-            unsolved += u64::from(!converged);
-            let Some((f, check)) = found else { continue };
+            let Some((f, check)) = self.solve_assignment(&sets, step, true) else { continue };
             match accept(self.sets.state(&sets, f, &check, 1)) {
                 Some(t) => return Ok(t),
                 None => refused += 1,
@@ -211,9 +299,9 @@ impl<'f> Enumeration<'f> {
             format!("{refused} of the {count} status assignments satisfy the contact conditions to {REL:.0e} but fail the verification on the model")
         } else {
             format!(
-                "no root of the {count} status assignments' equations that Newton's method found satisfies the contact conditions \
-                 ({unsolved} did not converge); with a pressure- or gap-dependent conductance an assignment's equations are \
-                 nonlinear and may have other roots, so this is no proof"
+                "no root of the {count} status assignments' equations that Newton's method found satisfies the contact conditions; \
+                 with a pressure- or gap-dependent conductance an assignment's equations are nonlinear and may have other roots, \
+                 so this is no proof"
             )
         }))
     }
@@ -284,17 +372,52 @@ impl<'f> Enumeration<'f> {
 /// Assignment number `code`: per pair, in mixed radix (2 without friction,
 /// 4 with), 0 open, 1 stick, 2 slip forward, 3 slip backward.
 fn assignment(code: u64, radix: &[u64]) -> Sets {
-    let p = radix.len();
-    let mut sets = Sets { closed: vec![false; p], stick: vec![true; p], dir: vec![1.0; p] };
     let mut c = code;
-    for i in 0..p {
-        let d = c % radix[i];
-        c /= radix[i];
-        sets.closed[i] = d > 0;
-        sets.stick[i] = d <= 1;
-        sets.dir[i] = if d == 3 { -1.0 } else { 1.0 };
+    let digits: Vec<u64> = radix
+        .iter()
+        .map(|&r| {
+            let d = c % r;
+            c /= r;
+            d
+        })
+        .collect();
+    from_digits(&digits)
+}
+
+/// Pair i's status as a digit (0 open, 1 stick, 2 slip forward, 3 backward).
+fn from_digits(d: &[u64]) -> Sets {
+    Sets {
+        closed: d.iter().map(|&x| x > 0).collect(),
+        stick: d.iter().map(|&x| x <= 1).collect(),
+        dir: d.iter().map(|&x| if x == 3 { -1.0 } else { 1.0 }).collect(),
     }
-    sets
+}
+
+/// Calls `f` with every assignment that differs from `reference` in exactly
+/// `dist` pairs (each changed pair through its other digits), in `buf`,
+/// until `f` returns true.
+fn for_each_change(reference: &[u64], radix: &[u64], dist: usize, buf: &mut Vec<u64>, f: &mut impl FnMut(&[u64]) -> bool) -> bool {
+    fn go(reference: &[u64], radix: &[u64], from: usize, left: usize, buf: &mut Vec<u64>, f: &mut impl FnMut(&[u64]) -> bool) -> bool {
+        if left == 0 {
+            return f(buf);
+        }
+        for i in from..reference.len() {
+            if reference.len() - i < left {
+                break;
+            }
+            for d in (0..radix[i]).filter(|&d| d != reference[i]) {
+                buf[i] = d;
+                if go(reference, radix, i + 1, left - 1, buf, f) {
+                    buf[i] = reference[i];
+                    return true;
+                }
+            }
+            buf[i] = reference[i];
+        }
+        false
+    }
+    buf.copy_from_slice(reference);
+    go(reference, radix, 0, dist, buf, f)
 }
 
 /// As a method of its own (`solver.method = "enumeration"`): the first

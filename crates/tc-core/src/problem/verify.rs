@@ -184,8 +184,16 @@ impl Problem {
                 });
             }
         }
+        // the supports also see the bodies' thermal forces, E α ΔT per unit
+        // length over the body, at their solves' round-off (a free body
+        // heated by hundreds of degrees under a light load: 1e-10 of them)
+        let thermal = self.bodies.iter().zip(&inc.fields).fold(0.0f64, |a, (b, f)| {
+            let m = &b.spec.material;
+            let dt = f.t.iter().fold(0.0f64, |d, t| d.max((t - b.spec.t_ref).abs()));
+            a.max(m.e * m.alpha * dt * size)
+        });
         let residual = inc.support_residual.iter().fold(0.0f64, |a, r| a.max(*r));
-        if residual > REL * f_scale.max(1e-300) * 10.0 {
+        if residual > (REL * f_scale.max(1e-300) * 10.0).max(1e-9 * thermal) {
             return Err(Error::Verification {
                 increment: k,
                 detail: format!("a body is not in equilibrium: its artificial supports carry {residual:.4e} N/mm"),
