@@ -427,3 +427,51 @@ impl ContactMethod for Enumeration<'_> {
         self.search(step, Some).map_err(|v| Error::NoState { increment: step.increment, verdict: v.to_string() })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every assignment at distance d from the reference, each once: C(p, d)
+    /// pair choices times the other digits of each chosen pair.
+    #[test]
+    fn changes_at_each_distance_are_every_assignment_once() {
+        let radix = [4u64, 2, 4, 4, 2];
+        let reference = [1u64, 0, 3, 2, 1];
+        let mut seen = std::collections::HashSet::new();
+        let mut buf = vec![0; radix.len()];
+        for dist in 0..=radix.len() {
+            let mut count = 0usize;
+            for_each_change(&reference, &radix, dist, &mut buf, &mut |d: &[u64]| {
+                let differ = d.iter().zip(&reference).filter(|(a, b)| a != b).count();
+                assert_eq!(differ, dist);
+                assert!(d.iter().zip(&radix).all(|(x, r)| x < r));
+                assert!(seen.insert(d.to_vec()), "{d:?} twice");
+                count += 1;
+                false
+            });
+            assert_eq!(buf, reference, "the buffer is restored");
+            assert!(count > 0);
+        }
+        assert_eq!(seen.len() as u64, radix.iter().product::<u64>(), "all distances together: every assignment");
+        // stopping early
+        let mut calls = 0;
+        assert!(for_each_change(&reference, &radix, 2, &mut buf, &mut |_: &[u64]| {
+            calls += 1;
+            calls == 5
+        }));
+        assert_eq!(calls, 5);
+    }
+
+    #[test]
+    fn assignment_digits_decode_in_mixed_radix() {
+        let radix = [4u64, 2, 4];
+        // code = d0 + 4 d1 + 8 d2: (3, 1, 2)
+        let s = assignment(3 + 4 + 8 * 2, &radix);
+        assert_eq!(s.closed, vec![true, true, true]);
+        assert_eq!(s.stick, vec![false, true, false]);
+        assert_eq!(s.dir, vec![-1.0, 1.0, 1.0]);
+        let s = assignment(0, &radix);
+        assert_eq!(s.closed, vec![false; 3]);
+    }
+}
