@@ -126,6 +126,14 @@ impl<'f> Enumeration<'f> {
         self.near(step, MAX_LOCAL, why, &mut accept)
     }
 
+    /// A body whose temperature only its contacts fix, with a net heat input,
+    /// that no conducting pair of `sets` touches: its heat balance
+    /// −Ψ_θᵀ Q + q_ext = 0 cannot hold (every Q it sees is 0), so the
+    /// assignment has no state — whatever a least-squares solve returns.
+    fn heat_cannot_leave(&self, sets: &Sets, step: &Step<'_>) -> bool {
+        self.sets.trapped(sets).is_some_and(|k| step.lt.heat_in.get(k).is_some_and(|q| *q != 0.0))
+    }
+
     /// The assignments nearest the previous state's statuses (at the first
     /// increment: the pairs the load alone closes, sticking) — those that
     /// differ in one pair, then in two, … — up to `budget` of them: where a
@@ -205,6 +213,9 @@ impl<'f> Enumeration<'f> {
         step: &Step<'_>,
         nonlinear: bool,
     ) -> Option<(super::active_set::Forces, super::active_set::Check)> {
+        if self.heat_cannot_leave(sets, step) {
+            return None;
+        }
         if nonlinear {
             let starts = [(step.prev, PICARD), (None, PICARD), (None, 0)];
             for (k, &(start, picard)) in starts.iter().enumerate() {
@@ -242,6 +253,9 @@ impl<'f> Enumeration<'f> {
         let (mut undecided, mut refused) = (0u64, 0u64);
         for code in 0..count {
             let sets = assignment(code, &radix);
+            if self.heat_cannot_leave(&sets, step) {
+                continue; // its heat balance has no solution: no state here
+            }
             let (f, exact) = match self.sets.solve_sets(&sets, step) {
                 Some(f) => (f, true),
                 // a family of solutions: decided by the member it returns when
