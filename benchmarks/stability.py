@@ -1032,9 +1032,24 @@ def fallback_e2_table(f: dict) -> list[str]:
     return L
 
 
+def _ranges(ks: list[int]) -> str:
+    """1, 2, 3, 5, 7, 8 -> '1-3, 5, 7-8'."""
+    out, run = [], []
+    for k in sorted(ks):
+        if run and k == run[-1] + 1:
+            run.append(k)
+            continue
+        if run:
+            out.append(f"{run[0]}-{run[-1]}" if len(run) > 1 else str(run[0]))
+        run = [k]
+    if run:
+        out.append(f"{run[0]}-{run[-1]}" if len(run) > 1 else str(run[0]))
+    return ", ".join(out)
+
+
 def cutback_table(f: dict) -> list[str]:
     L = ["| increments | default: Σ Q (W/mm) / S (N/mm) / status (x = 0 → 10) | cut-back increments (pieces) "
-         "| increments solved by lemke from a cold start | lemke alone (no fallback) |", "|---|---|---|---|---|"]
+         "| increments another method solved | lemke alone (no fallback) |", "|---|---|---|---|---|"]
     for n in sorted({x["increments"] for x in f["cut"]}):
         by = {x["config"]: x for x in f["cut"] if x["increments"] == n}
         d, lm = by["default"], by["lemke"]
@@ -1044,9 +1059,11 @@ def cutback_table(f: dict) -> list[str]:
             L.append(f"| {n} | {_refusal(d)} @{d['at_increment']} | | | {alone} |")
             continue
         cuts = ", ".join(f"{k} ({p})" for k, p in d["cut_increments"]) or "none"
-        cold = [k for k in d["fallback_increments"]]
+        fb = d["fallback_increments"]
+        which = (", ".join(f"{m} ({n_}×)" for m, n_ in d["method_used"].items() if m != "lemke")
+                 + f": {_ranges(fb)}") if fb else "none"
         L.append(f"| {n} | {d['heat']:.6f} / {d['tangential']:.4f} / {d['status_x']} | {cuts} | "
-                 f"{', '.join(map(str, cold)) or 'none'} | {alone} |")
+                 f"{which} | {alone} |")
     return L
 
 

@@ -97,14 +97,16 @@ impl ActiveSet<'_> {
     }
 
     /// A singular system's solutions, y₀ + N t (least norm y₀, null space N),
-    /// for the enumeration: `(member, consistent, decides)`. With one null
-    /// vector (a free rigid mode no closed pair fixes: a free body balanced
-    /// on one pair, or sliding along a frictionless plane) every contact
-    /// condition is linear in t, so the t that meet them all form an interval:
-    /// the member returned is one inside it, or y₀ when it is empty — then no
-    /// member is a state, and `decides` says the member's check decides for
-    /// the family. With more null vectors it decides only when none of them
-    /// moves a force, a gap or a friction pair's slip.
+    /// for the enumeration: `(member, consistent, decides)`. With up to
+    /// [`FAMILY_MAX`] null vectors (free rigid modes no closed pair fixes: a
+    /// free body balanced on one pair, or sliding along a frictionless plane)
+    /// every contact condition is linear in t, so the t that meet them all
+    /// form a polyhedron, decided by Fourier–Motzkin elimination: the member
+    /// returned is one inside it (the least motion), or y₀ when it is empty —
+    /// then no member is a state, and `decides` says the member's check
+    /// decides for the family. With more null vectors (or a polyhedron whose
+    /// elimination would exceed 10⁶ constraints) it decides only when none of
+    /// them moves a force, a gap or a friction pair's slip.
     pub(in crate::methods) fn solve_singular_family(&self, sets: &Sets, step: &Step<'_>, rel: f64) -> (Forces, bool, bool) {
         let (a, b, idx) = self.system(sets, step, None, false);
         let Some((y, null)) = singular_solve(&a, &b, &idx, self.form.ops.a.ncols()) else {
@@ -118,75 +120,110 @@ impl ActiveSet<'_> {
             let dz: Vec<f64> = self.delta(&fz, step).iter().zip(&step.lt.c).map(|(d, c)| d - c).collect();
             (fz, dz)
         };
-        if null.len() != 1 {
-            // z has unit norm: what it moves, it moves by O(1)
-            let small = |v: f64| v.abs() <= 1e-10;
-            let invariant = null.iter().all(|z| {
-                let (fz, dz) = moves(z);
-                fz.pv.iter().chain(&fz.s).chain(&fz.q).all(|v| small(*v))
-                    && (0..p).all(|i| small(dz[2 * i]) && (!self.friction[i] || small(dz[2 * i + 1])))
-            });
+        // z has unit norm: what it moves, it moves by O(1)
+        let small = |v: f64| v.abs() <= 1e-10;
+        let moved: Vec<_> = null.iter().map(|z| moves(z)).collect();
+        let invariant = moved.iter().all(|(fz, dz)| {
+            fz.pv.iter().chain(&fz.s).chain(&fz.q).all(|v| small(*v))
+                && (0..p).all(|i| small(dz[2 * i]) && (!self.friction[i] || small(dz[2 * i + 1])))
+        });
+        if invariant || null.len() > FAMILY_MAX {
             return (f0, true, invariant);
         }
-        let (fz, dz) = moves(&null[0]);
         let c0 = self.check(sets, &f0, step, rel);
         let fscale = f0.pv.iter().chain(&f0.s).fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
         let (tl, tf) = (rel * c0.lscale, rel * fscale);
-        // constraints a + b t ≥ 0, with the check's tolerance and without it
-        let mut cons: Vec<(f64, f64, f64)> = Vec::new();
+        // constraints a + b·t ≥ 0 over the family's coordinates t, with the
+        // check's tolerance (tol) and without it
+        let along = |get: &dyn Fn(&Forces, &[f64]) -> f64| moved.iter().map(|(fz, dz)| get(fz, dz)).collect::<Vec<f64>>();
+        let mut cons: Vec<(f64, f64, Vec<f64>)> = Vec::new();
         for i in 0..p {
             if sets.closed[i] {
-                cons.push((f0.pv[i], tf, fz.pv[i]));
+                cons.push((f0.pv[i], tf, along(&|fz, _| fz.pv[i])));
                 if self.friction[i] {
                     if sets.stick[i] {
-                        cons.push((mu * f0.pv[i] - f0.s[i], tf, mu * fz.pv[i] - fz.s[i]));
-                        cons.push((mu * f0.pv[i] + f0.s[i], tf, mu * fz.pv[i] + fz.s[i]));
+                        cons.push((mu * f0.pv[i] - f0.s[i], tf, along(&|fz, _| mu * fz.pv[i] - fz.s[i])));
+                        cons.push((mu * f0.pv[i] + f0.s[i], tf, along(&|fz, _| mu * fz.pv[i] + fz.s[i])));
                     } else {
-                        cons.push((sets.dir[i] * c0.slip[i], tl, sets.dir[i] * dz[2 * i + 1]));
+                        let d = sets.dir[i];
+                        cons.push((d * c0.slip[i], tl, along(&|_, dz| d * dz[2 * i + 1])));
                     }
                 }
             } else {
-                cons.push((c0.gap[i], tl, -dz[2 * i]));
+                cons.push((c0.gap[i], tl, along(&|_, dz| -dz[2 * i])));
             }
         }
-        let interval = |with_tol: bool| {
-            let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-            for &(a0, tol, b0) in &cons {
-                let a0 = if with_tol { a0 + tol } else { a0 };
-                if b0 > 0.0 {
-                    lo = lo.max(-a0 / b0);
-                } else if b0 < 0.0 {
-                    hi = hi.min(-a0 / b0);
-                } else if a0 < 0.0 {
-                    return None; // violated whatever t
-                }
-            }
-            (lo <= hi).then_some((lo, hi))
+        // the elimination's constraints grow as m^(2^(k−1)): beyond a million, undecided
+        if (cons.len() as f64).powi(1 << (null.len() - 1)) > 1e6 {
+            return (f0, true, false);
+        }
+        let solve_with = |share: f64| {
+            let rows: Vec<(f64, Vec<f64>)> = cons.iter().map(|(a, tol, b)| (a + share * tol, b.clone())).collect();
+            feasible_point(&rows, null.len())
         };
-        // the smallest rigid motion that meets every condition strictly, else
-        // the middle of what meets them within the tolerance
-        let t = match (interval(false), interval(true)) {
-            (Some((lo, hi)), _) => 0.0f64.clamp(lo, hi),
-            (None, Some((lo, hi))) if lo.is_finite() && hi.is_finite() => 0.5 * (lo + hi),
-            (None, Some((lo, hi))) => {
-                if lo.is_finite() {
-                    lo
-                } else {
-                    hi
-                }
-            }
-            (None, None) => return (f0, true, true),
+        // the smallest motion that meets every condition strictly, else one that
+        // meets them within half the tolerance, else within it; none: no member
+        // of the family does
+        let Some(t) = solve_with(0.0).or_else(|| solve_with(0.5)).or_else(|| solve_with(1.0)) else {
+            return (f0, true, true);
         };
-        // the null vector is exact to round-off only: a far member must still
+        // the null vectors are exact to round-off only: a far member must still
         // solve the equations
-        let member = &y + &null[0] * t;
+        let mut member = y.clone();
+        for (z, tj) in null.iter().zip(&t) {
+            member += z * *tj;
+        }
         let r = &a * &member - &b;
         let size = (&a * &y).amax() + b.amax();
-        if r.amax() > 1e-9 * size.max(1e-300) && t != 0.0 {
+        if r.amax() > 1e-9 * size.max(1e-300) && t.iter().any(|v| *v != 0.0) {
             return (f0, true, false);
         }
         (self.unpack(sets, &member, &idx), true, true)
     }
+}
+
+/// Families of up to this many free coordinates are decided exactly (by
+/// Fourier–Motzkin elimination, whose constraints grow as m^(2^k)).
+const FAMILY_MAX: usize = 3;
+
+/// A point t (length k) with a_j + b_j·t ≥ 0 for every row (a_j, b_j), or
+/// `None` when there is none: Fourier–Motzkin elimination of the last
+/// coordinate (every pair of a lower and an upper bound on it gives a
+/// constraint on the others), then back-substitution, each coordinate taken
+/// nearest 0 within its bounds (the least motion of the family).
+fn feasible_point(rows: &[(f64, Vec<f64>)], k: usize) -> Option<Vec<f64>> {
+    if k == 0 {
+        return rows.iter().all(|(a, _)| *a >= 0.0).then(Vec::new);
+    }
+    let last = k - 1;
+    let (mut lower, mut upper, mut rest) = (Vec::new(), Vec::new(), Vec::new());
+    for (a, b) in rows {
+        let c = b[last];
+        if c > 0.0 {
+            lower.push((a / c, b[..last].iter().map(|v| v / c).collect::<Vec<f64>>()));
+        // t_k ≥ −(a' + b'·t')
+        } else if c < 0.0 {
+            upper.push((a / -c, b[..last].iter().map(|v| v / -c).collect::<Vec<f64>>()));
+        // t_k ≤ a' + b'·t'
+        } else {
+            rest.push((*a, b[..last].to_vec()));
+        }
+    }
+    // lower: t_k ≥ −(al + bl·t'), upper: t_k ≤ au + bu·t'  ⇒  al + au + (bl + bu)·t' ≥ 0
+    for (al, bl) in &lower {
+        for (au, bu) in &upper {
+            rest.push((al + au, bl.iter().zip(bu).map(|(x, y)| x + y).collect()));
+        }
+    }
+    let mut t = feasible_point(&rest, last)?;
+    let dot = |b: &[f64]| b.iter().zip(&t).map(|(x, y)| x * y).sum::<f64>();
+    let lo = lower.iter().map(|(a, b)| -(a + dot(b))).fold(f64::NEG_INFINITY, f64::max);
+    let hi = upper.iter().map(|(a, b)| a + dot(b)).fold(f64::INFINITY, f64::min);
+    if lo > hi {
+        return None; // round-off of the elimination
+    }
+    t.push(0.0f64.clamp(lo, hi));
+    Some(t)
 }
 
 /// A solution of a singular set system A y = b (linear thermal laws) and
@@ -358,5 +395,41 @@ impl Factored {
         scatter(&therm, &xt);
         scatter(&mech, &xm);
         Some(y)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::feasible_point;
+
+    fn meets(rows: &[(f64, Vec<f64>)], t: &[f64]) -> bool {
+        rows.iter().all(|(a, b)| a + b.iter().zip(t).map(|(x, y)| x * y).sum::<f64>() >= -1e-12)
+    }
+
+    #[test]
+    fn fourier_motzkin_finds_a_point_or_proves_there_is_none() {
+        // the triangle t1 ≥ 1, t2 ≥ 1, t1 + t2 ≤ 3: its point nearest 0 coordinate-wise
+        let tri = vec![(-1.0, vec![1.0, 0.0]), (-1.0, vec![0.0, 1.0]), (3.0, vec![-1.0, -1.0])];
+        let t = feasible_point(&tri, 2).expect("feasible");
+        assert!(meets(&tri, &t), "{t:?}");
+        // and with t1 + t2 ≥ 4 as well: empty
+        let mut empty = tri.clone();
+        empty.push((-4.0, vec![1.0, 1.0]));
+        assert!(feasible_point(&empty, 2).is_none());
+        // three coordinates: the unit cube shifted to [2, 3]^3 cut by t1 + t2 + t3 ≤ 6.5
+        let mut cube: Vec<(f64, Vec<f64>)> = Vec::new();
+        for j in 0..3 {
+            let e = |s: f64| (0..3).map(|i| if i == j { s } else { 0.0 }).collect::<Vec<f64>>();
+            cube.push((-2.0, e(1.0)));
+            cube.push((3.0, e(-1.0)));
+        }
+        cube.push((6.5, vec![-1.0; 3]));
+        let t = feasible_point(&cube, 3).expect("feasible");
+        assert!(meets(&cube, &t), "{t:?}");
+        cube.push((-8.0, vec![1.0, 1.0, 0.0])); // t1 + t2 ≥ 8 > 6
+        assert!(feasible_point(&cube, 3).is_none());
+        // a constraint free of t decides alone
+        assert!(feasible_point(&[(-1.0, vec![0.0])], 1).is_none());
+        assert_eq!(feasible_point(&[(1.0, vec![0.0])], 1), Some(vec![0.0]));
     }
 }
