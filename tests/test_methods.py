@@ -308,15 +308,15 @@ def test_active_set_updates_of_its_factors_give_lemkes_state():
 
 def test_memory_limit_covers_each_methods_dense_matrices():
     """The methods' own dense matrices are checked against solver.memory_limit_mb before
-    they are built: at 201 pairs and a 20 MB limit the set-up fits, Lemke's LCP matrices
-    (22.8 MB) do not and Lemke alone is refused before its first increment, naming what
-    does not fit; the active set's (19 MB) fit, and the default chain, whose Lemke does
-    not fit, solves with it."""
+    they are built: at 201 pairs and an 18 MB limit the set-up fits (4.4 MB held), Lemke's
+    LCP matrices (19.8 MB with them) do not and Lemke alone is refused before its first
+    increment, naming what does not fit; the active set's (16 MB) fit, and the default
+    chain, whose Lemke does not fit, solves with it."""
     built = build_problem(catalogue.example("example1", values={
-        "bodies.plate.mesh.nx": 100, "bodies.plate.mesh.ny": 4, "solver.memory_limit_mb": 20}))
+        "bodies.plate.mesh.nx": 100, "bodies.plate.mesh.ny": 4, "solver.memory_limit_mb": 18}))
     pb = built.problem
     pb.setup()
-    with pytest.raises(c.MemoryLimitError, match=r"the dense matrices of the lemke method .* above the memory limit of 20\.0 MB"):
+    with pytest.raises(c.MemoryLimitError, match=r"the dense matrices of the lemke method .* above the memory limit of 18\.0 MB"):
         pb.solve(0.3, 2, {"fallback": False})
     a = pb.solve(0.3, 2, {"method": "active_set", "fallback": False})
     d = pb.solve(0.3, 2)

@@ -9,6 +9,7 @@
 //! temperature (0 °C by default).
 
 pub mod constrained;
+pub mod dissection;
 pub mod factor;
 pub mod loads;
 pub mod ordering;

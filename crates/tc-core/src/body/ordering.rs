@@ -39,6 +39,9 @@ pub enum Rule {
     InteriorAmd,
     /// AMD of the whole matrix, the trailing set moved last.
     MovedAmd,
+    /// Nested dissection of the block without the trailing set (AMD in its
+    /// leaves; [`super::dissection`]), that set appended.
+    InteriorNd,
 }
 
 impl Rule {
@@ -46,6 +49,7 @@ impl Rule {
         match self {
             Rule::InteriorAmd => "AMD of the interior, contact DOFs appended",
             Rule::MovedAmd => "AMD of the whole matrix, contact DOFs moved last",
+            Rule::InteriorNd => "nested dissection of the interior, contact DOFs appended",
         }
     }
 }
@@ -70,7 +74,7 @@ pub struct Candidate {
     pub order: Vec<usize>,
 }
 
-/// The better of the two contact-last candidates for `a` with `last` last.
+/// The best of the contact-last candidates for `a` with `last` last.
 /// Errors (as text): an index of `last` out of range or repeated, or AMD's
 /// own failure (its work space could not be allocated).
 pub fn contact_last(a: SymbolicSparseColMatRef<'_, usize>, last: &[usize]) -> Result<Ordering, String> {
@@ -78,9 +82,10 @@ pub fn contact_last(a: SymbolicSparseColMatRef<'_, usize>, last: &[usize]) -> Re
     best(&candidates(a, last)?, &identity, a)
 }
 
-/// The contact-last candidates of pattern `a` (InteriorAmd, MovedAmd; only
-/// the AMD itself when `last` is empty), on two threads when faer's global
-/// parallelism has two and `a` is large.
+/// The contact-last candidates of pattern `a` (InteriorAmd, MovedAmd and,
+/// for an interior larger than the dissection's leaves, InteriorNd; only the
+/// AMD itself when `last` is empty), the two AMDs on two threads when faer's
+/// global parallelism has two and `a` is large.
 pub fn candidates(a: SymbolicSparseColMatRef<'_, usize>, last: &[usize]) -> Result<Vec<Candidate>, String> {
     let n = a.nrows();
     let mut is_last = vec![false; n];
@@ -90,6 +95,7 @@ pub fn candidates(a: SymbolicSparseColMatRef<'_, usize>, last: &[usize]) -> Resu
         }
     }
     let rules: &[Rule] = if last.is_empty() { &[Rule::MovedAmd] } else { &[Rule::InteriorAmd, Rule::MovedAmd] };
+
     let one = |rule: Rule| -> Result<Candidate, String> {
         let mut order: Vec<usize> = match rule {
             Rule::InteriorAmd => {
@@ -97,12 +103,16 @@ pub fn candidates(a: SymbolicSparseColMatRef<'_, usize>, last: &[usize]) -> Resu
                 amd_order(pattern.as_ref())?.into_iter().map(|k| interior[k]).collect()
             }
             Rule::MovedAmd => amd_order(a)?.into_iter().filter(|&i| !is_last[i]).collect(),
+            Rule::InteriorNd => {
+                let (interior, pattern) = without(a, &is_last);
+                super::dissection::order(pattern.as_ref(), &|p| amd_order(p))?.into_iter().map(|k| interior[k]).collect()
+            }
         };
         order.extend_from_slice(last);
         Ok(Candidate { rule, order })
     };
     let threads = faer::get_global_parallelism().degree();
-    if rules.len() == 2 && threads >= 2 && n >= PARALLEL_MIN {
+    let two: Result<Vec<Candidate>, String> = if rules.len() == 2 && threads >= 2 && n >= PARALLEL_MIN {
         std::thread::scope(|s| {
             let other = std::thread::Builder::new().spawn_scoped(s, || one(rules[1]));
             let first = one(rules[0])?;
@@ -114,7 +124,13 @@ pub fn candidates(a: SymbolicSparseColMatRef<'_, usize>, last: &[usize]) -> Resu
         })
     } else {
         rules.iter().map(|&r| one(r)).collect()
+    };
+    let mut c = two?;
+    // dissection pays only where the interior is larger than its leaves
+    if !last.is_empty() && n - last.len() > super::dissection::LEAF {
+        c.push(one(Rule::InteriorNd)?);
     }
+    Ok(c)
 }
 
 /// Node candidates expanded to DOFs: node v's DOFs `per_node·v + c`,
@@ -128,7 +144,8 @@ pub fn expand(nodes: &[Candidate], per_node: usize) -> Vec<Candidate> {
 
 /// The candidate whose order, restricted to the indices `keep` maps (`keep[i]
 /// = Some(k)`: index i of the candidates is index k of `kept`, the pattern
-/// that is factorised), gives the smaller nnz(L) of `kept`.
+/// that is factorised), gives the smaller nnz(L) of `kept` (the dissection's
+/// counted [`ND_BIAS`] times).
 ///
 /// The candidates are orders of a larger pattern (the assembled matrix, or the
 /// mesh's node graph) rather than of `kept` itself: eliminating indices never
@@ -156,12 +173,20 @@ pub fn best(candidates: &[Candidate], keep: &[Option<usize>], kept: SymbolicSpar
             }
         }
         let nnz_l = factor_nnz(kept, &inv);
-        if found.as_ref().is_none_or(|b| nnz_l < b.nnz_l) {
+        let cost = |rule: Rule, nnz: usize| nnz as f64 * if rule == Rule::InteriorNd { ND_BIAS } else { 1.0 };
+        if found.as_ref().is_none_or(|b| cost(c.rule, nnz_l) < cost(b.rule, b.nnz_l)) {
             found = Some(Ordering { fwd, inv, rule: c.rule, nnz_l });
         }
     }
     found.ok_or_else(|| "no candidate ordering".to_string())
 }
+
+/// The dissection is taken only where its nnz(L) is below 1/ND_BIAS of the
+/// AMDs': at equal nnz(L) its factor is slower (smaller supernodes in its
+/// leaves; Example 1 refined 32×, 5.1e5 DOFs: 6.6 s against AMD's 4.8 s at a
+/// smaller nnz(L)), while where it pays it pays by far (a 2000 × 6 strip with
+/// 4001 contact pairs: the factorisation 60 s → 9.9 s).
+const ND_BIAS: f64 = 1.25;
 
 /// Indices from which the two candidates are computed on two threads.
 pub const PARALLEL_MIN: usize = 20_000;
@@ -374,8 +399,8 @@ mod tests {
         let perm = PermRef::new_checked(&o.fwd, &o.inv, o.fwd.len());
         let sym = factorize_symbolic_cholesky(a.as_ref(), Side::Lower, SymmetricOrdering::Custom(perm), params).unwrap();
         assert_eq!(sym.len_val(), o.nnz_l);
-        // the better of both candidates
-        for rule in [Rule::InteriorAmd, Rule::MovedAmd] {
+        // the best of the candidates
+        for rule in [Rule::InteriorAmd, Rule::MovedAmd, Rule::InteriorNd] {
             assert!(o.nnz_l <= candidate_nnz(a.as_ref(), &top, rule), "{rule:?}");
         }
     }
@@ -390,11 +415,63 @@ mod tests {
                 let (interior, p) = without(a, &is_last);
                 amd_order(p.as_ref()).unwrap().into_iter().map(|k| interior[k]).collect()
             }
+            Rule::InteriorNd => {
+                let (interior, p) = without(a, &is_last);
+                super::super::dissection::order(p.as_ref(), &|q| amd_order(q)).unwrap().into_iter().map(|k| interior[k]).collect()
+            }
         };
         fwd.extend_from_slice(last);
         let mut inv = vec![0; n];
         fwd.iter().enumerate().for_each(|(k, &o)| inv[o] = k);
         factor_nnz(a, &inv)
+    }
+
+    /// A long strip with its bottom edge last (a refined contact edge): the
+    /// dissection's factor is a fraction of AMD's (whose front carries every
+    /// contact index it has passed), the order is a permutation, and the
+    /// contact-last choice takes it.
+    #[test]
+    fn dissection_wins_on_a_long_strip_with_its_edge_last() {
+        let (nx, ny) = (600, 5);
+        let a = grid(nx, ny);
+        let bottom: Vec<usize> = (0..nx).collect();
+        let nd = candidate_nnz(a.as_ref(), &bottom, Rule::InteriorNd);
+        let amd = candidate_nnz(a.as_ref(), &bottom, Rule::InteriorAmd).min(candidate_nnz(a.as_ref(), &bottom, Rule::MovedAmd));
+        // the trailing block alone is dense: nx (nx + 1) / 2
+        let dense = nx * (nx + 1) / 2;
+        assert!(nd < dense + (amd - dense) / 4, "nested dissection {nd} against AMD {amd} (dense trailing block {dense})");
+        let o = contact_last(a.as_ref(), &bottom).unwrap();
+        assert_eq!(o.rule, Rule::InteriorNd);
+        assert_eq!(o.nnz_l, nd);
+        let mut seen = o.fwd.clone();
+        seen.sort_unstable();
+        assert_eq!(seen, (0..nx * ny).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn dissection_orders_disconnected_parts_and_grids_as_permutations() {
+        for (nx, ny) in [(40, 40), (300, 2), (17, 1)] {
+            let a = grid(nx, ny);
+            let o = super::super::dissection::order(a.as_ref(), &|q| amd_order(q)).unwrap();
+            let mut seen = o.clone();
+            seen.sort_unstable();
+            assert_eq!(seen, (0..nx * ny).collect::<Vec<_>>(), "{nx} x {ny}");
+        }
+        // two components: a grid and its copy, no edge between them
+        let g = grid(30, 20);
+        let n = 600;
+        let (mut ptr, mut row) = (vec![0usize], Vec::new());
+        for part in 0..2 {
+            for j in 0..n {
+                row.extend(g.row_idx()[g.col_range(j)].iter().map(|&i| i + part * n));
+                ptr.push(row.len());
+            }
+        }
+        let two = SymbolicSparseColMat::new_checked(2 * n, 2 * n, ptr, None, row);
+        let o = super::super::dissection::order(two.as_ref(), &|q| amd_order(q)).unwrap();
+        let mut seen = o.clone();
+        seen.sort_unstable();
+        assert_eq!(seen, (0..2 * n).collect::<Vec<_>>());
     }
 
     #[test]
