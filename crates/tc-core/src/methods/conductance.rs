@@ -297,6 +297,7 @@ impl ContactMethod for ConductanceIteration<'_> {
         let mut last_change = f64::INFINITY;
         let mut pivots = 0;
         let mut calm: Vec<f64> = Vec::new();
+        let reads: Vec<bool> = (0..p).map(|i| self.reads_status(i)).collect();
         for it in 1..=self.options.max_iterations {
             let (mut st, new_closed, p_it) = self.evaluate(step, &closed, &h, pivots)?;
             pivots = p_it;
@@ -307,7 +308,6 @@ impl ContactMethod for ConductanceIteration<'_> {
             // a status counts only where the thermal solve reads it (a linear law's
             // relation): a nonlinear law's pair enters by its conductance alone, so
             // one at P ≈ 0 = g that flips status with h(0) ≈ h_g(0) has settled too
-            let reads: Vec<bool> = (0..p).map(|i| self.reads_status(i)).collect();
             let same = |a: &[bool], b: &[bool]| (0..p).all(|i| a[i] == b[i] || !reads[i]);
             // the statuses settled and the change at the round-off floor of the
             // pressures (it stopped falling, far below any physical effect): as

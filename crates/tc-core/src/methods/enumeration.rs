@@ -87,8 +87,12 @@ impl<'f> Enumeration<'f> {
 
     /// The number of assignments of the full enumeration (saturating).
     fn assignments(&self) -> u64 {
-        let p = self.form.pairs.len();
-        (0..p).fold(1u64, |n, i| n.saturating_mul(if self.sets.friction(i) { 4 } else { 2 }))
+        self.radix().iter().fold(1u64, |n, &r| n.saturating_mul(r))
+    }
+
+    /// The statuses per pair: 4 with friction (open, stick, slip±), else 2.
+    fn radix(&self) -> Vec<u64> {
+        (0..self.form.pairs.len()).map(|i| if self.sets.friction(i) { 4 } else { 2 }).collect()
     }
 
     /// Searches the statuses for a state `accept` takes (it verifies the
@@ -155,15 +159,8 @@ impl<'f> Enumeration<'f> {
         let n = (3 * p + self.form.ops.a.ncols() + self.form.ops.n_thermal_modes()) as f64;
         let per = n.powi(3) / 3.0 * if nonlinear { 20.0 } else { 1.0 };
         let budget = budget.min((LOCAL_FLOPS / per).max(1.0) as usize);
-        let radix: Vec<u64> = (0..p).map(|i| if self.sets.friction(i) { 4 } else { 2 }).collect();
-        let reference = match step.prev {
-            Some(s) => Sets::of(s),
-            None => Sets {
-                closed: (0..p).map(|i| step.lt.gap0[i] - step.lt.c[2 * i] <= 0.0).collect(),
-                stick: vec![true; p],
-                dir: vec![1.0; p],
-            },
-        };
+        let radix = self.radix();
+        let reference = self.sets.start(step);
         let digits: Vec<u64> = (0..p)
             .map(|i| match (reference.closed[i], reference.stick[i] || radix[i] == 2, reference.dir[i] > 0.0) {
                 (false, _, _) => 0,
@@ -174,25 +171,20 @@ impl<'f> Enumeration<'f> {
             .collect();
         let (mut visited, mut refused, mut found) = (0usize, 0usize, None);
         let mut digit = digits.clone();
-        'outer: for dist in 0..=p {
-            let mut stop = false;
-            for_each_change(&digits, &radix, dist, &mut digit, &mut |d: &[u64]| {
+        for dist in 0..=p {
+            let stopped = for_each_change(&digits, &radix, dist, &mut digit, &mut |d: &[u64]| {
                 visited += 1;
                 let sets = from_digits(d);
                 if let Some((f, check)) = self.solve_assignment(&sets, step, nonlinear) {
                     match accept(self.sets.state(&sets, f, &check, 1)) {
-                        Some(t) => {
-                            found = Some(t);
-                            stop = true;
-                        }
+                        Some(t) => found = Some(t),
                         None => refused += 1,
                     }
                 }
-                stop = stop || visited >= budget;
-                stop
+                found.is_some() || visited >= budget
             });
-            if stop {
-                break 'outer;
+            if stopped {
+                break;
             }
         }
         if let Some(t) = found {
@@ -249,7 +241,7 @@ impl<'f> Enumeration<'f> {
         accept: &mut impl FnMut(ContactState) -> Option<T>,
     ) -> std::result::Result<T, Verdict> {
         let p = self.form.pairs.len();
-        let radix: Vec<u64> = (0..p).map(|i| if self.sets.friction(i) { 4 } else { 2 }).collect();
+        let radix = self.radix();
         let (mut undecided, mut refused) = (0u64, 0u64);
         for code in 0..count {
             let sets = assignment(code, &radix);
@@ -298,8 +290,7 @@ impl<'f> Enumeration<'f> {
         count: u64,
         accept: &mut impl FnMut(ContactState) -> Option<T>,
     ) -> std::result::Result<T, Verdict> {
-        let p = self.form.pairs.len();
-        let radix: Vec<u64> = (0..p).map(|i| if self.sets.friction(i) { 4 } else { 2 }).collect();
+        let radix = self.radix();
         let mut refused = 0u64;
         for code in 0..count {
             let sets = assignment(code, &radix);

@@ -6,6 +6,7 @@ use super::*;
 
 /// The conductance laws linearised at (P⁰, Θ⁰), per pair: H = h(p)·A (or
 /// h_g(g)·A open), dH/dP, Θ⁰ and P⁰.
+#[derive(Clone)]
 pub(in crate::methods) struct Linear {
     pub(super) h: Vec<f64>,
     pub(super) dh: Vec<f64>,
@@ -85,7 +86,7 @@ impl ActiveSet<'_> {
     /// there given the constant H = σ·h(nominal pressure)·A instead.
     pub(super) fn frozen_at_nominal(&self, closed: &[bool], lin: &Linear, sigma: f64) -> Linear {
         let (pairs, areas) = (self.form.pairs, self.form.areas);
-        let mut out = Linear { h: lin.h.clone(), dh: lin.dh.clone(), theta: lin.theta.clone(), p: lin.p.clone() };
+        let mut out = lin.clone();
         for i in self.frozen_pairs(closed, lin) {
             if let ThermalLaw::Conductance { closed: law, .. } = &pairs[i].thermal {
                 out.h[i] = sigma * law.at(law.nominal()) * areas[i];

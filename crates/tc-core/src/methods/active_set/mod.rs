@@ -92,7 +92,7 @@ impl<'f> ActiveSet<'f> {
 
     /// The previous increment's sets, or at the first the pairs the external
     /// load alone closes, sticking.
-    fn start(&self, step: &Step<'_>) -> Sets {
+    pub(super) fn start(&self, step: &Step<'_>) -> Sets {
         let p = self.form.pairs.len();
         match step.prev {
             Some(s) => Sets::of(s),
